@@ -1,0 +1,97 @@
+"""Batch estimation of one object's directory: the fused posterior and one per trial."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from fgtip.errors import DataQualityError
+from fgtip.graph.posterior import Posterior
+from fgtip.graph.problem import ObjectProblem, Priors
+from fgtip.preprocess.push import SlipMeasurement, prepare_push
+from fgtip.preprocess.tip import PreparedTrial, prepare_trial
+from fgtip.settings import EstimatorSettings
+from fgtip.trial.records import Gaussian1, TrialSet
+
+
+@dataclass
+class Result:
+    fused: Posterior | None
+    per_trial: dict[int, Posterior]
+    prepared: dict[int, PreparedTrial]
+    slip: SlipMeasurement | None
+    priors: Priors
+    rejected: list[tuple[int, str]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+def resolve_priors(ts: TrialSet, settings: EstimatorSettings, x_c: tuple | None = None,
+                   width: tuple | None = None) -> Priors:
+    """Command-line (mean[, sd]) overrides meta.json; an SD of 0 or none means 'given' and gets
+    settings.x_c_given_sd, since x_c is never treated as exact."""
+    def pick(override, from_meta, given_sd):
+        if override is not None:
+            mean, sd = override[0], (override[1] if len(override) > 1 else None)
+        elif from_meta is not None:
+            mean, sd = from_meta.mean, from_meta.sd
+        else:
+            return None, False
+        given = not sd
+        return Gaussian1(mean, sd if sd else given_sd), given
+    xp, given = pick(x_c, ts.meta.x_c, settings.x_c_given_sd)
+    wp, _ = pick(width, ts.meta.width, settings.width_given_sd)
+    return Priors(x_c=xp, width=wp, x_c_given=given)
+
+
+def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_c=None, width=None,
+             per_trial: bool = True) -> Result:
+    priors = resolve_priors(ts, settings, x_c, width)
+    warnings: list[str] = []
+    rejected = list(ts.rejected)
+    slip = None
+    if ts.push is not None:
+        try:
+            slip = prepare_push(ts.push, ts.meta, settings)
+            warnings += list(slip.warnings)
+        except DataQualityError as e:
+            warnings.append(f"mu_t not estimated: {e}")
+    else:
+        warnings.append("no Mode 1 push recorded: mu_t not estimated")
+    prepared = {}
+    for tr in ts.trials:
+        try:
+            p = prepare_trial(tr, settings)
+        except DataQualityError as e:
+            rejected.append((tr.index, str(e)))
+            continue
+        prepared[tr.index] = p
+        warnings += list(p.warnings)
+    for idx, why in rejected:
+        warnings.append(f"trial {idx:02d} rejected: {why}")
+    if not prepared:
+        return Result(None, {}, {}, slip, priors, rejected, warnings)
+    gravity = ts.meta.gravity
+    prob = ObjectProblem(settings, gravity, priors, slip)
+    for p in prepared.values():
+        prob.add_trial(p)
+    fused = prob.solve()
+    if not fused.converged:
+        warnings.append(f"the fused solve did not converge in {settings.max_iterations} iterations")
+    if not fused.identified:
+        warnings.append(identification_warning(prob))
+    singles = {}
+    if per_trial and len(prepared) > 1:
+        for idx, p in prepared.items():
+            one = ObjectProblem(settings, gravity, priors, slip)
+            one.add_trial(p)
+            singles[idx] = one.solve()
+    elif per_trial:
+        singles = {next(iter(prepared)): fused}
+    return Result(fused, singles, prepared, slip, priors, rejected, warnings)
+
+
+def identification_warning(prob: ObjectProblem) -> str:
+    why = ("one pivot and no x_c prior" if not prob.has_far else
+           "trials over both edges but no footprint width" if prob.has_near else
+           "far-edge trials only, without x_c prior and width")
+    return (f"m is not identified ({why}): press-and-pull observes only m*x_c and m*z_c; "
+            f"m, x_c, z_c and mu_t are not reported. Give --x-c MEAN,SD, or --width with trials "
+            f"over both edges.")

@@ -1,0 +1,90 @@
+"""The posterior over the object's parameters and the values derived from it (delta method)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+UNITS = {"m": "kg", "z_c": "m", "x_c": "m", "mu_t": "", "theta_star": "rad", "width": "m",
+         "m_x_c": "kg m", "m_z_c": "kg m"}
+Z95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class Estimate:
+    mean: float | None
+    sd: float | None
+    unit: str
+    identified: bool = True
+
+    @property
+    def ci95(self) -> list[float] | None:
+        if self.mean is None:
+            return None
+        return [self.mean - Z95 * self.sd, self.mean + Z95 * self.sd]
+
+    def as_dict(self) -> dict:
+        d = {"mean": self.mean, "sd": self.sd, "ci95": self.ci95, "unit": self.unit}
+        if not self.identified:
+            d["identified"] = False
+        return d
+
+
+@dataclass(frozen=True)
+class Posterior:
+    """Gaussian posterior over named object-level variables.
+
+    When m is not identified (one pivot, no x_c prior) the graph was solved with x_c pinned to
+    1 m (a gauge), so only the combinations m*x_c, m*z_c and theta* carry meaning."""
+
+    names: tuple[str, ...]
+    mean: np.ndarray  # shape=(k,)
+    cov: np.ndarray  # shape=(k, k)
+    identified: bool
+    x_c_source: str | None  # "prior" | "two_pivots" | "given" | None when not identified
+    nuisance: dict = field(default_factory=dict)  # per-trial b, delta, drift, radius and SDs
+    noise: dict = field(default_factory=dict)  # fitted noise scales
+    iterations: int = 0
+    converged: bool = True
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+    def has(self, name: str) -> bool:
+        return name in self.names
+
+    def derived(self, f, grad: dict[str, float]) -> tuple[float, float]:
+        g = np.zeros(len(self.names))
+        for n, v in grad.items():
+            g[self.index(n)] = v
+        return f, float(math.sqrt(max(g @ self.cov @ g, 0.0)))
+
+    def estimate(self, name: str) -> Estimate:
+        unit = UNITS.get(name, "")
+        v = {n: self.mean[i] for i, n in enumerate(self.names)}
+        if name == "theta_star":
+            x, z = v["x_c"], v["z_c"]
+            r2 = x * x + z * z
+            mean, sd = self.derived(math.atan2(x, z), {"x_c": z / r2, "z_c": -x / r2})
+            return Estimate(mean, sd, unit)
+        if name == "m_x_c":
+            return Estimate(*self.derived(v["m"] * v["x_c"], {"m": v["x_c"], "x_c": v["m"]}), unit)
+        if name == "m_z_c":
+            return Estimate(*self.derived(v["m"] * v["z_c"], {"m": v["z_c"], "z_c": v["m"]}), unit)
+        if not self.identified and name in ("m", "x_c", "z_c", "mu_t"):
+            return Estimate(None, None, unit, identified=False)
+        if name not in self.names:
+            return Estimate(None, None, unit, identified=False)
+        i = self.index(name)
+        return Estimate(float(self.mean[i]), float(math.sqrt(max(self.cov[i, i], 0.0))), unit)
+
+    def estimates(self) -> dict[str, Estimate]:
+        out = {n: self.estimate(n) for n in ("m", "z_c", "x_c", "mu_t", "theta_star")}
+        out["m_x_c"] = self.estimate("m_x_c")
+        out["m_z_c"] = self.estimate("m_z_c")
+        return out
+
+    def correlation(self) -> np.ndarray:
+        sd = np.sqrt(np.maximum(np.diag(self.cov), 1e-300))
+        return self.cov / np.outer(sd, sd)

@@ -1,0 +1,252 @@
+"""One object's factor graph: build, solve (with noise scales refitted to residuals), marginals.
+
+Variables: m, z_c, x_c (with its prior), mu_t (when a push was recorded), the footprint width
+(when trials tip over the far edge), and per trial the pivot offset delta, the arc radius, the
+hysteresis torque b and the sensor bias rate. Factors: moment balance and fingertip arc over
+blocks of samples, Mode 1 slip, vision pivot, out-of-contact bias windows, priors.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import gtsam
+import numpy as np
+
+from fgtip.graph import residuals as res
+from fgtip.graph.factors import block_factor, prior_factor, read
+from fgtip.graph.gauss_newton import gauss_newton
+from fgtip.graph.keys import Var, object_var, trial_var
+from fgtip.graph.noise_scale import robust_sigma, segment_kappa
+from fgtip.graph.posterior import Posterior
+from fgtip.preprocess.push import SlipMeasurement
+from fgtip.preprocess.tip import PreparedTrial
+from fgtip.settings import EstimatorSettings
+from fgtip.trial.records import Gaussian1
+
+GAUGE_X_C = 1.0  # [m] x_c pinned here when m is not identified; m then reads as m*x_c
+GAUGE_SD = 1e-7
+
+
+@dataclass(frozen=True)
+class Priors:
+    x_c: Gaussian1 | None
+    width: Gaussian1 | None
+    x_c_given: bool = False  # x_c came without an SD (the paper's "given"); it still gets one
+
+
+class ObjectProblem:
+    def __init__(self, settings: EstimatorSettings, gravity: float, priors: Priors,
+                 slip: SlipMeasurement | None):
+        self.settings = settings
+        self.gravity = gravity
+        self.priors = priors
+        self.slip = slip
+        self.trials: list[PreparedTrial] = []
+        self.sigma_tau: dict[int, float] = {}
+        self.sigma_arc: dict[int, float] = {}
+        self.values: gtsam.Values | None = None
+
+    # ---- structure -----------------------------------------------------------------------
+    def add_trial(self, p: PreparedTrial) -> None:
+        self.trials.append(p)
+        self.sigma_tau[p.index] = p.sigma_tau0
+        self.sigma_arc[p.index] = p.sigma_arc0
+        self.values = None
+
+    @property
+    def has_near(self) -> bool:
+        return any(not p.far_edge for p in self.trials)
+
+    @property
+    def has_far(self) -> bool:
+        return any(p.far_edge for p in self.trials)
+
+    @property
+    def two_pivots(self) -> bool:
+        return self.has_near and self.has_far and self.priors.width is not None
+
+    @property
+    def identified(self) -> bool:
+        if self.two_pivots:
+            return True
+        if self.priors.x_c is None:
+            return False
+        return self.has_near or self.priors.width is not None
+
+    @property
+    def x_c_source(self) -> str | None:
+        if self.two_pivots:
+            return "two_pivots"
+        if self.identified:
+            return "given" if self.priors.x_c_given else "prior"
+        return None
+
+    def object_vars(self) -> list[Var]:
+        names = ["m", "x_c", "z_c"]
+        if self.slip is not None:
+            names.append("mu_t")
+        if self.has_far:
+            names.append("width")
+        return [object_var(n) for n in names]
+
+    def trial_vars(self, p: PreparedTrial) -> dict[str, Var]:
+        names = ["delta", "drift", "radius"] + (["b"] if p.has_return else [])
+        return {n: trial_var(n, p.index) for n in names}
+
+    # ---- initial values ------------------------------------------------------------------
+    def initial_values(self) -> gtsam.Values:
+        """Linear least squares on each trial for (m g x_arm, m g z_c, b) with the circle-fit
+        pivot, then the x_c prior (or the two edges) to split m from x_c."""
+        g = self.gravity
+        arm, bz = {"near": [], "far": []}, []
+        for p in self.trials:
+            theta, _ = res.tilt(p.block, p.delta0)
+            cols = [np.cos(theta), -np.sin(theta)] + ([p.block.sign.astype(float)] if p.has_return else [])
+            sol, *_ = np.linalg.lstsq(np.column_stack(cols), p.block.tau_y - (
+                -p.delta0[1] * p.block.force_xz[:, 0] + p.delta0[0] * p.block.force_xz[:, 1]) * -1, rcond=None)
+            arm["far" if p.far_edge else "near"].append(sol[0])
+            bz.append(sol[1])
+        A = np.mean(arm["near"]) if arm["near"] else None
+        Af = np.mean(arm["far"]) if arm["far"] else None
+        if self.two_pivots:
+            mg = (A + Af) / self.priors.width.mean
+            x_c = A / mg
+        elif self.identified:
+            x_c = self.priors.x_c.mean
+            mg = A / x_c if A is not None else Af / (self.priors.width.mean - x_c)
+        else:
+            x_c = GAUGE_X_C
+            mg = A / x_c if A is not None else Af / x_c
+        mg = max(mg, 1e-6)
+        m = mg / g
+        v = gtsam.Values()
+        v.insert(object_var("m").key, float(m))
+        v.insert(object_var("x_c").key, float(x_c))
+        v.insert(object_var("z_c").key, float(max(np.mean(bz) / mg, 1e-3)))
+        if self.slip is not None:
+            v.insert(object_var("mu_t").key, float(self.slip.f_t / (m * g + self.slip.f_down)))
+        if self.has_far:
+            w = self.priors.width.mean if self.priors.width is not None else (Af / mg + x_c)
+            v.insert(object_var("width").key, float(w))
+        for p in self.trials:
+            tv = self.trial_vars(p)
+            v.insert(tv["delta"].key, np.asarray(p.delta0, float))
+            v.insert(tv["radius"].key, float(p.radius0))
+            late = [w for w in p.bias_windows if w.dt_tare > 1.0]
+            v.insert(tv["drift"].key, late[-1].mean / late[-1].dt_tare if late else np.zeros(3))
+            if "b" in tv:
+                v.insert(tv["b"].key, 0.0)
+        return v
+
+    # ---- the graph -----------------------------------------------------------------------
+    def graph(self) -> gtsam.NonlinearFactorGraph:
+        s = self.settings
+        G = gtsam.NonlinearFactorGraph()
+        ov = {v.name: v for v in self.object_vars()}
+        if self.identified:
+            if self.priors.x_c is not None:
+                G.add(prior_factor(ov["x_c"], self.priors.x_c.mean, self.priors.x_c.sd))
+        else:
+            G.add(prior_factor(ov["x_c"], GAUGE_X_C, GAUGE_SD))
+        if "width" in ov:
+            if self.priors.width is not None:
+                G.add(prior_factor(ov["width"], self.priors.width.mean, self.priors.width.sd))
+            elif not self.identified:
+                G.add(prior_factor(ov["width"], 2 * GAUGE_X_C, GAUGE_SD))
+        if self.slip is not None:
+            sm, g = self.slip, self.gravity
+            G.add(block_factor([ov["mu_t"], ov["m"]],
+                               lambda v, sm=sm: res.slip(sm.f_t, sm.f_down, g, v["mu_t"], v["m"]),
+                               sm.f_t_sd, 1))
+        for p in self.trials:
+            self._add_trial_factors(G, p, ov)
+        return G
+
+    def _add_trial_factors(self, G, p: PreparedTrial, ov: dict[str, Var]) -> None:
+        s = self.settings
+        tv = self.trial_vars(p)
+        torque_vars = [ov["m"], ov["x_c"], ov["z_c"]] + ([ov["width"]] if p.far_edge else []) + \
+                      ([tv["b"]] if "b" in tv else []) + [tv["delta"], tv["drift"]]
+        names = [v.name for v in torque_vars]
+        n = len(p.block)
+        for a in range(0, n, s.block_samples):
+            blk = p.block.take(slice(a, min(n, a + s.block_samples)))
+
+            def fn(v, blk=blk):
+                r, J = res.tip_torque(blk, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0),
+                                      v.get("b", 0.0), v["delta"], v["drift"])
+                return r, {k: J[k] for k in names}
+            G.add(block_factor(torque_vars, fn, self.sigma_tau[p.index], len(blk), s.huber_k))
+        pts = p.arc_points
+        for a in range(0, len(pts), s.block_samples):
+            chunk = pts[a:a + s.block_samples]
+            G.add(block_factor([tv["delta"], tv["radius"]],
+                               lambda v, c=chunk: res.arc(c, v["delta"], v["radius"]),
+                               self.sigma_arc[p.index], len(chunk), s.huber_k))
+        G.add(prior_factor(tv["delta"], np.zeros(2), p.pivot_sd))
+        G.add(prior_factor(tv["drift"], np.zeros(3), [s.drift_prior_force_N_per_s,
+                                                      s.drift_prior_force_N_per_s,
+                                                      s.drift_prior_torque_Nm_per_s]))
+        for w in p.bias_windows:
+            G.add(block_factor([tv["drift"]], lambda v, w=w: res.drift_window(w.dt_tare, w.mean, v["drift"]),
+                               w.sd_of_mean, 3))
+        if "b" in tv:
+            G.add(prior_factor(tv["b"], 0.0, s.hysteresis_prior_sd_Nm))
+
+    # ---- solving -------------------------------------------------------------------------
+    def point(self, values: gtsam.Values, p: PreparedTrial) -> dict:
+        ov = {v.name: read(values, v) for v in self.object_vars()}
+        tv = {n: read(values, v) for n, v in self.trial_vars(p).items()}
+        return {**ov, **tv}
+
+    def refit_noise(self, values: gtsam.Values) -> None:
+        for p in self.trials:
+            x = self.point(values, p)
+            r, _ = res.tip_torque(p.block, x["m"], x["x_c"], x["z_c"], x.get("width", 0.0),
+                                  x.get("b", 0.0), x["delta"], x["drift"])
+            kappa = segment_kappa(r, list(p.segments))
+            self.sigma_tau[p.index] = max(robust_sigma(r) * math.sqrt(kappa), 1e-7)
+            ra, _ = res.arc(p.arc_points, x["delta"], x["radius"])
+            n_hold = len(p.arc_points) - len(p.block)
+            kappa_a = segment_kappa(ra[n_hold:], list(p.segments))
+            self.sigma_arc[p.index] = max(robust_sigma(ra) * math.sqrt(kappa_a), 1e-7)
+
+    def solve(self, passes: int | None = None, max_iterations: int | None = None) -> Posterior:
+        s = self.settings
+        passes = s.noise_passes if passes is None else passes
+        values = self.values if self.values is not None else self.initial_values()
+        it_total, converged = 0, True
+        for k in range(passes + 1):
+            G = self.graph()
+            out = gauss_newton(G, values, max_iterations or s.max_iterations)
+            values, it_total, converged = out.values, it_total + out.iterations, out.converged
+            if k < passes:
+                self.refit_noise(values)
+        self.values = values
+        return self.posterior(G, values, it_total, converged)
+
+    def posterior(self, G, values, iterations: int, converged: bool) -> Posterior:
+        marg = gtsam.Marginals(G, values)
+        ov = self.object_vars()
+        keys = gtsam.KeyVector([v.key for v in ov])
+        joint = marg.jointMarginalCovariance(keys)
+        k = len(ov)
+        cov = np.zeros((k, k))
+        for i in range(k):
+            for j in range(k):
+                cov[i, j] = joint.at(ov[i].key, ov[j].key)[0, 0]
+        mean = np.array([read(values, v) for v in ov])
+        nuisance = {}
+        for p in self.trials:
+            d = {}
+            for n, v in self.trial_vars(p).items():
+                val = np.atleast_1d(read(values, v)).astype(float)
+                sd = np.sqrt(np.diag(np.atleast_2d(marg.marginalCovariance(v.key))))
+                d[n] = {"mean": val.tolist(), "sd": sd.tolist()}
+            nuisance[p.index] = d
+        noise = {p.index: {"sigma_tau_Nm": self.sigma_tau[p.index], "sigma_arc_m": self.sigma_arc[p.index]}
+                 for p in self.trials}
+        return Posterior(names=tuple(v.name for v in ov), mean=mean, cov=cov,
+                         identified=self.identified, x_c_source=self.x_c_source,
+                         nuisance=nuisance, noise=noise, iterations=iterations, converged=converged)

@@ -1,0 +1,81 @@
+"""A Mode 1 push -> the slip-onset force measurement (tangential force, downward force, SE)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fgtip.errors import DataQualityError
+from fgtip.graph.noise_scale import integrated_autocorrelation_time
+from fgtip.models.frames import base_pose_sensor, rotation_matrices
+from fgtip.models.slip_onset import find_knee
+from fgtip.preprocess.sync import sync
+from fgtip.settings import EstimatorSettings
+from fgtip.trial.records import STATE_PUSH, ObjectMeta, Push
+
+
+@dataclass(frozen=True)
+class SlipMeasurement:
+    f_t: float  # tangential force at slip onset [N]
+    f_t_sd: float  # its standard error [N]
+    f_down: float  # downward applied force while sliding [N]
+    knee_t: float  # slip onset time [s]
+    direction: np.ndarray  # shape=(3,) push direction in {B}
+    t: np.ndarray  # trace for reports: time [s] ...
+    tangential: np.ndarray  # ... and tangential force [N]
+    plateau_slope: float  # [N/s]
+    warnings: tuple[str, ...] = ()
+
+
+def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings) -> SlipMeasurement:
+    name = f"{push.source}: push"
+    s = sync(push.ft, push.pose)
+    pushing = s.state == STATE_PUSH
+    if pushing.sum() < 100:
+        raise DataQualityError(f"{name}_pose: state: fewer than 100 samples in the push state (6)")
+    p = s.base_t_tip[pushing]
+    travel = p[-1] - p[0]
+    travel[2] = 0.0
+    if np.linalg.norm(travel) < 1e-3:
+        raise DataQualityError(f"{name}_pose: x,y: the fingertip moved < 1 mm while pushing")
+    u = travel / np.linalg.norm(travel)
+    base_R_sensor, _ = base_pose_sensor(s.base_t_tip, rotation_matrices(s.base_q_tip),
+                                        meta.tip_t_sensor, rotation_matrices(meta.tip_q_sensor)[0])
+    f_obj = -np.einsum("nij,nj->ni", base_R_sensor, s.wrench[:, :3])  # load on the object in {B}
+    ft = f_obj @ u
+    fdown = -f_obj[:, 2]
+    t = s.t
+    idx = np.flatnonzero(pushing)
+    contact = idx[ft[idx] > settings.quiet_force_N]
+    if len(contact) < 100:
+        raise DataQualityError(f"{name}_ft: fx,fy,fz: no contact force above {settings.quiet_force_N} N while pushing")
+    a, b = contact[0], contact[-1] + 1
+    knee = find_knee(t[a:b], ft[a:b])
+    k0 = a + knee.index
+    dt = float(np.median(np.diff(t)))
+    plateau = np.arange(k0 + int(0.1 / dt), b)
+    plateau = plateau[ft[plateau] > 0.5 * knee.level]
+    if len(plateau) < 50:
+        raise DataQualityError(f"{name}_ft: no sliding plateau after the slip onset at t={knee.t:.2f} s")
+    warnings = list(push.warnings)
+    y = ft[plateau]
+    tt = t[plateau] - t[k0]
+    A = np.column_stack([np.ones_like(tt), tt])
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    res = y - A @ coef
+    sigma = float(np.std(res, ddof=2))
+    kappa = integrated_autocorrelation_time(res)
+    cov = sigma ** 2 * kappa * np.linalg.inv(A.T @ A)
+    slope_se = math.sqrt(cov[1, 1])
+    if abs(coef[1]) > 3 * slope_se:
+        # The force keeps changing while sliding: take the level at the onset, not a late average.
+        f_t, f_t_sd = float(coef[0]), math.sqrt(cov[0, 0])
+        warnings.append(f"push: sliding force drifts at {coef[1]:+.3f} N/s; mu_t uses the level at slip onset")
+    else:
+        f_t, f_t_sd = float(y.mean()), sigma * math.sqrt(kappa / len(y))
+    if knee.ramp_slope <= 0:
+        raise DataQualityError(f"{name}_ft: the tangential force does not rise before the plateau; no slip onset")
+    return SlipMeasurement(f_t=f_t, f_t_sd=f_t_sd, f_down=float(fdown[plateau].mean()), knee_t=knee.t,
+                           direction=u, t=t - t[0], tangential=ft, plateau_slope=float(coef[1]),
+                           warnings=tuple(warnings))

@@ -1,0 +1,182 @@
+"""A press-and-pull trial -> the lifted samples, bias windows and initial values the graph needs."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fgtip.errors import DataQualityError
+from fgtip.graph.residuals import TipBlock, tilt
+from fgtip.models.filters import median_savgol
+from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
+from fgtip.models.phases import lifted_mask, quiet_runs
+from fgtip.models.tilt import fit_circle
+from fgtip.preprocess.sync import sync
+from fgtip.settings import EstimatorSettings
+from fgtip.trial.records import STATE_HOLD, STATE_PULL, STATE_RETURN, Trial
+
+
+@dataclass(frozen=True)
+class BiasWindow:
+    """Mean sensor reading out of contact, seen in {O}: (f_x, f_z, tau_y)."""
+
+    dt_tare: float  # [s] window centre since the tare
+    mean: np.ndarray  # shape=(3,)
+    sd_of_mean: np.ndarray  # shape=(3,)
+    n: int
+
+
+@dataclass(frozen=True)
+class PivotFrame:
+    """Stream quantities in the vision pivot frame {O} for the whole synced trial."""
+
+    t: np.ndarray
+    state: np.ndarray
+    tau_y: np.ndarray  # applied moment about the vision pivot [N m]
+    force_xz: np.ndarray  # applied force on the object (x_O, z_O) [N]
+    tip_q: np.ndarray  # fingertip (x_O, z_O) [m]
+    sensor_q: np.ndarray  # sensor origin (x_O, z_O) [m]
+    reading_O: np.ndarray  # shape=(N, 3) sensor reading rotated into {O}: f_x, f_z, tau_y
+
+
+@dataclass(frozen=True)
+class PreparedTrial:
+    index: int
+    block: TipBlock  # lifted samples, time-ordered
+    arc_points: np.ndarray  # shape=(k, 2) fingertip at rest and while lifted
+    bias_windows: tuple[BiasWindow, ...]
+    segments: tuple[np.ndarray, ...]  # index arrays into block: contiguous pull / return runs
+    far_edge: bool
+    has_return: bool
+    pivot_sd: float
+    delta0: np.ndarray
+    radius0: float
+    sigma_tau0: float  # [N m] torque noise at rest (hold phase)
+    sigma_arc0: float  # [m]
+    theta_on: float
+    max_tilt: float
+    press_N: float  # mean press force in the hold phase
+    duration_s: float
+    frame: PivotFrame
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+
+def pivot_frame(trial: Trial, settings: EstimatorSettings) -> PivotFrame:
+    s = sync(trial.ft, trial.pose)
+    meta = trial.meta
+    O_R_B = pivot_R_base_from_axis(meta.pivot.axis)
+    base_R_tip = rotation_matrices(s.base_q_tip)
+    base_R_sensor, base_t_sensor = base_pose_sensor(
+        s.base_t_tip, base_R_tip, meta.tip_t_sensor, rotation_matrices(meta.tip_q_sensor)[0])
+    pivot_R_sensor = O_R_B @ base_R_sensor
+    pivot_t_sensor = (base_t_sensor - meta.pivot.point) @ O_R_B.T
+    wrench = s.wrench
+    if settings.filter_fit:
+        wrench = median_savgol(wrench, settings.median_window, settings.sg_window, settings.sg_order)
+    f_O, tau_O = wrench_on_object(wrench, pivot_R_sensor, pivot_t_sensor)
+    tip_O = (s.base_t_tip - meta.pivot.point) @ O_R_B.T
+    f_read = np.einsum("nij,nj->ni", pivot_R_sensor, s.wrench[:, :3])
+    t_read = np.einsum("nij,nj->ni", pivot_R_sensor, s.wrench[:, 3:])
+    return PivotFrame(t=s.t, state=s.state, tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],
+                      tip_q=tip_O[:, [0, 2]], sensor_q=pivot_t_sensor[:, [0, 2]],
+                      reading_O=np.column_stack([f_read[:, 0], f_read[:, 2], t_read[:, 1]]))
+
+
+def bias_windows(fr: PivotFrame, force_norm: np.ndarray, settings: EstimatorSettings) -> list[BiasWindow]:
+    """Out-of-contact runs touching the start or the end of the file."""
+    dt = np.median(np.diff(fr.t))
+    runs = quiet_runs(force_norm, settings.quiet_force_N, int(settings.quiet_min_s / dt))
+    margin = int(settings.quiet_margin_s / dt)
+    out = []
+    for a, b in runs:
+        if a != 0 and b != len(fr.t):
+            continue
+        a2, b2 = (a, b - margin) if a == 0 else (a + margin, b)
+        if b2 - a2 < 20:
+            continue
+        x = fr.reading_O[a2:b2]
+        n = b2 - a2
+        out.append(BiasWindow(dt_tare=float(fr.t[a2:b2].mean() - fr.t[0]), mean=x.mean(axis=0),
+                              sd_of_mean=np.maximum(x.std(axis=0, ddof=1), 1e-6) / math.sqrt(n), n=n))
+    return out
+
+
+def _runs(mask: np.ndarray) -> list[np.ndarray]:
+    idx = np.flatnonzero(mask)
+    if len(idx) == 0:
+        return []
+    cut = np.flatnonzero(np.diff(idx) > 1) + 1
+    return np.split(idx, cut)
+
+
+def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
+    name = f"{trial.source}: trial {trial.index:02d}"
+    warnings = list(trial.warnings)
+    fr = pivot_frame(trial, settings)
+    if len(fr.t) < 10:
+        raise DataQualityError(f"{name}: F/T and pose streams do not overlap in time")
+    hold = fr.state == STATE_HOLD
+    if hold.sum() < 10:
+        raise DataQualityError(f"{name}: state: no hold phase (state 2) to define the rest pose")
+    q_rest = fr.tip_q[hold].mean(axis=0)
+    sigma_tau0 = float(max(np.std(fr.tau_y[hold] - fr.tau_y[hold].mean()), 1e-5))
+    moving = np.isin(fr.state, (STATE_PULL, STATE_RETURN))
+    travel = np.linalg.norm(fr.tip_q - q_rest, axis=1)
+    rest_scatter = float(np.linalg.norm(fr.tip_q[hold] - q_rest, axis=1).std()) + 1e-7
+    arc_candidates = moving & (travel > max(20 * rest_scatter, 2e-4))
+    if arc_candidates.sum() < 20:
+        raise DataQualityError(f"{name}: pose: the fingertip barely moved in the pull phase; "
+                               f"tilt range too small to separate x_c from z_c")
+    pts = np.vstack([fr.tip_q[arc_candidates], q_rest[None, :]])
+    centre, radius0 = fit_circle(pts)
+    delta0 = centre  # vision pivot is the origin, so the fitted centre is the offset
+    far_edge = trial.meta.edge == "far"
+    block_all = TipBlock(tau_y=fr.tau_y, force_xz=fr.force_xz, tip_q=fr.tip_q, tip_q_rest=q_rest,
+                         sensor_q=fr.sensor_q, dt_tare=fr.t - fr.t[0],
+                         sign=np.where(fr.state == STATE_RETURN, -1, 1), far_edge=far_edge,
+                         gravity=trial.meta.gravity)
+    theta, _ = tilt(block_all, delta0)
+    sigma_theta = float(np.std(theta[hold]))
+    theta_on = max(settings.theta_on_min_rad, settings.theta_on_noise_multiple * sigma_theta)
+    lifted = lifted_mask(theta, fr.state, theta_on)
+    n_lift = int(lifted.sum())
+    span = float(np.ptp(theta[lifted])) if n_lift else 0.0
+    if n_lift < settings.min_lifted_samples or span < settings.min_tilt_span_rad:
+        raise DataQualityError(
+            f"{name}: pose: tilt range {math.degrees(span):.2f} deg over {n_lift} lifted samples is too "
+            f"small to separate x_c from z_c (need >= {math.degrees(settings.min_tilt_span_rad):.1f} deg)")
+    n_return = int((lifted & (fr.state == STATE_RETURN)).sum())
+    has_return = n_return >= settings.min_return_samples
+    if not has_return:
+        warnings.append(f"trial {trial.index:02d}: no return phase (state 4) with the object lifted: "
+                        f"hysteresis not cancelled, b fixed at 0")
+    windows = bias_windows(fr, np.linalg.norm(trial_ft_force(trial, fr), axis=1), settings)
+    if not any(w.dt_tare > 0.5 * (fr.t[-1] - fr.t[0]) for w in windows):
+        warnings.append(f"trial {trial.index:02d}: no out-of-contact samples after the trial: "
+                        f"F/T bias drift only bounded by its prior")
+    idx = np.flatnonzero(lifted)
+    block = block_all.take(idx)
+    pos_in_block = np.full(len(fr.t), -1)
+    pos_in_block[idx] = np.arange(len(idx))
+    segs = tuple(pos_in_block[r] for r in _runs(lifted & (fr.state == STATE_PULL)) +
+                 _runs(lifted & (fr.state == STATE_RETURN)))
+    arc_points = np.vstack([fr.tip_q[hold][:: max(1, int(hold.sum()) // 100)], block.tip_q])
+    resid = np.linalg.norm(arc_points - delta0, axis=1) - radius0
+    press = -trial_force_z(fr, hold)
+    return PreparedTrial(
+        index=trial.index, block=block, arc_points=arc_points, bias_windows=tuple(windows),
+        segments=segs, far_edge=far_edge, has_return=has_return, pivot_sd=trial.meta.pivot.sd_m,
+        delta0=delta0, radius0=radius0, sigma_tau0=sigma_tau0,
+        sigma_arc0=float(max(np.std(resid), 1e-6)), theta_on=theta_on, max_tilt=float(theta[lifted].max()),
+        press_N=press, duration_s=float(fr.t[-1] - fr.t[0]), frame=fr, warnings=tuple(warnings))
+
+
+def trial_ft_force(trial: Trial, fr: PivotFrame) -> np.ndarray:
+    inside = (trial.ft.t >= fr.t[0]) & (trial.ft.t <= fr.t[-1])
+    return trial.ft.wrench[inside, :3]
+
+
+def trial_force_z(fr: PivotFrame, mask: np.ndarray) -> float:
+    """Mean vertical applied force (z_O) over mask [N]; negative when pressing down."""
+    return float(fr.force_xz[mask, 1].mean())

@@ -1,0 +1,33 @@
+"""Estimator settings: one small documented dataclass."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    huber_k: float = 1.345  # Huber threshold in sigmas (95 % efficiency under Gaussian noise)
+    block_samples: int = 1000  # samples per vectorised factor
+    theta_on_min_rad: float = math.radians(0.15)  # lift-off: tilt must exceed this ...
+    theta_on_noise_multiple: float = 8.0  # ... and this many SDs of the tilt at rest
+    min_tilt_span_rad: float = math.radians(2.0)  # below this x_c and z_c are not separable
+    min_lifted_samples: int = 100
+    min_return_samples: int = 100  # fewer lifted return samples: hysteresis cannot be cancelled
+    quiet_force_N: float = 0.3  # |f| below this: out of contact (bias windows)
+    quiet_min_s: float = 0.2
+    quiet_margin_s: float = 0.05
+    # Priors on the sensor bias rate, broad against the drift of a warmed-up F/T sensor; the
+    # out-of-contact windows before and after the trial measure it.
+    drift_prior_force_N_per_s: float = 2e-3
+    drift_prior_torque_Nm_per_s: float = 1e-4
+    hysteresis_prior_sd_Nm: float = 1.0  # weak; only keeps b bounded
+    filter_fit: bool = False  # fit the median+Savitzky-Golay filtered wrench instead of raw
+    median_window: int = 5
+    sg_window: int = 51
+    sg_order: int = 3
+    max_iterations: int = 30
+    noise_passes: int = 2  # solve, refit noise scales from residuals, solve again
+    x_c_given_sd: float = 5e-4  # SD [m] used when x_c is given without one (never exact)
+    width_given_sd: float = 5e-4
+    push_speed_min: float = 1e-3  # [m/s] below this the finger is not pushing
