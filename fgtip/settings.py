@@ -22,6 +22,7 @@ class EstimatorSettings:
     drift_prior_force_N_per_s: float = 2e-3
     drift_prior_torque_Nm_per_s: float = 1e-4
     hysteresis_prior_sd_Nm: float = 1.0  # weak; only keeps b bounded
+    tilt_smooth_s: float = 0.2  # Savitzky-Golay window on the fingertip path for the tilt [s]
     filter_fit: bool = False  # fit the median+Savitzky-Golay filtered wrench instead of raw
     median_window: int = 5
     sg_window: int = 51

@@ -21,7 +21,7 @@ def gauss_newton(graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, max_it
                  rel_tol: float = 1e-9, abs_tol: float = 1e-12) -> GNResult:
     err = graph.error(values)
     for it in range(1, max_iterations + 1):
-        step = graph.linearize(values).optimize()
+        step = graph.linearize(values).optimize(gtsam.EliminateQR)  # QR: mixed scales [m, kg, N m]
         for _ in range(12):
             trial = values.retract(step)
             new_err = graph.error(trial)

@@ -14,13 +14,14 @@ import gtsam
 import numpy as np
 
 from fgtip.graph import residuals as res
+from fgtip.graph.covariance import joint_covariance
 from fgtip.graph.factors import block_factor, prior_factor, read
 from fgtip.graph.gauss_newton import gauss_newton
 from fgtip.graph.keys import Var, object_var, trial_var
 from fgtip.graph.noise_scale import robust_sigma, segment_kappa
 from fgtip.graph.posterior import Posterior
 from fgtip.preprocess.push import SlipMeasurement
-from fgtip.preprocess.tip import PreparedTrial
+from fgtip.preprocess.tip import SIGMA_ARC_FLOOR, SIGMA_TAU_FLOOR, PreparedTrial
 from fgtip.settings import EstimatorSettings
 from fgtip.trial.records import Gaussian1
 
@@ -46,6 +47,7 @@ class ObjectProblem:
         self.sigma_tau: dict[int, float] = {}
         self.sigma_arc: dict[int, float] = {}
         self.values: gtsam.Values | None = None
+        self.huber = True  # off for the Cramer-Rao bound (Gaussian likelihood)
 
     # ---- structure -----------------------------------------------------------------------
     def add_trial(self, p: PreparedTrial) -> None:
@@ -103,8 +105,9 @@ class ObjectProblem:
         for p in self.trials:
             theta, _ = res.tilt(p.block, p.delta0)
             cols = [np.cos(theta), -np.sin(theta)] + ([p.block.sign.astype(float)] if p.has_return else [])
-            sol, *_ = np.linalg.lstsq(np.column_stack(cols), p.block.tau_y - (
-                -p.delta0[1] * p.block.force_xz[:, 0] + p.delta0[0] * p.block.force_xz[:, 1]) * -1, rcond=None)
+            fx, fz = p.block.force_xz[:, 0], p.block.force_xz[:, 1]
+            tau_about_fit = p.block.tau_y - p.delta0[1] * fx + p.delta0[0] * fz
+            sol, *_ = np.linalg.lstsq(np.column_stack(cols), tau_about_fit, rcond=None)
             arm["far" if p.far_edge else "near"].append(sol[0])
             bz.append(sol[1])
         A = np.mean(arm["near"]) if arm["near"] else None
@@ -177,13 +180,15 @@ class ObjectProblem:
                 r, J = res.tip_torque(blk, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0),
                                       v.get("b", 0.0), v["delta"], v["drift"])
                 return r, {k: J[k] for k in names}
-            G.add(block_factor(torque_vars, fn, self.sigma_tau[p.index], len(blk), s.huber_k))
+            G.add(block_factor(torque_vars, fn, _part(self.sigma_tau[p.index], a, len(blk)), len(blk),
+                               s.huber_k if self.huber else None))
         pts = p.arc_points
         for a in range(0, len(pts), s.block_samples):
             chunk = pts[a:a + s.block_samples]
             G.add(block_factor([tv["delta"], tv["radius"]],
                                lambda v, c=chunk: res.arc(c, v["delta"], v["radius"]),
-                               self.sigma_arc[p.index], len(chunk), s.huber_k))
+                               _part(self.sigma_arc[p.index], a, len(chunk)), len(chunk),
+                               s.huber_k if self.huber else None))
         G.add(prior_factor(tv["delta"], np.zeros(2), p.pivot_sd))
         G.add(prior_factor(tv["drift"], np.zeros(3), [s.drift_prior_force_N_per_s,
                                                       s.drift_prior_force_N_per_s,
@@ -206,11 +211,11 @@ class ObjectProblem:
             r, _ = res.tip_torque(p.block, x["m"], x["x_c"], x["z_c"], x.get("width", 0.0),
                                   x.get("b", 0.0), x["delta"], x["drift"])
             kappa = segment_kappa(r, list(p.segments))
-            self.sigma_tau[p.index] = max(robust_sigma(r) * math.sqrt(kappa), 1e-7)
+            self.sigma_tau[p.index] = max(robust_sigma(r) * math.sqrt(kappa), SIGMA_TAU_FLOOR)
             ra, _ = res.arc(p.arc_points, x["delta"], x["radius"])
             n_hold = len(p.arc_points) - len(p.block)
             kappa_a = segment_kappa(ra[n_hold:], list(p.segments))
-            self.sigma_arc[p.index] = max(robust_sigma(ra) * math.sqrt(kappa_a), 1e-7)
+            self.sigma_arc[p.index] = max(robust_sigma(ra) * math.sqrt(kappa_a), SIGMA_ARC_FLOOR)
 
     def solve(self, passes: int | None = None, max_iterations: int | None = None) -> Posterior:
         s = self.settings
@@ -226,27 +231,34 @@ class ObjectProblem:
         self.values = values
         return self.posterior(G, values, it_total, converged)
 
+    def all_vars(self) -> list[Var]:
+        out = self.object_vars()
+        for p in self.trials:
+            out += list(self.trial_vars(p).values())
+        return out
+
     def posterior(self, G, values, iterations: int, converged: bool) -> Posterior:
-        marg = gtsam.Marginals(G, values)
         ov = self.object_vars()
-        keys = gtsam.KeyVector([v.key for v in ov])
-        joint = marg.jointMarginalCovariance(keys)
-        k = len(ov)
-        cov = np.zeros((k, k))
-        for i in range(k):
-            for j in range(k):
-                cov[i, j] = joint.at(ov[i].key, ov[j].key)[0, 0]
+        allv = self.all_vars()
+        full = joint_covariance(G.linearize(values), allv)["__all__"]
+        k = len(ov)  # object variables come first in all_vars
+        cov = full[:k, :k]
         mean = np.array([read(values, v) for v in ov])
-        nuisance = {}
+        nuisance, i = {}, k
         for p in self.trials:
             d = {}
             for n, v in self.trial_vars(p).items():
                 val = np.atleast_1d(read(values, v)).astype(float)
-                sd = np.sqrt(np.diag(np.atleast_2d(marg.marginalCovariance(v.key))))
-                d[n] = {"mean": val.tolist(), "sd": sd.tolist()}
+                d[n] = {"mean": val.tolist(), "sd": np.sqrt(np.diag(full[i:i + v.dim, i:i + v.dim])).tolist()}
+                i += v.dim
             nuisance[p.index] = d
         noise = {p.index: {"sigma_tau_Nm": self.sigma_tau[p.index], "sigma_arc_m": self.sigma_arc[p.index]}
                  for p in self.trials}
         return Posterior(names=tuple(v.name for v in ov), mean=mean, cov=cov,
                          identified=self.identified, x_c_source=self.x_c_source,
                          nuisance=nuisance, noise=noise, iterations=iterations, converged=converged)
+
+
+def _part(sigma, start: int, n: int):
+    """A scalar sigma, or the slice of a per-sample sigma array."""
+    return sigma if np.isscalar(sigma) else sigma[start:start + n]

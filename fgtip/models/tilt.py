@@ -28,3 +28,16 @@ def fit_circle(points: np.ndarray) -> tuple[np.ndarray, float]:
     cu, cv = -sol[0] / 2, -sol[1] / 2
     r = np.sqrt(max(cu * cu + cv * cv - sol[2], 0.0))
     return np.array([cu + mx, cv + mz]), float(r)
+
+
+def axis_from_arc(base_p_tip: np.ndarray, axis_prior: np.ndarray) -> tuple[np.ndarray, float]:
+    """Pivot axis y_O from the fingertip's motion while tipping: the arc lies in the plane normal
+    to the true axis, so its horizontal motion runs along x_O. base_p_tip: shape=(N, 2+) positions
+    in {B} [m]. Returns (horizontal unit axis signed like axis_prior, horizontal travel SD [m])."""
+    xy = base_p_tip[:, :2] - base_p_tip[:, :2].mean(axis=0)
+    _, s, vt = np.linalg.svd(xy, full_matrices=False)
+    x_dir = vt[0]
+    axis = np.array([x_dir[1], -x_dir[0], 0.0])  # z x x_O, up to sign
+    if axis[:2] @ axis_prior[:2] < 0:
+        axis = -axis
+    return axis, float(s[0] / np.sqrt(len(xy)))

@@ -15,6 +15,9 @@ from fgtip.settings import EstimatorSettings
 from fgtip.trial.records import STATE_PUSH, ObjectMeta, Push
 
 
+F_T_SD_FLOOR = 1e-4  # [N] keeps noise-free (debug) data well conditioned
+
+
 @dataclass(frozen=True)
 class SlipMeasurement:
     f_t: float  # tangential force at slip onset [N]
@@ -25,6 +28,7 @@ class SlipMeasurement:
     t: np.ndarray  # trace for reports: time [s] ...
     tangential: np.ndarray  # ... and tangential force [N]
     plateau_slope: float  # [N/s]
+    n_plateau: int
     warnings: tuple[str, ...] = ()
 
 
@@ -47,9 +51,11 @@ def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings) -> S
     fdown = -f_obj[:, 2]
     t = s.t
     idx = np.flatnonzero(pushing)
-    contact = idx[ft[idx] > settings.quiet_force_N]
+    # Contact: a fraction of the sliding force, so light, slippery objects count too.
+    threshold = min(settings.quiet_force_N, 0.3 * float(np.percentile(ft[idx], 95)))
+    contact = idx[ft[idx] > threshold]
     if len(contact) < 100:
-        raise DataQualityError(f"{name}_ft: fx,fy,fz: no contact force above {settings.quiet_force_N} N while pushing")
+        raise DataQualityError(f"{name}_ft: fx,fy,fz: no contact force above {threshold:.3g} N while pushing")
     a, b = contact[0], contact[-1] + 1
     knee = find_knee(t[a:b], ft[a:b])
     k0 = a + knee.index
@@ -76,6 +82,7 @@ def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings) -> S
         f_t, f_t_sd = float(y.mean()), sigma * math.sqrt(kappa / len(y))
     if knee.ramp_slope <= 0:
         raise DataQualityError(f"{name}_ft: the tangential force does not rise before the plateau; no slip onset")
+    f_t_sd = max(f_t_sd, F_T_SD_FLOOR)
     return SlipMeasurement(f_t=f_t, f_t_sd=f_t_sd, f_down=float(fdown[plateau].mean()), knee_t=knee.t,
-                           direction=u, t=t - t[0], tangential=ft, plateau_slope=float(coef[1]),
+                           direction=u, t=t - t[0], tangential=ft, plateau_slope=float(coef[1]), n_plateau=len(y),
                            warnings=tuple(warnings))

@@ -10,8 +10,8 @@ from fgtip.errors import DataQualityError
 from fgtip.graph.residuals import TipBlock, tilt
 from fgtip.models.filters import median_savgol
 from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
-from fgtip.models.phases import lifted_mask, quiet_runs
-from fgtip.models.tilt import fit_circle
+from fgtip.models.phases import lifted_mask, quiet_runs, segments
+from fgtip.models.tilt import axis_from_arc, fit_circle
 from fgtip.preprocess.sync import sync
 from fgtip.settings import EstimatorSettings
 from fgtip.trial.records import STATE_HOLD, STATE_PULL, STATE_RETURN, Trial
@@ -59,13 +59,41 @@ class PreparedTrial:
     press_N: float  # mean press force in the hold phase
     duration_s: float
     frame: PivotFrame
+    frame_axis: np.ndarray  # y_O used (vision axis, or refined from the arc)
+    vision_point: np.ndarray  # the vision pivot point in {B}, origin of {O}
     warnings: tuple[str, ...] = field(default_factory=tuple)
 
 
-def pivot_frame(trial: Trial, settings: EstimatorSettings) -> PivotFrame:
+# Floors keep noise-free (debug) data well conditioned: far below any real sensor's noise.
+SIGMA_TAU_FLOOR = 1e-4  # [N m]
+SIGMA_ARC_FLOOR = 5e-6  # [m]
+WINDOW_SD_FLOOR = np.array([1e-3, 1e-3, 2e-5])  # [N, N, N m] per sample, out of contact
+AXIS_MIN_TRAVEL_M = 5e-3  # horizontal arc travel SD needed to trust the arc's axis
+AXIS_MAX_CORRECTION_RAD = math.radians(10.0)
+
+
+def refined_axis(s, axis_vision: np.ndarray, warnings: list[str]) -> np.ndarray:
+    """The arc's axis when the arc is long enough and agrees with vision within 10 deg."""
+    moving = np.isin(s.state, (STATE_PULL, STATE_RETURN))
+    if moving.sum() < 50:
+        return axis_vision
+    axis, travel = axis_from_arc(s.base_t_tip[moving], axis_vision)
+    if travel < AXIS_MIN_TRAVEL_M:
+        return axis_vision
+    angle = math.acos(min(1.0, abs(float(axis[:2] @ axis_vision[:2]) / np.linalg.norm(axis_vision[:2]))))
+    if angle > AXIS_MAX_CORRECTION_RAD:
+        warnings.append(f"the fingertip arc's axis differs from the vision pivot axis by "
+                        f"{math.degrees(angle):.1f} deg; kept the vision axis (finger slip?)")
+        return axis_vision
+    return axis
+
+
+def pivot_frame(trial: Trial, settings: EstimatorSettings,
+                warnings: list[str] | None = None) -> tuple[np.ndarray, PivotFrame]:
     s = sync(trial.ft, trial.pose)
     meta = trial.meta
-    O_R_B = pivot_R_base_from_axis(meta.pivot.axis)
+    axis = refined_axis(s, meta.pivot.axis, warnings if warnings is not None else [])
+    O_R_B = pivot_R_base_from_axis(axis)
     base_R_tip = rotation_matrices(s.base_q_tip)
     base_R_sensor, base_t_sensor = base_pose_sensor(
         s.base_t_tip, base_R_tip, meta.tip_t_sensor, rotation_matrices(meta.tip_q_sensor)[0])
@@ -78,7 +106,7 @@ def pivot_frame(trial: Trial, settings: EstimatorSettings) -> PivotFrame:
     tip_O = (s.base_t_tip - meta.pivot.point) @ O_R_B.T
     f_read = np.einsum("nij,nj->ni", pivot_R_sensor, s.wrench[:, :3])
     t_read = np.einsum("nij,nj->ni", pivot_R_sensor, s.wrench[:, 3:])
-    return PivotFrame(t=s.t, state=s.state, tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],
+    return axis, PivotFrame(t=s.t, state=s.state, tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],
                       tip_q=tip_O[:, [0, 2]], sensor_q=pivot_t_sensor[:, [0, 2]],
                       reading_O=np.column_stack([f_read[:, 0], f_read[:, 2], t_read[:, 1]]))
 
@@ -98,7 +126,7 @@ def bias_windows(fr: PivotFrame, force_norm: np.ndarray, settings: EstimatorSett
         x = fr.reading_O[a2:b2]
         n = b2 - a2
         out.append(BiasWindow(dt_tare=float(fr.t[a2:b2].mean() - fr.t[0]), mean=x.mean(axis=0),
-                              sd_of_mean=np.maximum(x.std(axis=0, ddof=1), 1e-6) / math.sqrt(n), n=n))
+                              sd_of_mean=np.maximum(x.std(axis=0, ddof=1), WINDOW_SD_FLOOR) / math.sqrt(n), n=n))
     return out
 
 
@@ -113,14 +141,14 @@ def _runs(mask: np.ndarray) -> list[np.ndarray]:
 def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     name = f"{trial.source}: trial {trial.index:02d}"
     warnings = list(trial.warnings)
-    fr = pivot_frame(trial, settings)
+    axis, fr = pivot_frame(trial, settings, warnings)
     if len(fr.t) < 10:
         raise DataQualityError(f"{name}: F/T and pose streams do not overlap in time")
     hold = fr.state == STATE_HOLD
     if hold.sum() < 10:
         raise DataQualityError(f"{name}: state: no hold phase (state 2) to define the rest pose")
     q_rest = fr.tip_q[hold].mean(axis=0)
-    sigma_tau0 = float(max(np.std(fr.tau_y[hold] - fr.tau_y[hold].mean()), 1e-5))
+    sigma_tau0 = float(max(np.std(fr.tau_y[hold]), SIGMA_TAU_FLOOR))
     moving = np.isin(fr.state, (STATE_PULL, STATE_RETURN))
     travel = np.linalg.norm(fr.tip_q - q_rest, axis=1)
     rest_scatter = float(np.linalg.norm(fr.tip_q[hold] - q_rest, axis=1).std()) + 1e-7
@@ -132,7 +160,12 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     centre, radius0 = fit_circle(pts)
     delta0 = centre  # vision pivot is the origin, so the fitted centre is the offset
     far_edge = trial.meta.edge == "far"
-    block_all = TipBlock(tau_y=fr.tau_y, force_xz=fr.force_xz, tip_q=fr.tip_q, tip_q_rest=q_rest,
+    # Regressors of the fit come smoothed: tilt from the fingertip path, and the force in the
+    # pivot-offset term delta x f, whose per-sample noise is correlated with the noise of tau_y
+    # (same F/T sample through the lever) and would bias delta (errors in variables).
+    tilt_q = smooth_within_states(fr.tip_q, fr.state, fr.t, settings.tilt_smooth_s)
+    force_xz = smooth_within_states(fr.force_xz, fr.state, fr.t, settings.tilt_smooth_s)
+    block_all = TipBlock(tau_y=fr.tau_y, force_xz=force_xz, tip_q=tilt_q, tip_q_rest=q_rest,
                          sensor_q=fr.sensor_q, dt_tare=fr.t - fr.t[0],
                          sign=np.where(fr.state == STATE_RETURN, -1, 1), far_edge=far_edge,
                          gravity=trial.meta.gravity)
@@ -161,15 +194,29 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     pos_in_block[idx] = np.arange(len(idx))
     segs = tuple(pos_in_block[r] for r in _runs(lifted & (fr.state == STATE_PULL)) +
                  _runs(lifted & (fr.state == STATE_RETURN)))
-    arc_points = np.vstack([fr.tip_q[hold][:: max(1, int(hold.sum()) // 100)], block.tip_q])
+    arc_points = np.vstack([fr.tip_q[hold][:: max(1, int(hold.sum()) // 100)], fr.tip_q[idx]])
     resid = np.linalg.norm(arc_points - delta0, axis=1) - radius0
     press = -trial_force_z(fr, hold)
     return PreparedTrial(
         index=trial.index, block=block, arc_points=arc_points, bias_windows=tuple(windows),
         segments=segs, far_edge=far_edge, has_return=has_return, pivot_sd=trial.meta.pivot.sd_m,
         delta0=delta0, radius0=radius0, sigma_tau0=sigma_tau0,
-        sigma_arc0=float(max(np.std(resid), 1e-6)), theta_on=theta_on, max_tilt=float(theta[lifted].max()),
-        press_N=press, duration_s=float(fr.t[-1] - fr.t[0]), frame=fr, warnings=tuple(warnings))
+        sigma_arc0=float(max(np.std(resid), SIGMA_ARC_FLOOR)), theta_on=theta_on, max_tilt=float(theta[lifted].max()),
+        press_N=press, duration_s=float(fr.t[-1] - fr.t[0]), frame=fr, frame_axis=axis,
+        vision_point=trial.meta.pivot.point, warnings=tuple(warnings))
+
+
+def smooth_within_states(q: np.ndarray, state: np.ndarray, t: np.ndarray, window_s: float) -> np.ndarray:
+    """Savitzky-Golay smoothing (order 3, window_s) within each pull or return run: the arc and
+    the forces along it are smooth, so the filter removes noise without bending the signal."""
+    out = q.copy()
+    n = int(round(window_s / float(np.median(np.diff(t))))) | 1
+    if n < 5:
+        return out
+    for st, a, b in segments(state):
+        if st in (STATE_PULL, STATE_RETURN) and b - a > n:
+            out[a:b] = median_savgol(q[a:b], median_window=1, sg_window=n, sg_order=3)
+    return out
 
 
 def trial_ft_force(trial: Trial, fr: PivotFrame) -> np.ndarray:
