@@ -48,6 +48,7 @@ class ObjectProblem:
         self.sigma_arc: dict[int, float] = {}
         self.values: gtsam.Values | None = None
         self.huber = True  # off for the Cramer-Rao bound (Gaussian likelihood)
+        self.extra_factors: list = []  # e.g. linearised (frozen) sample blocks while streaming
 
     # ---- structure -----------------------------------------------------------------------
     def add_trial(self, p: PreparedTrial) -> None:
@@ -164,14 +165,22 @@ class ObjectProblem:
                                sm.f_t_sd, 1))
         for p in self.trials:
             self._add_trial_factors(G, p, ov)
+        for f in self.extra_factors:
+            G.add(f)
         return G
 
     def _add_trial_factors(self, G, p: PreparedTrial, ov: dict[str, Var]) -> None:
+        self.add_sample_factors(G, p, ov)
+        self.add_trial_priors(G, p)
+
+    def add_sample_factors(self, G, p: PreparedTrial, ov: dict[str, Var]) -> None:
+        """Moment balance over p.block and arc over p.arc_points, in blocks of block_samples."""
         s = self.settings
         tv = self.trial_vars(p)
         torque_vars = [ov["m"], ov["x_c"], ov["z_c"]] + ([ov["width"]] if p.far_edge else []) + \
                       ([tv["b"]] if "b" in tv else []) + [tv["delta"], tv["drift"]]
         names = [v.name for v in torque_vars]
+        huber = s.huber_k if self.huber else None
         n = len(p.block)
         for a in range(0, n, s.block_samples):
             blk = p.block.take(slice(a, min(n, a + s.block_samples)))
@@ -180,15 +189,18 @@ class ObjectProblem:
                 r, J = res.tip_torque(blk, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0),
                                       v.get("b", 0.0), v["delta"], v["drift"])
                 return r, {k: J[k] for k in names}
-            G.add(block_factor(torque_vars, fn, _part(self.sigma_tau[p.index], a, len(blk)), len(blk),
-                               s.huber_k if self.huber else None))
+            G.add(block_factor(torque_vars, fn, _part(self.sigma_tau[p.index], a, len(blk)), len(blk), huber))
         pts = p.arc_points
         for a in range(0, len(pts), s.block_samples):
             chunk = pts[a:a + s.block_samples]
             G.add(block_factor([tv["delta"], tv["radius"]],
                                lambda v, c=chunk: res.arc(c, v["delta"], v["radius"]),
-                               _part(self.sigma_arc[p.index], a, len(chunk)), len(chunk),
-                               s.huber_k if self.huber else None))
+                               _part(self.sigma_arc[p.index], a, len(chunk)), len(chunk), huber))
+
+    def add_trial_priors(self, G, p: PreparedTrial) -> None:
+        """Vision pivot, bias-rate prior and out-of-contact windows, hysteresis prior."""
+        s = self.settings
+        tv = self.trial_vars(p)
         G.add(prior_factor(tv["delta"], np.zeros(2), p.pivot_sd))
         G.add(prior_factor(tv["drift"], np.zeros(3), [s.drift_prior_force_N_per_s,
                                                       s.drift_prior_force_N_per_s,

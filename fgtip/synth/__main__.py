@@ -1,0 +1,45 @@
+"""python -m fgtip.synth OBJECT --out DIR [--trials N] [--seed S] [--noise on|off] [--edges near|both]
+[--x-c-sd SD|none] [--width-sd SD|none] [--no-push] [--no-return] [--yaw RAD] [--plain]
+
+Writes a synthetic trial directory with known truth (meta.json ground_truth)."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+
+from fgtip.synth.dataset import synthesize, write_dataset
+from fgtip.synth.generator import TrialSpec
+from fgtip.synth.noise import NoiseModel
+from fgtip.synth.objects import OBJECTS
+
+
+def sd_or_none(text: str) -> float | None:
+    return None if text == "none" else float(text)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m fgtip.synth")
+    ap.add_argument("object", choices=sorted(OBJECTS))
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--trials", type=int, default=3)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--noise", choices=("on", "off"), default="on")
+    ap.add_argument("--edges", choices=("near", "both"), default="near")
+    ap.add_argument("--x-c-sd", type=sd_or_none, default=5e-4, help="x_c prior SD [m], or none")
+    ap.add_argument("--width-sd", type=sd_or_none, default=None, help="width SD [m], or none")
+    ap.add_argument("--yaw", type=float, default=0.0)
+    ap.add_argument("--no-push", action="store_true")
+    ap.add_argument("--no-return", action="store_true")
+    ap.add_argument("--plain", action="store_true", help="write .csv instead of .csv.gz")
+    a = ap.parse_args(argv)
+    spec = dataclasses.replace(TrialSpec(), yaw=a.yaw, with_return=not a.no_return)
+    ds = synthesize(OBJECTS[a.object], a.trials, a.seed, NoiseModel() if a.noise == "on" else NoiseModel.off(),
+                    spec, x_c_prior_sd=a.x_c_sd, width_sd=a.width_sd,
+                    edges=("near", "far") if a.edges == "both" else ("near",), push=not a.no_push)
+    print(write_dataset(ds, a.out, gz=not a.plain))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
