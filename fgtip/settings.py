@@ -28,7 +28,7 @@ class EstimatorSettings:
     sg_window: int = 51
     sg_order: int = 3
     max_iterations: int = 30
-    noise_passes: int = 2  # solve, refit noise scales from residuals, solve again
+    noise_passes: int = 1  # solve, refit noise scales from residuals, solve again
     x_c_given_sd: float = 5e-4  # SD [m] used when x_c is given without one (never exact)
     width_given_sd: float = 5e-4
     push_speed_min: float = 1e-3  # [m/s] below this the finger is not pushing

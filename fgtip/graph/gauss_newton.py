@@ -1,37 +1,48 @@
 """Gauss-Newton over graph.linearize with step halving.
 
 gtsam's Python optimizers copy the whole Values on every CustomFactor callback; this loop calls
-linearize once per iteration instead (DESIGN.md, measured costs)."""
+linearize once per iteration instead (DESIGN.md, measured costs). It stops on the decrease that
+the linear model predicts (in chi^2 units: 1 is one sigma of the posterior), so a converged step
+costs no extra pass over the factors, and it hands back that last linearisation for the
+covariance."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import gtsam
 
+# A predicted chi^2 decrease below this is far inside the posterior's 1-sigma scale.
+CONVERGED_DECREASE = 1e-6
+# Above this the step is checked on the nonlinear cost (and halved if it does not descend).
+TRUST_DECREASE = 1.0
+
 
 @dataclass(frozen=True)
 class GNResult:
     values: gtsam.Values
-    error: float
+    linearized: gtsam.GaussianFactorGraph  # at (or within a converged step of) values
     iterations: int
     converged: bool
 
 
-def gauss_newton(graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, max_iterations: int = 30,
-                 rel_tol: float = 1e-9, abs_tol: float = 1e-12) -> GNResult:
-    err = graph.error(values)
+def gauss_newton(graph: gtsam.NonlinearFactorGraph, values: gtsam.Values,
+                 max_iterations: int = 30) -> GNResult:
+    err = None
     for it in range(1, max_iterations + 1):
-        step = graph.linearize(values).optimize(gtsam.EliminateQR)  # QR: mixed scales [m, kg, N m]
+        lin = graph.linearize(values)
+        step = lin.optimize(gtsam.EliminateQR)  # QR: the variables mix [kg], [m], [N m]
+        predicted = lin.error(gtsam.VectorValues.Zero(step)) - lin.error(step)
+        if predicted < CONVERGED_DECREASE:
+            return GNResult(values.retract(step), lin, it, True)
+        if predicted < TRUST_DECREASE:
+            values = values.retract(step)
+            continue
+        err = graph.error(values) if err is None else err
         for _ in range(12):
             trial = values.retract(step)
             new_err = graph.error(trial)
-            if new_err <= err * (1 + 1e-12):
+            if new_err <= err:
                 break
             step = step.scale(0.5)
-        else:
-            return GNResult(values, err, it, converged=True)  # no descent left at this precision
-        decrease = err - new_err
         values, err = trial, new_err
-        if decrease <= rel_tol * err + abs_tol:
-            return GNResult(values, err, it, converged=True)
-    return GNResult(values, err, max_iterations, converged=False)
+    return GNResult(values, graph.linearize(values), max_iterations, False)

@@ -241,7 +241,7 @@ class ObjectProblem:
             if k < passes:
                 self.refit_noise(values)
         self.values = values
-        return self.posterior(G, values, it_total, converged)
+        return self.posterior(out.linearized, values, it_total, converged)
 
     def all_vars(self) -> list[Var]:
         out = self.object_vars()
@@ -249,10 +249,12 @@ class ObjectProblem:
             out += list(self.trial_vars(p).values())
         return out
 
-    def posterior(self, G, values, iterations: int, converged: bool) -> Posterior:
+    def posterior(self, lin: gtsam.GaussianFactorGraph, values: gtsam.Values, iterations: int,
+                  converged: bool) -> Posterior:
+        """Mean from values, covariance from the linearised graph lin."""
         ov = self.object_vars()
         allv = self.all_vars()
-        full = joint_covariance(G.linearize(values), allv)["__all__"]
+        full = joint_covariance(lin, allv)["__all__"]
         k = len(ov)  # object variables come first in all_vars
         cov = full[:k, :k]
         mean = np.array([read(values, v) for v in ov])
