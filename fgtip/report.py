@@ -51,7 +51,7 @@ def identifiability_statement(res: Result, post: Posterior | None) -> str:
 def trial_entry(res: Result, idx: int) -> dict:
     p = res.prepared[idx]
     post = res.per_trial.get(idx)
-    attempts = [{"press_N": round(-p.press_N, 4), "outcome": "tipped", "source": "measured"}]
+    attempts = [{"press_N": round(p.press_N, 4), "outcome": "tipped", "source": "measured"}]
     d = {"index": idx, "status": "ok", "edge": "far" if p.far_edge else "near",
          "estimates": estimates_dict(post) if post else None,
          "press_attempts": attempts, "max_tilt_rad": p.max_tilt, "duration_s": p.duration_s,

@@ -56,7 +56,7 @@ class PreparedTrial:
     sigma_arc0: float  # [m]
     theta_on: float
     max_tilt: float
-    press_N: float  # mean press force in the hold phase
+    press_N: float  # mean downward press force in the hold phase [N], positive
     duration_s: float
     frame: PivotFrame
     frame_axis: np.ndarray  # y_O used (vision axis, or refined from the arc)

@@ -1,0 +1,56 @@
+import numpy as np
+import pytest
+
+from fgtip.estimator import estimate, resolve_priors
+from fgtip.preprocess.push import prepare_push
+from fgtip.settings import EstimatorSettings
+from fgtip.streaming import StreamingEstimator
+from fgtip.synth.dataset import synthesize, to_trial_set
+from fgtip.synth.objects import OBJECTS
+from tests.helpers import FAST
+
+
+@pytest.fixture(scope="module")
+def streamed():
+    ds = synthesize(OBJECTS["box"], seed=5, spec=FAST, prior_error=False)
+    ts = to_trial_set(ds)
+    st = EstimatorSettings()
+    tr = ts.trials[0]
+    se = StreamingEstimator(tr.meta, resolve_priors(ts, st), prepare_push(ts.push, ts.meta, st), st, push=ts.push)
+    ft = np.column_stack([tr.ft.t, tr.ft.wrench])
+    pose = np.column_stack([tr.pose.t, tr.pose.base_t_tip, tr.pose.base_q_tip, tr.pose.state])
+    history = []
+    for a in range(0, len(ft), 100):
+        post = se.feed(ft[a:a + 100], pose[a:a + 100])
+        history.append((ft[min(a + 99, len(ft) - 1), 0], post))
+    return ds, ts, se, history
+
+
+def test_posterior_appears_once_lifted_and_tightens(streamed):
+    ds, ts, se, history = streamed
+    pull_start = ts.trials[0].pose.t[np.argmax(ts.trials[0].pose.state == 3)]
+    assert all(p is None for t, p in history if t < pull_start)
+    live = [(t, p) for t, p in history if p is not None]
+    assert len(live) > 20
+    sds = [p.estimate("z_c").sd for _, p in live]
+    assert sds[-1] < 0.5 * sds[0]  # the SD of z_c falls as the object tips
+
+
+def test_streamed_posterior_agrees_with_batch(streamed):
+    ds, ts, se, history = streamed
+    live = se.posterior()
+    batch = estimate(ts).fused
+    gt = ds.meta["ground_truth"]
+    for k in ("m", "z_c", "mu_t", "theta_star"):
+        s, b = live.estimate(k), batch.estimate(k)
+        assert abs(s.mean - b.mean) < 2 * s.sd, k
+        assert abs(s.mean - gt[k]) < 3 * s.sd, k
+        assert s.sd >= 0.9 * b.sd  # streaming lacks the post-trial bias window: never more certain
+
+
+def test_finish_is_the_batch_estimate(streamed):
+    ds, ts, se, history = streamed
+    fin = se.finish().fused
+    batch = estimate(ts).fused
+    np.testing.assert_allclose(fin.mean, batch.mean, rtol=1e-9)
+    np.testing.assert_allclose(fin.cov, batch.cov, rtol=1e-6)
