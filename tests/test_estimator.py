@@ -7,9 +7,8 @@ import pytest
 from fgtip.estimator import estimate
 from fgtip.report import build_report
 from fgtip.synth.dataset import synthesize, to_trial_set
-from fgtip.synth.generator import TrialSpec
 from fgtip.synth.noise import NoiseModel
-from fgtip.synth.objects import OBJECTS, PAPER_OBJECTS, RANGE_OBJECTS
+from fgtip.synth.objects import OBJECTS
 from tests.helpers import FAST
 
 # Objects over the issue's range (0.15-5 kg, z_c 0.08-0.25 m, mu_t 0.1-0.7) at yawed poses.
@@ -26,7 +25,6 @@ def run(obj, seed=0, **kw):
 @pytest.mark.parametrize("obj,yaw", RECOVERY)
 def test_truth_recovery_within_one_percent(obj, yaw):
     """Default noise; x_c known to 0.5 mm (prior SD 0.5 mm, centred on the truth)."""
-    o = OBJECTS[obj]
     spec = dataclasses.replace(FAST, yaw=yaw, near_edge_point=(0.42 + 0.05 * math.cos(yaw), 0.1 * yaw, 0.0))
     ds, res = run(obj, seed=11, spec=spec, prior_error=False)
     gt = ds.meta["ground_truth"]

@@ -3,7 +3,7 @@ import os
 import numpy as np
 import pytest
 
-from fgtip.errors import DataQualityError, TrialFormatError
+from fgtip.errors import DataQualityError
 from fgtip.trial.reader import read_trial_set
 from tests.helpers import edit_json, make_dir, rewrite_csv, run_cli
 

@@ -34,7 +34,6 @@ def point_fit(prob: ObjectProblem, x0: np.ndarray) -> np.ndarray:
 
 
 def initial_vector(prob: ObjectProblem) -> np.ndarray:
-    from fgtip.graph.factors import read
     v = prob.initial_values()
     (p,) = prob.trials
     x = prob.point(v, p)

@@ -145,7 +145,6 @@ class ObjectProblem:
 
     # ---- the graph -----------------------------------------------------------------------
     def graph(self) -> gtsam.NonlinearFactorGraph:
-        s = self.settings
         G = gtsam.NonlinearFactorGraph()
         ov = {v.name: v for v in self.object_vars()}
         if self.identified:

@@ -38,6 +38,7 @@ class PivotFrame:
     tip_q: np.ndarray  # fingertip (x_O, z_O) [m]
     sensor_q: np.ndarray  # sensor origin (x_O, z_O) [m]
     reading_O: np.ndarray  # shape=(N, 3) sensor reading rotated into {O}: f_x, f_z, tau_y
+    force_norm: np.ndarray  # shape=(N,) |f| of the raw reading [N]: contact or not
 
 
 @dataclass(frozen=True)
@@ -108,13 +109,14 @@ def pivot_frame(trial: Trial, settings: EstimatorSettings,
     t_read = np.einsum("nij,nj->ni", pivot_R_sensor, s.wrench[:, 3:])
     return axis, PivotFrame(t=s.t, state=s.state, tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],
                       tip_q=tip_O[:, [0, 2]], sensor_q=pivot_t_sensor[:, [0, 2]],
-                      reading_O=np.column_stack([f_read[:, 0], f_read[:, 2], t_read[:, 1]]))
+                      reading_O=np.column_stack([f_read[:, 0], f_read[:, 2], t_read[:, 1]]),
+                      force_norm=np.linalg.norm(s.wrench[:, :3], axis=1))
 
 
-def bias_windows(fr: PivotFrame, force_norm: np.ndarray, settings: EstimatorSettings) -> list[BiasWindow]:
+def bias_windows(fr: PivotFrame, settings: EstimatorSettings) -> list[BiasWindow]:
     """Out-of-contact runs touching the start or the end of the file."""
     dt = np.median(np.diff(fr.t))
-    runs = quiet_runs(force_norm, settings.quiet_force_N, int(settings.quiet_min_s / dt))
+    runs = quiet_runs(fr.force_norm, settings.quiet_force_N, int(settings.quiet_min_s / dt))
     margin = int(settings.quiet_margin_s / dt)
     out = []
     for a, b in runs:
@@ -184,7 +186,7 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     if not has_return:
         warnings.append(f"trial {trial.index:02d}: no return phase (state 4) with the object lifted: "
                         f"hysteresis not cancelled, b fixed at 0")
-    windows = bias_windows(fr, np.linalg.norm(trial_ft_force(trial, fr), axis=1), settings)
+    windows = bias_windows(fr, settings)
     if not any(w.dt_tare > 0.5 * (fr.t[-1] - fr.t[0]) for w in windows):
         warnings.append(f"trial {trial.index:02d}: no out-of-contact samples after the trial: "
                         f"F/T bias drift only bounded by its prior")
@@ -196,13 +198,12 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
                  _runs(lifted & (fr.state == STATE_RETURN)))
     arc_points = np.vstack([fr.tip_q[hold][:: max(1, int(hold.sum()) // 100)], fr.tip_q[idx]])
     resid = np.linalg.norm(arc_points - delta0, axis=1) - radius0
-    press = -trial_force_z(fr, hold)
     return PreparedTrial(
         index=trial.index, block=block, arc_points=arc_points, bias_windows=tuple(windows),
         segments=segs, far_edge=far_edge, has_return=has_return, pivot_sd=trial.meta.pivot.sd_m,
         delta0=delta0, radius0=radius0, sigma_tau0=sigma_tau0,
         sigma_arc0=float(max(np.std(resid), SIGMA_ARC_FLOOR)), theta_on=theta_on, max_tilt=float(theta[lifted].max()),
-        press_N=press, duration_s=float(fr.t[-1] - fr.t[0]), frame=fr, frame_axis=axis,
+        press_N=-float(fr.force_xz[hold, 1].mean()), duration_s=float(fr.t[-1] - fr.t[0]), frame=fr, frame_axis=axis,
         vision_point=trial.meta.pivot.point, warnings=tuple(warnings))
 
 
@@ -217,13 +218,3 @@ def smooth_within_states(q: np.ndarray, state: np.ndarray, t: np.ndarray, window
         if st in (STATE_PULL, STATE_RETURN) and b - a > n:
             out[a:b] = median_savgol(q[a:b], median_window=1, sg_window=n, sg_order=3)
     return out
-
-
-def trial_ft_force(trial: Trial, fr: PivotFrame) -> np.ndarray:
-    inside = (trial.ft.t >= fr.t[0]) & (trial.ft.t <= fr.t[-1])
-    return trial.ft.wrench[inside, :3]
-
-
-def trial_force_z(fr: PivotFrame, mask: np.ndarray) -> float:
-    """Mean vertical applied force (z_O) over mask [N]; negative when pressing down."""
-    return float(fr.force_xz[mask, 1].mean())

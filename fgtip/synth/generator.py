@@ -145,7 +145,6 @@ def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np
         t0 += n / spec.fs
     cat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     point, O_R_B = edge_frame(obj, spec, spec.edge)
-    B_R_O = O_R_B.T
     zeros = np.zeros_like(cat["t"])
     to_B = lambda x, z: point + np.column_stack([x, zeros, z]) @ O_R_B
     contact_B, ball_B = to_B(cat["cx"], cat["cz"]), to_B(cat["bx"], cat["bz"])

@@ -2,7 +2,6 @@
 the empirical SD against the Cramer-Rao bound."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
