@@ -40,7 +40,7 @@ def run(repeats: int = 7, duration_s: float = 30.0, seed: int = 0) -> dict:
     slip = prepare_push(ts.push, ts.meta, settings)
     p = prepare_trial(tr, settings)
     priors = resolve_priors(ts, settings)
-    post_t, fit_t, prep_t = [], [], []
+    post_t, fit_t, fit_a, prep_t = [], [], [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
         prepare_trial(tr, settings)
@@ -55,13 +55,18 @@ def run(repeats: int = 7, duration_s: float = 30.0, seed: int = 0) -> dict:
         t0 = time.perf_counter()
         x = point_fit(base, initial_vector(base))
         fit_t.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        xa = point_fit(base, initial_vector(base), analytic_jacobian=True)
+        fit_a.append(time.perf_counter() - t0)
     lat = stream_latency(ts, settings, priors, slip)
     post_s, fit_s = statistics.median(post_t), statistics.median(fit_t)
     return {"posterior_s": post_s, "scipy_point_fit_s": fit_s, "ratio": post_s / fit_s,
+            "scipy_point_fit_analytic_jac_s": statistics.median(fit_a),
             "stream_chunk_ms": float(np.median(lat)), "stream_chunk_p95_ms": float(np.percentile(lat, 95)),
             "preprocess_s": statistics.median(prep_t), "samples": int(len(tr.ft.t)),
             "lifted_samples": len(p.block), "repeats": repeats,
-            "agreement": {"m": [post.estimate("m").mean, float(x[0])], "z_c": [post.estimate("z_c").mean, float(x[2])]}}
+            "agreement": {"m": [post.estimate("m").mean, float(x[0]), float(xa[0])],
+                          "z_c": [post.estimate("z_c").mean, float(x[2]), float(xa[2])]}}
 
 
 def stream_latency(ts, settings, priors, slip) -> np.ndarray:
@@ -83,9 +88,11 @@ def report(r: dict) -> str:
         f"  posterior (GTSAM, covariances, noise refit)  {1e3 * r['posterior_s']:8.1f} ms",
         f"  scipy least_squares point fit, same model    {1e3 * r['scipy_point_fit_s']:8.1f} ms",
         f"  ratio posterior / point fit                  {r['ratio']:8.2f}   (goal <= 1.0)",
+        f"  (the point fit given analytic Jacobians       {1e3 * r['scipy_point_fit_analytic_jac_s']:8.1f} ms: "
+        f"ratio {r['posterior_s'] / r['scipy_point_fit_analytic_jac_s']:.2f})",
         f"  preprocessing (shared by both, not in either) {1e3 * r['preprocess_s']:7.1f} ms",
         f"  streaming update per 100-sample chunk        {r['stream_chunk_ms']:8.2f} ms median, "
         f"{r['stream_chunk_p95_ms']:.2f} ms p95   (goal <= 10 ms)",
-        f"  m: posterior {r['agreement']['m'][0]:.5f}  point fit {r['agreement']['m'][1]:.5f};  "
-        f"z_c: {r['agreement']['z_c'][0]:.5f} / {r['agreement']['z_c'][1]:.5f}",
+        "  m: posterior {:.5f}, point fits {:.5f} / {:.5f};  z_c: {:.5f}, {:.5f} / {:.5f}".format(
+            *r["agreement"]["m"], *r["agreement"]["z_c"]),
     ])

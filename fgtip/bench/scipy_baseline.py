@@ -11,26 +11,50 @@ from fgtip.graph.problem import ObjectProblem
 NAMES = ("m", "x_c", "z_c", "mu_t", "b", "dx", "dz", "kx", "kz", "kt", "radius")
 
 
-def point_fit(prob: ObjectProblem, x0: np.ndarray) -> np.ndarray:
-    """One near-edge trial with a push and an x_c prior; parameters in NAMES order."""
+def point_fit(prob: ObjectProblem, x0: np.ndarray, analytic_jacobian: bool = False) -> np.ndarray:
+    """One near-edge trial with a push and an x_c prior; parameters in NAMES order. By default
+    scipy's finite-difference Jacobian (the reference implementation's way); analytic_jacobian
+    gives it the model's own Jacobians, to show what the baseline could do at best."""
     (p,) = prob.trials
     s = prob.settings
     sl, g = prob.slip, prob.gravity
     st, sa = prob.sigma_tau[p.index], prob.sigma_arc[p.index]
     xp = prob.priors.x_c
     drift_sd = np.array([s.drift_prior_force_N_per_s, s.drift_prior_force_N_per_s, s.drift_prior_torque_Nm_per_s])
+    col = {n: i for i, n in enumerate(NAMES)}
+    groups = {"m": ["m"], "x_c": ["x_c"], "z_c": ["z_c"], "mu_t": ["mu_t"], "b": ["b"], "delta": ["dx", "dz"],
+              "drift": ["kx", "kz", "kt"], "radius": ["radius"]}
+
+    def unpack(x):
+        m, x_c, z_c, mu, b, dx, dz, kx, kz, kt, R = x
+        return m, x_c, z_c, mu, b, np.array([dx, dz]), np.array([kx, kz, kt]), R
+
+    def blocks(x):
+        m, x_c, z_c, mu, b, d, k, R = unpack(x)
+        out = [(res.tip_torque(p.block, m, x_c, z_c, 0.0, b, d, k), st),
+               (res.arc(p.arc_points, d, R), sa),
+               (res.slip(sl.f_t, sl.f_down, g, mu, m), sl.f_t_sd),
+               ((np.array([x_c - xp.mean]), {"x_c": np.ones((1, 1))}), xp.sd),
+               ((d, {"delta": np.eye(2)}), p.pivot_sd),
+               ((k, {"drift": np.eye(3)}), drift_sd),
+               ((np.array([b]), {"b": np.ones((1, 1))}), s.hysteresis_prior_sd_Nm)]
+        out += [(res.drift_window(w.dt_tare, w.mean, k), w.sd_of_mean) for w in p.bias_windows]
+        return out
 
     def fun(x):
-        m, x_c, z_c, mu, b, dx, dz, kx, kz, kt, R = x
-        d, k = np.array([dx, dz]), np.array([kx, kz, kt])
-        parts = [res.tip_torque(p.block, m, x_c, z_c, 0.0, b, d, k)[0] / st,
-                 res.arc(p.arc_points, d, R)[0] / sa,
-                 res.slip(sl.f_t, sl.f_down, g, mu, m)[0] / sl.f_t_sd,
-                 [(x_c - xp.mean) / xp.sd], d / p.pivot_sd, k / drift_sd, [b / s.hysteresis_prior_sd_Nm]]
-        parts += [res.drift_window(w.dt_tare, w.mean, k)[0] / w.sd_of_mean for w in p.bias_windows]
-        return np.concatenate([np.atleast_1d(np.asarray(q, float)) for q in parts])
+        return np.concatenate([np.atleast_1d(r / sd) for (r, _), sd in blocks(x)])
 
-    return least_squares(fun, x0, x_scale="jac").x
+    def jac(x):
+        rows = []
+        for (r, J), sd in blocks(x):
+            M = np.zeros((len(np.atleast_1d(r)), len(NAMES)))
+            for name, Jn in J.items():
+                if name in groups:
+                    M[:, [col[c] for c in groups[name]]] = Jn
+            rows.append(M / np.reshape(sd, (-1, 1)) if np.ndim(sd) else M / sd)
+        return np.vstack(rows)
+
+    return least_squares(fun, x0, jac=jac if analytic_jacobian else "2-point", x_scale="jac").x
 
 
 def initial_vector(prob: ObjectProblem) -> np.ndarray:

@@ -11,8 +11,9 @@ from dataclasses import dataclass
 
 import gtsam
 
-# A predicted chi^2 decrease below this is far inside the posterior's 1-sigma scale.
-CONVERGED_DECREASE = 1e-6
+# A predicted chi^2 decrease d moves the estimate by at most ~sqrt(2 d) posterior SDs:
+# 1e-4 is 0.014 SD.
+CONVERGED_DECREASE = 1e-4
 # Above this the step is checked on the nonlinear cost (and halved if it does not descend).
 TRUST_DECREASE = 1.0
 
@@ -26,13 +27,14 @@ class GNResult:
 
 
 def gauss_newton(graph: gtsam.NonlinearFactorGraph, values: gtsam.Values,
-                 max_iterations: int = 30) -> GNResult:
+                 max_iterations: int = 30, tolerance: float = CONVERGED_DECREASE) -> GNResult:
+    """tolerance: stop when the predicted chi^2 decrease is below it."""
     err = None
     for it in range(1, max_iterations + 1):
         lin = graph.linearize(values)
         step = lin.optimize(gtsam.EliminateQR)  # QR: the variables mix [kg], [m], [N m]
         predicted = lin.error(gtsam.VectorValues.Zero(step)) - lin.error(step)
-        if predicted < CONVERGED_DECREASE:
+        if predicted < tolerance:
             return GNResult(values.retract(step), lin, it, True)
         if predicted < TRUST_DECREASE:
             values = values.retract(step)

@@ -16,7 +16,7 @@ import numpy as np
 from fgtip.graph import residuals as res
 from fgtip.graph.covariance import joint_covariance
 from fgtip.graph.factors import block_factor, prior_factor, read
-from fgtip.graph.gauss_newton import gauss_newton
+from fgtip.graph.gauss_newton import CONVERGED_DECREASE, gauss_newton
 from fgtip.graph.keys import Var, object_var, trial_var
 from fgtip.graph.noise_scale import robust_sigma, segment_kappa
 from fgtip.graph.posterior import Posterior
@@ -235,7 +235,9 @@ class ObjectProblem:
         it_total, converged = 0, True
         for k in range(passes + 1):
             G = self.graph()
-            out = gauss_newton(G, values, max_iterations or s.max_iterations)
+            # Before a noise refit a rough optimum will do (0.14 SD); the last pass converges.
+            out = gauss_newton(G, values, max_iterations or s.max_iterations,
+                               tolerance=1e-2 if k < passes else CONVERGED_DECREASE)
             values, it_total, converged = out.values, it_total + out.iterations, out.converged
             if k < passes:
                 self.refit_noise(values)

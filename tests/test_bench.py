@@ -1,0 +1,14 @@
+"""The benchmark runs and writes its figures (not a timed test: the numbers are not asserted)."""
+from tests.helpers import load_json, run_cli
+
+
+def test_estimator_bench_writes_its_json(tmp_path):
+    out = tmp_path / "b.json"
+    p = run_cli("-m", "fgtip.bench", "estimator", "--repeats", "1", "--json", str(out))
+    assert p.returncode == 0, p.stderr
+    r = load_json(out)
+    assert {"posterior_s", "scipy_point_fit_s", "ratio", "stream_chunk_ms", "samples"} <= set(r)
+    assert r["samples"] == 15000 and r["ratio"] > 0 and r["stream_chunk_ms"] > 0
+    m_post, m_fit, m_fit_analytic = r["agreement"]["m"]
+    assert abs(m_post - m_fit) / m_post < 1e-3 and abs(m_fit - m_fit_analytic) / m_fit < 1e-4  # same model, same optimum
+    assert "ratio posterior / point fit" in p.stdout
