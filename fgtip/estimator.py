@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from fgtip.errors import DataQualityError
 from fgtip.graph.posterior import Posterior
 from fgtip.graph.problem import ObjectProblem, Priors
@@ -85,7 +87,34 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
             singles[idx] = one.solve()
     elif per_trial:
         singles = {next(iter(prepared)): fused}
+    warnings += consistency_warnings(fused, singles, settings.consistency_sd)
     return Result(fused, singles, prepared, slip, priors, rejected, warnings)
+
+
+def consistency_warnings(fused: Posterior, singles: dict[int, Posterior], k: float) -> list[str]:
+    """Trials that disagree with the fused estimate, and arc pivots far from the vision pivot
+    (vision error, or the object slid): things a person should look at."""
+    out = []
+    for idx, d in fused.nuisance.items():
+        delta, sd_v = np.asarray(d["delta"]["mean"]), d.get("pivot_sd")
+        if sd_v and np.linalg.norm(delta) > k * sd_v:
+            out.append(f"trial {idx:02d}: the arc's pivot is {1e3 * np.linalg.norm(delta):.1f} mm from the vision "
+                       f"pivot ({np.linalg.norm(delta) / sd_v:.1f} SD): vision error, or the object slid")
+    if len(singles) < 2:
+        return out
+    for name in ("theta_star", "m_z_c"):
+        f = fused.estimate(name)
+        if f.mean is None:
+            continue
+        for idx, post in singles.items():
+            e = post.estimate(name)
+            if e.mean is None or e.sd <= f.sd:
+                continue
+            z = (e.mean - f.mean) / np.sqrt(e.sd ** 2 - f.sd ** 2)
+            if abs(z) > k:
+                out.append(f"trial {idx:02d}: {name} differs from the fused estimate by {z:+.1f} SD: "
+                           f"inspect it (finger or table slip, wrong pivot)")
+    return out
 
 
 def identification_warning(prob: ObjectProblem) -> str:

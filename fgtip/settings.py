@@ -13,6 +13,8 @@ class EstimatorSettings:
     theta_on_noise_multiple: float = 8.0  # ... and this many SDs of the tilt at rest
     min_tilt_span_rad: float = math.radians(2.0)  # below this x_c and z_c are not separable
     min_lifted_samples: int = 100
+    min_press_N: float = 0.2  # hold-phase press below this: no contact, or a dead sensor
+    consistency_sd: float = 4.0  # warn when a trial or the vision pivot is this many SDs off
     min_return_samples: int = 100  # fewer lifted return samples: hysteresis cannot be cancelled
     quiet_force_N: float = 0.3  # |f| below this: out of contact (bias windows)
     quiet_min_s: float = 0.2
@@ -21,7 +23,13 @@ class EstimatorSettings:
     # out-of-contact windows before and after the trial measure it.
     drift_prior_force_N_per_s: float = 2e-3
     drift_prior_torque_Nm_per_s: float = 1e-4
-    hysteresis_prior_sd_Nm: float = 1.0  # weak; only keeps b bounded
+    # The file format promises a tare out of contact; a stale tare is bounded by this prior and
+    # measured by the out-of-contact windows.
+    tare_offset_prior_force_N: float = 0.05
+    tare_offset_prior_torque_Nm: float = 2e-3
+    # Hysteresis (fingertip/pivot friction) as a fraction of the balancing moment m g x_arm: the
+    # return phase measures it; without one this prior bounds what it can do to the estimate.
+    hysteresis_prior_frac: float = 0.05
     tilt_smooth_s: float = 0.2  # Savitzky-Golay window on the fingertip path for the tilt [s]
     filter_fit: bool = False  # fit the median+Savitzky-Golay filtered wrench instead of raw
     median_window: int = 5

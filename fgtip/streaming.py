@@ -154,14 +154,12 @@ class StreamingEstimator:
 
     def _update(self) -> None:
         prob = self._problem
-        if prob is None or self._has_return() != prob.trials[0].has_return:
-            # (Re)start: new variables (b appears with the return phase); relinearise everything.
+        if prob is None:
             p = self._prepared(0)
-            old = prob.values if prob is not None else None
             prob = ObjectProblem(self.settings, self.meta.gravity, self.priors, self.slip)
             prob.add_trial(p)
             prob.sigma_arc[p.index] = ARC_SIGMA_M
-            prob.values = _carry(old, prob.initial_values()) if old is not None else prob.initial_values()
+            prob.values = prob.initial_values()
             self._problem, self._frozen_n = prob, 0
         else:
             prob.trials[0] = self._prepared(self._frozen_n)
@@ -206,15 +204,3 @@ class StreamingEstimator:
         x_c = (self.priors.x_c.mean, self.priors.x_c.sd) if self.priors.x_c else None
         width = (self.priors.width.mean, self.priors.width.sd) if self.priors.width else None
         return estimate(ts, self.settings, x_c=x_c, width=width)
-
-
-def _carry(old: gtsam.Values, new: gtsam.Values) -> gtsam.Values:
-    """New initial values, overwritten by every key the old estimate already had."""
-    out = gtsam.Values(new)
-    for key in new.keys():
-        if old.exists(key):
-            try:
-                out.update(key, old.atDouble(key))
-            except RuntimeError:
-                out.update(key, old.atVector(key))
-    return out

@@ -76,13 +76,20 @@ def test_two_pivots_with_width_identify_m_without_x_c_prior():
         assert abs(e.mean - gt[k]) / gt[k] < 0.01 and abs(e.mean - gt[k]) < 4 * e.sd, k
 
 
-def test_missing_return_phase_gives_estimate_with_warning():
-    spec = dataclasses.replace(FAST, with_return=False)
-    ds, res = run("box", spec=spec, noise=NoiseModel().scaled(hysteresis_frac=0.0), prior_error=False)
+@pytest.mark.parametrize("frac", [0.02, 0.04])
+def test_missing_return_phase_gives_an_honest_estimate_with_warning(frac):
+    """Without the return phase the hysteresis cannot be cancelled: the estimate is still given,
+    with a warning, and its interval widens to cover what b can do (prior: 5 % of the moment)."""
+    noise = NoiseModel().scaled(hysteresis_frac=frac)
+    ds, res = run("box", spec=dataclasses.replace(FAST, with_return=False), noise=noise, prior_error=False,
+                  x_c_prior_sd=5e-5)
+    _, full = run("box", noise=noise, prior_error=False, x_c_prior_sd=5e-5)
     assert any("hysteresis not cancelled" in w for w in res.warnings)
-    assert "b" not in res.fused.nuisance[1]
     gt = ds.meta["ground_truth"]
-    assert res.fused.estimate("z_c").mean == pytest.approx(gt["z_c"], rel=0.02)
+    for k in ("m", "z_c", "theta_star"):
+        e = res.fused.estimate(k)
+        assert abs(e.mean - gt[k]) < 1.96 * e.sd, (k, e.mean, e.sd, gt[k])
+        assert e.sd > 2 * full.fused.estimate(k).sd  # the return phase is what pins b
 
 
 def test_hysteresis_is_cancelled_by_the_return_phase():
@@ -120,3 +127,76 @@ def test_filtered_fit_keeps_honest_sds():
     filt = estimate(ts, dataclasses.replace(EstimatorSettings(), filter_fit=True)).fused.estimate("theta_star")
     assert filt.sd == pytest.approx(raw.sd, rel=0.35)
     assert abs(filt.mean - raw.mean) < 2 * raw.sd
+
+
+def test_two_pivots_on_an_asymmetric_object():
+    ds, res = run("asym", n_trials=2, x_c_prior_sd=None, width_sd=5e-4, edges=("near", "far"), prior_error=False)
+    gt = ds.meta["ground_truth"]
+    assert res.fused.x_c_source == "two_pivots"
+    for k in ("m", "z_c", "x_c", "mu_t", "theta_star"):
+        e = res.fused.estimate(k)
+        assert abs(e.mean - gt[k]) < 4 * e.sd and abs(e.mean - gt[k]) / gt[k] < 0.01, k
+    # each trial alone: the near one still gives the near-edge theta*, the far one cannot
+    near, far = res.per_trial[1], res.per_trial[2]
+    assert near.estimate("theta_star").mean == pytest.approx(gt["theta_star"], abs=4 * near.estimate("theta_star").sd)
+    assert far.estimate("theta_star").mean is None and far.estimate("m").mean is None
+    assert far.estimate("m_z_c").mean == pytest.approx(gt["m"] * gt["z_c"], rel=0.02)
+
+
+def test_both_edges_without_width_keep_the_near_edge_quantities_right():
+    ds, res = run("asym", n_trials=2, x_c_prior_sd=None, width_sd=None, edges=("near", "far"), prior_error=False)
+    gt = ds.meta["ground_truth"]
+    post = res.fused
+    assert not post.identified and post.estimate("m").mean is None
+    for k, truth in (("theta_star", gt["theta_star"]), ("m_x_c", gt["m"] * gt["x_c"]), ("m_z_c", gt["m"] * gt["z_c"])):
+        e = post.estimate(k)
+        assert abs(e.mean - truth) < 4 * e.sd, (k, e.mean, e.sd, truth)
+
+
+def test_stale_tare_is_measured_by_the_out_of_contact_windows():
+    noise = NoiseModel().scaled(stale_tare_force=0.05, stale_tare_torque=2e-3)
+    ds, res = run("heart", seed=3, noise=noise, prior_error=False, x_c_prior_sd=5e-5)
+    gt = ds.meta["ground_truth"]
+    for k in ("m", "z_c", "theta_star"):
+        e = res.fused.estimate(k)
+        assert abs(e.mean - gt[k]) < 3 * e.sd, (k, e.mean, e.sd, gt[k])
+
+
+def test_dead_sensor_trial_is_rejected_not_fused():
+    from fgtip.trial.records import FtStream
+    ds = synthesize(OBJECTS["box"], n_trials=2, seed=0, spec=FAST, prior_error=False)
+    idx, ft, pose, ov = ds.trials[1]
+    dead = dataclasses.replace(ds, trials=(ds.trials[0], (idx, FtStream(ft.t, 0 * ft.wrench), pose, ov)))
+    res = estimate(to_trial_set(dead))
+    assert [i for i, _ in res.rejected] == [2] and "no press measured" in res.rejected[0][1]
+    assert res.fused.estimate("m").mean == pytest.approx(0.676, rel=0.02)
+
+
+def test_reversed_pivot_axis_says_so():
+    from fgtip.errors import DataQualityError
+    ds = synthesize(OBJECTS["box"], seed=0, spec=FAST)
+    idx, ft, pose, ov = ds.trials[0]
+    ov = dict(ov, pivot=dict(ov["pivot"], axis=[-a for a in ov["pivot"]["axis"]]))
+    res = estimate(to_trial_set(dataclasses.replace(ds, trials=((idx, ft, pose, ov),))))
+    assert res.fused is None and "the wrong way about the pivot axis" in res.rejected[0][1]
+
+
+def test_slid_object_or_bad_vision_pivot_is_flagged():
+    ds = synthesize(OBJECTS["box"], n_trials=2, seed=0, spec=FAST, prior_error=False)
+    idx, ft, pose, ov = ds.trials[1]
+    piv = dict(ov["pivot"])
+    piv["point"] = [piv["point"][0] + 0.02, piv["point"][1], piv["point"][2]]  # 20 mm = 10 SD off
+    ds2 = dataclasses.replace(ds, trials=(ds.trials[0], (idx, ft, pose, dict(ov, pivot=piv))))
+    res = estimate(to_trial_set(ds2))
+    flagged = [w for w in res.warnings if "from the vision pivot" in w]
+    assert len(flagged) == 1 and flagged[0].startswith("trial 02")
+    assert not any("from the vision pivot" in w for w in estimate(to_trial_set(ds)).warnings)
+
+
+def test_a_disagreeing_trial_is_flagged():
+    ds = synthesize(OBJECTS["heart"], n_trials=3, seed=1, spec=FAST, prior_error=False)
+    heavier = synthesize(dataclasses.replace(OBJECTS["heart"], z_c=0.115), n_trials=3, seed=1, spec=FAST)
+    ds2 = dataclasses.replace(ds, trials=ds.trials[:2] + heavier.trials[2:])
+    flagged = [w for w in estimate(to_trial_set(ds2)).warnings if "differs from the fused estimate" in w]
+    assert any(w.startswith("trial 03") for w in flagged)
+    assert not any("differs from the fused" in w for w in estimate(to_trial_set(ds)).warnings)

@@ -24,7 +24,7 @@ def make_block(theta, far=False, seed=0):
 
 
 POINT = dict(m=0.7, x_c=0.05, z_c=0.15, width=0.1, b=0.01, delta=np.array([0.0015, -0.001]),
-             drift=np.array([1e-3, -2e-3, 1e-4]))
+             drift=np.array([1e-3, -2e-3, 1e-4]), offset=np.array([0.02, -0.03, 1e-3]))
 
 
 def numeric(fun, x0):
@@ -53,7 +53,7 @@ def test_tip_torque_jacobian(far, theta_max):
 def test_tip_torque_vanishes_on_exact_data():
     theta = np.linspace(0.01, 0.3, 30)
     blk = make_block(theta)
-    kw = dict(POINT, delta=np.zeros(2), drift=np.zeros(3), b=0.0)
+    kw = dict(POINT, delta=np.zeros(2), drift=np.zeros(3), offset=np.zeros(3), b=0.0)
     th, _ = res.tilt(blk, kw["delta"])
     tau = kw["m"] * 9.81 * (kw["x_c"] * np.cos(th) - kw["z_c"] * np.sin(th))
     blk = res.TipBlock(tau, blk.force_xz, blk.tip_q, blk.tip_q_rest, blk.sensor_q, blk.dt_tare,
@@ -71,20 +71,22 @@ def test_arc_slip_and_window_jacobians():
     np.testing.assert_allclose(J["mu_t"], numeric(lambda x: res.slip(1.0, 0.2, 9.81, x[0], 0.7)[0], [0.15]), rtol=1e-6)
     np.testing.assert_allclose(J["m"], numeric(lambda x: res.slip(1.0, 0.2, 9.81, 0.15, x[0])[0], [0.7]), rtol=1e-6)
     k = np.array([1e-3, 2e-3, 3e-5])
-    r, J = res.drift_window(12.0, np.array([0.01, 0.02, 1e-4]), k)
-    np.testing.assert_allclose(J["drift"], numeric(lambda x: res.drift_window(12.0, np.zeros(3), x)[0], k), rtol=1e-6)
+    o = np.array([0.01, -0.02, 2e-4])
+    r, J = res.drift_window(12.0, np.array([0.01, 0.02, 1e-4]), k, o)
+    np.testing.assert_allclose(J["drift"], numeric(lambda x: res.drift_window(12.0, np.zeros(3), x, o)[0], k), rtol=1e-6)
+    np.testing.assert_allclose(J["offset"], numeric(lambda x: res.drift_window(12.0, np.zeros(3), k, x)[0], o), rtol=1e-6)
 
 
 @pytest.mark.parametrize("huber", [None, 1.345])
 def test_block_factor_linearises_like_the_residual(huber):
     blk = make_block(np.linspace(0, 0.3, 50))
     vars_ = [object_var("m"), object_var("x_c"), object_var("z_c"), trial_var("b", 1),
-             trial_var("delta", 1), trial_var("drift", 1)]
+             trial_var("delta", 1), trial_var("drift", 1), trial_var("offset", 1)]
     names = [v.name for v in vars_]
     sigma = 0.02
 
     def fn(v):
-        r, J = res.tip_torque(blk, v["m"], v["x_c"], v["z_c"], 0.0, v["b"], v["delta"], v["drift"])
+        r, J = res.tip_torque(blk, v["m"], v["x_c"], v["z_c"], 0.0, v["b"], v["delta"], v["drift"], v["offset"])
         return r, {k: J[k] for k in names}
     f = block_factor(vars_, fn, sigma, len(blk), huber)
     vals = gtsam.Values()

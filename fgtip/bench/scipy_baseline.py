@@ -8,7 +8,7 @@ from scipy.optimize import least_squares
 from fgtip.graph import residuals as res
 from fgtip.graph.problem import ObjectProblem
 
-NAMES = ("m", "x_c", "z_c", "mu_t", "b", "dx", "dz", "kx", "kz", "kt", "radius")
+NAMES = ("m", "x_c", "z_c", "mu_t", "b", "dx", "dz", "kx", "kz", "kt", "ox", "oz", "ot", "radius")
 
 
 def point_fit(prob: ObjectProblem, x0: np.ndarray, analytic_jacobian: bool = False) -> np.ndarray:
@@ -23,22 +23,25 @@ def point_fit(prob: ObjectProblem, x0: np.ndarray, analytic_jacobian: bool = Fal
     drift_sd = np.array([s.drift_prior_force_N_per_s, s.drift_prior_force_N_per_s, s.drift_prior_torque_Nm_per_s])
     col = {n: i for i, n in enumerate(NAMES)}
     groups = {"m": ["m"], "x_c": ["x_c"], "z_c": ["z_c"], "mu_t": ["mu_t"], "b": ["b"], "delta": ["dx", "dz"],
-              "drift": ["kx", "kz", "kt"], "radius": ["radius"]}
+              "drift": ["kx", "kz", "kt"], "offset": ["ox", "oz", "ot"], "radius": ["radius"]}
+    offset_sd = np.array([s.tare_offset_prior_force_N, s.tare_offset_prior_force_N, s.tare_offset_prior_torque_Nm])
+    b_sd = prob.hysteresis_sd(p)
 
     def unpack(x):
-        m, x_c, z_c, mu, b, dx, dz, kx, kz, kt, R = x
-        return m, x_c, z_c, mu, b, np.array([dx, dz]), np.array([kx, kz, kt]), R
+        m, x_c, z_c, mu, b, dx, dz, kx, kz, kt, ox, oz, ot, R = x
+        return m, x_c, z_c, mu, b, np.array([dx, dz]), np.array([kx, kz, kt]), np.array([ox, oz, ot]), R
 
     def blocks(x):
-        m, x_c, z_c, mu, b, d, k, R = unpack(x)
-        out = [(res.tip_torque(p.block, m, x_c, z_c, 0.0, b, d, k), st),
+        m, x_c, z_c, mu, b, d, k, o, R = unpack(x)
+        out = [(res.tip_torque(p.block, m, x_c, z_c, 0.0, b, d, k, o), st),
                (res.arc(p.arc_points, d, R), sa),
                (res.slip(sl.f_t, sl.f_down, g, mu, m), sl.f_t_sd),
                ((np.array([x_c - xp.mean]), {"x_c": np.ones((1, 1))}), xp.sd),
                ((d, {"delta": np.eye(2)}), p.pivot_sd),
                ((k, {"drift": np.eye(3)}), drift_sd),
-               ((np.array([b]), {"b": np.ones((1, 1))}), s.hysteresis_prior_sd_Nm)]
-        out += [(res.drift_window(w.dt_tare, w.mean, k), w.sd_of_mean) for w in p.bias_windows]
+               ((o, {"offset": np.eye(3)}), offset_sd),
+               ((np.array([b]), {"b": np.ones((1, 1))}), b_sd)]
+        out += [(res.drift_window(w.dt_tare, w.mean, k, o), w.sd_of_mean) for w in p.bias_windows]
         return out
 
     def fun(x):
@@ -61,4 +64,4 @@ def initial_vector(prob: ObjectProblem) -> np.ndarray:
     v = prob.initial_values()
     (p,) = prob.trials
     x = prob.point(v, p)
-    return np.r_[x["m"], x["x_c"], x["z_c"], x["mu_t"], x.get("b", 0.0), x["delta"], x["drift"], x["radius"]]
+    return np.r_[x["m"], x["x_c"], x["z_c"], x["mu_t"], x["b"], x["delta"], x["drift"], x["offset"], x["radius"]]

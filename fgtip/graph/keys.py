@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gtsam.symbol_shorthand import B, D, K, M, R, U, W, X, Z
+from gtsam.symbol_shorthand import B, D, K, M, O, R, U, W, X, Z
 
 OBJECT_VARIABLES = {  # name -> (symbol, dim, unit, meaning)
     "m": (M, 1, "kg", "mass"),
@@ -16,6 +16,7 @@ TRIAL_VARIABLES = {
     "b": (B, 1, "N m", "hysteresis torque (pull +b, return -b)"),
     "delta": (D, 2, "m", "pivot offset from the vision pivot, (x_O, z_O)"),
     "drift": (K, 3, "N/s, N/s, N m/s", "sensor bias rate in {O}: f_x, f_z, tau_y"),
+    "offset": (O, 3, "N, N, N m", "sensor bias at the tare in {O}: f_x, f_z, tau_y (stale tare)"),
     "radius": (R, 1, "m", "fingertip arc radius about the pivot"),
 }
 

@@ -47,6 +47,8 @@ class Posterior:
     noise: dict = field(default_factory=dict)  # fitted noise scales
     iterations: int = 0
     converged: bool = True
+    near_defined: bool = True  # False: far-edge trials only and m not identified, so theta* and
+    # m*x_c (near-edge quantities) are not observed; m*z_c still is
 
     def index(self, name: str) -> int:
         return self.names.index(name)
@@ -63,6 +65,8 @@ class Posterior:
     def estimate(self, name: str) -> Estimate:
         unit = UNITS.get(name, "")
         v = {n: self.mean[i] for i, n in enumerate(self.names)}
+        if name in ("theta_star", "m_x_c") and not self.near_defined:
+            return Estimate(None, None, unit, identified=False)
         if name == "theta_star":
             x, z = v["x_c"], v["z_c"]
             r2 = x * x + z * z

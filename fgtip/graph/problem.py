@@ -21,7 +21,7 @@ from fgtip.graph.keys import Var, object_var, trial_var
 from fgtip.graph.noise_scale import robust_sigma, segment_kappa
 from fgtip.graph.posterior import Posterior
 from fgtip.preprocess.push import SlipMeasurement
-from fgtip.preprocess.tip import SIGMA_ARC_FLOOR, SIGMA_TAU_FLOOR, PreparedTrial
+from fgtip.preprocess.tip import SIGMA_ARC_FLOOR, SIGMA_TAU_FLOOR, PreparedTrial, moment_least_squares
 from fgtip.settings import EstimatorSettings
 from fgtip.trial.records import Gaussian1
 
@@ -49,12 +49,14 @@ class ObjectProblem:
         self.values: gtsam.Values | None = None
         self.huber = True  # off for the Cramer-Rao bound (Gaussian likelihood)
         self.extra_factors: list = []  # e.g. linearised (frozen) sample blocks while streaming
+        self.moment_fit: dict[int, tuple[float, float]] = {}  # (m g x_arm, m g z_c) by linear LS
 
     # ---- structure -----------------------------------------------------------------------
     def add_trial(self, p: PreparedTrial) -> None:
         self.trials.append(p)
         self.sigma_tau[p.index] = p.sigma_tau0
         self.sigma_arc[p.index] = p.sigma_arc0
+        self.moment_fit[p.index] = moment_least_squares(p)
         self.values = None
 
     @property
@@ -78,6 +80,11 @@ class ObjectProblem:
         return self.has_near or self.priors.width is not None
 
     @property
+    def near_defined(self) -> bool:
+        """theta* and m*x_c refer to the near edge: they need a near trial or an identified x_c."""
+        return self.identified or self.has_near
+
+    @property
     def x_c_source(self) -> str | None:
         if self.two_pivots:
             return "two_pivots"
@@ -94,25 +101,18 @@ class ObjectProblem:
         return [object_var(n) for n in names]
 
     def trial_vars(self, p: PreparedTrial) -> dict[str, Var]:
-        names = ["delta", "drift", "radius"] + (["b"] if p.has_return else [])
-        return {n: trial_var(n, p.index) for n in names}
+        return {n: trial_var(n, p.index) for n in ("delta", "drift", "offset", "radius", "b")}
 
     # ---- initial values ------------------------------------------------------------------
     def initial_values(self) -> gtsam.Values:
-        """Linear least squares on each trial for (m g x_arm, m g z_c, b) with the circle-fit
-        pivot, then the x_c prior (or the two edges) to split m from x_c."""
+        """From the per-trial linear fits of (m g x_arm, m g z_c), the x_c prior (or the two
+        edges, or the gauge) splits m from x_c."""
         g = self.gravity
-        arm, bz = {"near": [], "far": []}, []
-        for p in self.trials:
-            theta, _ = res.tilt(p.block, p.delta0)
-            cols = [np.cos(theta), -np.sin(theta)] + ([p.block.sign.astype(float)] if p.has_return else [])
-            fx, fz = p.block.force_xz[:, 0], p.block.force_xz[:, 1]
-            tau_about_fit = p.block.tau_y - p.delta0[1] * fx + p.delta0[0] * fz
-            sol, *_ = np.linalg.lstsq(np.column_stack(cols), tau_about_fit, rcond=None)
-            arm["far" if p.far_edge else "near"].append(sol[0])
-            bz.append(sol[1])
-        A = np.mean(arm["near"]) if arm["near"] else None
-        Af = np.mean(arm["far"]) if arm["far"] else None
+        near = [self.moment_fit[p.index][0] for p in self.trials if not p.far_edge]
+        far = [self.moment_fit[p.index][0] for p in self.trials if p.far_edge]
+        A = float(np.mean(near)) if near else None
+        Af = float(np.mean(far)) if far else None
+        x_c, w = self._gauge_x_c_width()
         if self.two_pivots:
             mg = (A + Af) / self.priors.width.mean
             x_c = A / mg
@@ -120,43 +120,55 @@ class ObjectProblem:
             x_c = self.priors.x_c.mean
             mg = A / x_c if A is not None else Af / (self.priors.width.mean - x_c)
         else:
-            x_c = GAUGE_X_C
-            mg = A / x_c if A is not None else Af / x_c
+            mg = A / x_c if A is not None else Af / (w - x_c)
         mg = max(mg, 1e-6)
         m = mg / g
+        bz = np.mean([self.moment_fit[p.index][1] for p in self.trials])
         v = gtsam.Values()
         v.insert(object_var("m").key, float(m))
         v.insert(object_var("x_c").key, float(x_c))
-        v.insert(object_var("z_c").key, float(max(np.mean(bz) / mg, 1e-3)))
+        v.insert(object_var("z_c").key, float(max(bz / mg, 1e-3)))
         if self.slip is not None:
             v.insert(object_var("mu_t").key, float(self.slip.f_t / (m * g + self.slip.f_down)))
         if self.has_far:
-            w = self.priors.width.mean if self.priors.width is not None else (Af / mg + x_c)
+            if w is None:
+                w = self.priors.width.mean if self.priors.width is not None else (Af / mg + x_c)
             v.insert(object_var("width").key, float(w))
         for p in self.trials:
             tv = self.trial_vars(p)
             v.insert(tv["delta"].key, np.asarray(p.delta0, float))
             v.insert(tv["radius"].key, float(p.radius0))
-            late = [w for w in p.bias_windows if w.dt_tare > 1.0]
-            v.insert(tv["drift"].key, late[-1].mean / late[-1].dt_tare if late else np.zeros(3))
-            if "b" in tv:
-                v.insert(tv["b"].key, 0.0)
+            v.insert(tv["b"].key, 0.0)
+            start = [w_ for w_ in p.bias_windows if w_.dt_tare < 1.0]
+            late = [w_ for w_ in p.bias_windows if w_.dt_tare > 1.0]
+            offset = start[0].mean if start else np.zeros(3)
+            v.insert(tv["offset"].key, np.asarray(offset, float))
+            v.insert(tv["drift"].key, (late[-1].mean - offset) / late[-1].dt_tare if late else np.zeros(3))
         return v
+
+    def _gauge_x_c_width(self) -> tuple[float | None, float | None]:
+        """Pinned (x_c, width) when m is not identified: x_c = 1 m makes m read as m*x_c; with
+        far-edge trials only, the width is pinned too so that the far arm W - x_c is 1 m."""
+        if self.identified:
+            return None, None
+        if self.has_near:
+            return GAUGE_X_C, None
+        return GAUGE_X_C, 2 * GAUGE_X_C
 
     # ---- the graph -----------------------------------------------------------------------
     def graph(self) -> gtsam.NonlinearFactorGraph:
         G = gtsam.NonlinearFactorGraph()
         ov = {v.name: v for v in self.object_vars()}
-        if self.identified:
-            if self.priors.x_c is not None:
-                G.add(prior_factor(ov["x_c"], self.priors.x_c.mean, self.priors.x_c.sd))
-        else:
-            G.add(prior_factor(ov["x_c"], GAUGE_X_C, GAUGE_SD))
+        gauge_x, gauge_w = self._gauge_x_c_width()
+        if gauge_x is not None:
+            G.add(prior_factor(ov["x_c"], gauge_x, GAUGE_SD))
+        elif self.priors.x_c is not None:
+            G.add(prior_factor(ov["x_c"], self.priors.x_c.mean, self.priors.x_c.sd))
         if "width" in ov:
-            if self.priors.width is not None:
+            if gauge_w is not None:
+                G.add(prior_factor(ov["width"], gauge_w, GAUGE_SD))
+            elif self.priors.width is not None and self.identified:
                 G.add(prior_factor(ov["width"], self.priors.width.mean, self.priors.width.sd))
-            elif not self.identified:
-                G.add(prior_factor(ov["width"], 2 * GAUGE_X_C, GAUGE_SD))
         if self.slip is not None:
             sm, g = self.slip, self.gravity
             G.add(block_factor([ov["mu_t"], ov["m"]],
@@ -177,7 +189,7 @@ class ObjectProblem:
         s = self.settings
         tv = self.trial_vars(p)
         torque_vars = [ov["m"], ov["x_c"], ov["z_c"]] + ([ov["width"]] if p.far_edge else []) + \
-                      ([tv["b"]] if "b" in tv else []) + [tv["delta"], tv["drift"]]
+                      [tv["b"], tv["delta"], tv["drift"], tv["offset"]]
         names = [v.name for v in torque_vars]
         huber = s.huber_k if self.huber else None
         n = len(p.block)
@@ -186,7 +198,7 @@ class ObjectProblem:
 
             def fn(v, blk=blk):
                 r, J = res.tip_torque(blk, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0),
-                                      v.get("b", 0.0), v["delta"], v["drift"])
+                                      v["b"], v["delta"], v["drift"], v["offset"])
                 return r, {k: J[k] for k in names}
             G.add(block_factor(torque_vars, fn, _part(self.sigma_tau[p.index], a, len(blk)), len(blk), huber))
         pts = p.arc_points
@@ -197,18 +209,25 @@ class ObjectProblem:
                                _part(self.sigma_arc[p.index], a, len(chunk)), len(chunk), huber))
 
     def add_trial_priors(self, G, p: PreparedTrial) -> None:
-        """Vision pivot, bias-rate prior and out-of-contact windows, hysteresis prior."""
+        """Vision pivot, bias priors and out-of-contact windows, hysteresis prior."""
         s = self.settings
         tv = self.trial_vars(p)
         G.add(prior_factor(tv["delta"], np.zeros(2), p.pivot_sd))
         G.add(prior_factor(tv["drift"], np.zeros(3), [s.drift_prior_force_N_per_s,
                                                       s.drift_prior_force_N_per_s,
                                                       s.drift_prior_torque_Nm_per_s]))
+        G.add(prior_factor(tv["offset"], np.zeros(3), [s.tare_offset_prior_force_N,
+                                                       s.tare_offset_prior_force_N,
+                                                       s.tare_offset_prior_torque_Nm]))
         for w in p.bias_windows:
-            G.add(block_factor([tv["drift"]], lambda v, w=w: res.drift_window(w.dt_tare, w.mean, v["drift"]),
+            G.add(block_factor([tv["drift"], tv["offset"]],
+                               lambda v, w=w: res.drift_window(w.dt_tare, w.mean, v["drift"], v["offset"]),
                                w.sd_of_mean, 3))
-        if "b" in tv:
-            G.add(prior_factor(tv["b"], 0.0, s.hysteresis_prior_sd_Nm))
+        G.add(prior_factor(tv["b"], 0.0, self.hysteresis_sd(p)))
+
+    def hysteresis_sd(self, p: PreparedTrial) -> float:
+        """Prior SD of b [N m]: a fraction of the trial's balancing moment at rest."""
+        return max(self.settings.hysteresis_prior_frac * abs(self.moment_fit[p.index][0]), 1e-4)
 
     # ---- solving -------------------------------------------------------------------------
     def point(self, values: gtsam.Values, p: PreparedTrial) -> dict:
@@ -220,7 +239,7 @@ class ObjectProblem:
         for p in self.trials:
             x = self.point(values, p)
             r, _ = res.tip_torque(p.block, x["m"], x["x_c"], x["z_c"], x.get("width", 0.0),
-                                  x.get("b", 0.0), x["delta"], x["drift"])
+                                  x["b"], x["delta"], x["drift"], x["offset"])
             kappa = segment_kappa(r, list(p.segments))
             self.sigma_tau[p.index] = max(robust_sigma(r) * math.sqrt(kappa), SIGMA_TAU_FLOOR)
             ra, _ = res.arc(p.arc_points, x["delta"], x["radius"])
@@ -266,14 +285,17 @@ class ObjectProblem:
                 val = np.atleast_1d(read(values, v)).astype(float)
                 d[n] = {"mean": val.tolist(), "sd": np.sqrt(np.diag(full[i:i + v.dim, i:i + v.dim])).tolist()}
                 i += v.dim
+            d["pivot_sd"] = p.pivot_sd
             nuisance[p.index] = d
         noise = {p.index: {"sigma_tau_Nm": self.sigma_tau[p.index], "sigma_arc_m": self.sigma_arc[p.index]}
                  for p in self.trials}
         return Posterior(names=tuple(v.name for v in ov), mean=mean, cov=cov,
                          identified=self.identified, x_c_source=self.x_c_source,
-                         nuisance=nuisance, noise=noise, iterations=iterations, converged=converged)
+                         nuisance=nuisance, noise=noise, iterations=iterations, converged=converged,
+                         near_defined=self.near_defined)
 
 
 def _part(sigma, start: int, n: int):
     """A scalar sigma, or the slice of a per-sample sigma array."""
     return sigma if np.isscalar(sigma) else sigma[start:start + n]
+

@@ -53,12 +53,13 @@ def tilt(block: TipBlock, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def tip_torque(block: TipBlock, m: float, x_c: float, z_c: float, width: float, b: float,
-               delta: np.ndarray, drift: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+               delta: np.ndarray, drift: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Moment balance residual [N m] per sample: measured applied moment about the true pivot,
-    drift-corrected, minus m g (x_arm cos theta - z_c sin theta) + sign * b.
+    bias-corrected, minus m g (x_arm cos theta - z_c sin theta) + sign * b.
 
-    x_arm = x_c (near edge) or width - x_c (far edge). delta: shape=(2,) pivot offset [m];
-    drift: shape=(3,) rate of the sensor bias seen in {O}: (f_x [N/s], f_z [N/s], tau_y [N m/s]).
+    x_arm = x_c (near edge) or width - x_c (far edge). delta: shape=(2,) pivot offset [m].
+    The sensor bias seen in {O} is offset + drift * dt: offset shape=(3,) (f_x [N], f_z [N],
+    tau_y [N m]) at the tare, drift shape=(3,) its rate [N/s, N/s, N m/s].
     Returns (r (n,), Jacobians by variable name, each (n, dim))."""
     g = block.gravity
     theta, dtheta = tilt(block, delta)
@@ -68,8 +69,9 @@ def tip_torque(block: TipBlock, m: float, x_c: float, z_c: float, width: float, 
     fx, fz = block.force_xz[:, 0], block.force_xz[:, 1]
     px, pz = block.sensor_q[:, 0], block.sensor_q[:, 1]
     dt = block.dt_tare
+    bias = offset + drift * dt[:, None]  # shape=(n, 3)
     measured = (block.tau_y - delta[1] * fx + delta[0] * fz
-                + (drift[2] + pz * drift[0] - px * drift[1]) * dt)
+                + bias[:, 2] + pz * bias[:, 0] - px * bias[:, 1])
     r = measured - model - block.sign * b
     dmodel_dtheta = -m * g * (x_arm * s + z_c * c)
     J = {
@@ -80,6 +82,7 @@ def tip_torque(block: TipBlock, m: float, x_c: float, z_c: float, width: float, 
         "b": (-block.sign.astype(float))[:, None],
         "delta": np.column_stack([fz, -fx]) - dmodel_dtheta[:, None] * dtheta,
         "drift": np.column_stack([pz * dt, -px * dt, dt]),
+        "offset": np.column_stack([pz, -px, np.ones_like(px)]),
     }
     return r, J
 
@@ -97,6 +100,8 @@ def slip(f_t: float, f_down: float, gravity: float, mu_t: float, m: float) -> tu
     return r, {"mu_t": np.array([[m * gravity + f_down]]), "m": np.array([[mu_t * gravity]])}
 
 
-def drift_window(dt_tare: float, mean_reading: np.ndarray, drift: np.ndarray) -> tuple[np.ndarray, dict]:
-    """Out-of-contact window: its mean reading (f_x, f_z, tau_y in {O}) is the bias, rate * dt."""
-    return drift * dt_tare - mean_reading, {"drift": dt_tare * np.eye(3)}
+def drift_window(dt_tare: float, mean_reading: np.ndarray, drift: np.ndarray,
+                 offset: np.ndarray) -> tuple[np.ndarray, dict]:
+    """Out-of-contact window: its mean reading (f_x, f_z, tau_y in {O}) is the bias,
+    offset + rate * dt."""
+    return offset + drift * dt_tare - mean_reading, {"drift": dt_tare * np.eye(3), "offset": np.eye(3)}

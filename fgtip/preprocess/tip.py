@@ -149,6 +149,10 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     hold = fr.state == STATE_HOLD
     if hold.sum() < 10:
         raise DataQualityError(f"{name}: state: no hold phase (state 2) to define the rest pose")
+    press_N = -float(fr.force_xz[hold, 1].mean())
+    if press_N < settings.min_press_N:
+        raise DataQualityError(f"{name}: fz: no press measured in the hold phase (downward force "
+                               f"{press_N:.3f} N < {settings.min_press_N} N): dead or untared F/T stream?")
     q_rest = fr.tip_q[hold].mean(axis=0)
     sigma_tau0 = float(max(np.std(fr.tau_y[hold]), SIGMA_TAU_FLOOR))
     moving = np.isin(fr.state, (STATE_PULL, STATE_RETURN))
@@ -176,6 +180,12 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     theta_on = max(settings.theta_on_min_rad, settings.theta_on_noise_multiple * sigma_theta)
     lifted = lifted_mask(theta, fr.state, theta_on)
     n_lift = int(lifted.sum())
+    backwards = lifted_mask(-theta, fr.state, theta_on)
+    if backwards.sum() > max(n_lift, settings.min_lifted_samples):
+        raise DataQualityError(
+            f"{name}: pivot.axis: the pull turned the fingertip by {math.degrees(theta[backwards].min()):.1f} deg, "
+            f"the wrong way about the pivot axis; the axis must make x_O = y_O x z point out of the "
+            f"footprint over the tipping edge")
     span = float(np.ptp(theta[lifted])) if n_lift else 0.0
     if n_lift < settings.min_lifted_samples or span < settings.min_tilt_span_rad:
         raise DataQualityError(
@@ -185,7 +195,8 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     has_return = n_return >= settings.min_return_samples
     if not has_return:
         warnings.append(f"trial {trial.index:02d}: no return phase (state 4) with the object lifted: "
-                        f"hysteresis not cancelled, b fixed at 0")
+                        f"hysteresis not cancelled; b is bounded only by its prior "
+                        f"({100 * settings.hysteresis_prior_frac:.0f} % of the balancing moment)")
     windows = bias_windows(fr, settings)
     if not any(w.dt_tare > 0.5 * (fr.t[-1] - fr.t[0]) for w in windows):
         warnings.append(f"trial {trial.index:02d}: no out-of-contact samples after the trial: "
@@ -198,13 +209,18 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
                  _runs(lifted & (fr.state == STATE_RETURN)))
     arc_points = np.vstack([fr.tip_q[hold][:: max(1, int(hold.sum()) // 100)], fr.tip_q[idx]])
     resid = np.linalg.norm(arc_points - delta0, axis=1) - radius0
-    return PreparedTrial(
+    prepared = PreparedTrial(
         index=trial.index, block=block, arc_points=arc_points, bias_windows=tuple(windows),
         segments=segs, far_edge=far_edge, has_return=has_return, pivot_sd=trial.meta.pivot.sd_m,
         delta0=delta0, radius0=radius0, sigma_tau0=sigma_tau0,
         sigma_arc0=float(max(np.std(resid), SIGMA_ARC_FLOOR)), theta_on=theta_on, max_tilt=float(theta[lifted].max()),
-        press_N=-float(fr.force_xz[hold, 1].mean()), duration_s=float(fr.t[-1] - fr.t[0]), frame=fr, frame_axis=axis,
+        press_N=press_N, duration_s=float(fr.t[-1] - fr.t[0]), frame=fr, frame_axis=axis,
         vision_point=trial.meta.pivot.point, warnings=tuple(warnings))
+    A, _ = moment_least_squares(prepared)
+    if A <= 0:
+        raise DataQualityError(f"{name}: tx..tz: the applied moment about the pivot while tipping is not "
+                               f"positive (m g x_arm = {A:.4f} N m): wrong pivot edge, or the object did not tip")
+    return prepared
 
 
 def smooth_within_states(q: np.ndarray, state: np.ndarray, t: np.ndarray, window_s: float) -> np.ndarray:
@@ -218,3 +234,14 @@ def smooth_within_states(q: np.ndarray, state: np.ndarray, t: np.ndarray, window
         if st in (STATE_PULL, STATE_RETURN) and b - a > n:
             out[a:b] = median_savgol(q[a:b], median_window=1, sg_window=n, sg_order=3)
     return out
+
+
+def moment_least_squares(p: PreparedTrial) -> tuple[float, float]:
+    """Linear fit of tau = A cos(theta) - B sin(theta) (+ sign b) about the circle-fit pivot:
+    A = m g x_arm, B = m g z_c [N m]; initial values, plausibility and the hysteresis prior's scale."""
+    theta, _ = tilt(p.block, p.delta0)
+    cols = [np.cos(theta), -np.sin(theta)] + ([p.block.sign.astype(float)] if p.has_return else [])
+    fx, fz = p.block.force_xz[:, 0], p.block.force_xz[:, 1]
+    tau_about_fit = p.block.tau_y - p.delta0[1] * fx + p.delta0[0] * fz
+    sol, *_ = np.linalg.lstsq(np.column_stack(cols), tau_about_fit, rcond=None)
+    return float(sol[0]), float(sol[1])

@@ -24,6 +24,8 @@ class NoiseModel:
     hysteresis_frac: float = 0.02  # hysteresis torque as a fraction of m g x_c
     outlier_rate: float = 0.0  # fraction of F/T samples replaced by spikes
     outlier_force: float = 2.0  # [N] spike size
+    stale_tare_force: float = 0.0  # [N] SD of a constant bias left by an old tare, per axis
+    stale_tare_torque: float = 0.0  # [N m]
 
     @staticmethod
     def off() -> "NoiseModel":
@@ -47,6 +49,8 @@ def sensor_reading(w_true: np.ndarray, t: np.ndarray, noise: NoiseModel, rng: np
     rate = np.r_[rng.normal(0, noise.drift_force_sd, 3), rng.normal(0, noise.drift_torque_sd, 3)]
     sd = np.r_[[noise.force_sd] * 3, [noise.torque_sd] * 3]
     w = w_true + (t - t[0])[:, None] * rate + rng.normal(size=w_true.shape) * sd
+    if noise.stale_tare_force > 0 or noise.stale_tare_torque > 0:
+        w += np.r_[rng.normal(0, noise.stale_tare_force, 3), rng.normal(0, noise.stale_tare_torque, 3)]
     if noise.outlier_rate > 0:
         hit = rng.random(len(t)) < noise.outlier_rate
         w[hit, :3] += rng.choice([-1, 1], size=(hit.sum(), 3)) * noise.outlier_force

@@ -27,6 +27,8 @@ RANGE_OBJECTS = {
     "light_low": SynthObject("light_low", 0.15, 0.040, 0.080, 0.10, 0.080, 0.16),
     "mid_tall": SynthObject("mid_tall", 1.20, 0.060, 0.250, 0.45, 0.120, 0.45),
     "heavy_grippy": SynthObject("heavy_grippy", 5.00, 0.080, 0.180, 0.70, 0.160, 0.36),
+    # CoM off the footprint's middle: the far-edge arm W - x_c differs from x_c.
+    "asym": SynthObject("asym", 0.90, 0.035, 0.120, 0.30, 0.100, 0.25),
 }
 
 OBJECTS = {**PAPER_OBJECTS, **RANGE_OBJECTS}
