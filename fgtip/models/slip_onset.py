@@ -24,7 +24,7 @@ def find_knee(t: np.ndarray, f: np.ndarray, min_plateau: int = 50) -> Knee:
         raise ValueError("push contact window too short to find a slip onset")
     t0 = float(t[0])
     t = t - t0
-    candidates = np.arange(min_plateau // 2, n - min_plateau)
+    candidates = np.arange(3, n - min_plateau)  # a stiff contact ramps within a few samples
     best = (np.inf, None, None)
     # A continuous hinge at t_k: f = c + s1*min(t - t_k, 0) + s2*max(t - t_k, 0); least squares
     # for (c, s1, s2) per candidate. Subsample candidates coarsely, then refine locally.

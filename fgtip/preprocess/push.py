@@ -9,6 +9,7 @@ import numpy as np
 from fgtip.errors import DataQualityError
 from fgtip.graph.noise_scale import integrated_autocorrelation_time
 from fgtip.models.frames import base_pose_sensor, rotation_matrices
+from fgtip.models.filters import median_savgol
 from fgtip.models.slip_onset import find_knee
 from fgtip.preprocess.sync import sync
 from fgtip.settings import EstimatorSettings
@@ -57,6 +58,16 @@ def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings) -> S
     if len(contact) < 100:
         raise DataQualityError(f"{name}_ft: fx,fy,fz: no contact force above {threshold:.3g} N while pushing")
     a, b = contact[0], contact[-1] + 1
+    warnings = list(push.warnings)
+    bias, bias_var = bias_line(t, np.column_stack([ft, fdown]), out_of_contact_windows(t, ft, a, b))
+    if bias is None:
+        warnings.append("push: no out-of-contact samples before or after the push: F/T bias not measured, "
+                        "mu_t's SD includes the tare prior")
+        bias = lambda tt: np.zeros((len(np.atleast_1d(tt)), 2))
+        bias_var = lambda tt: np.full(len(np.atleast_1d(tt)), settings.tare_offset_prior_force_N ** 2)
+    corr = bias(t)
+    ft, fdown = ft - corr[:, 0], fdown - corr[:, 1]
+    a = contact_span(t, ft, a, b)[0]  # the window starts where the force starts to rise
     knee = find_knee(t[a:b], ft[a:b])
     k0 = a + knee.index
     dt = float(np.median(np.diff(t)))
@@ -64,7 +75,6 @@ def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings) -> S
     plateau = plateau[ft[plateau] > 0.5 * knee.level]
     if len(plateau) < 50:
         raise DataQualityError(f"{name}_ft: no sliding plateau after the slip onset at t={knee.t:.2f} s")
-    warnings = list(push.warnings)
     y = ft[plateau]
     tt = t[plateau] - t[k0]
     A = np.column_stack([np.ones_like(tt), tt])
@@ -82,7 +92,59 @@ def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings) -> S
         f_t, f_t_sd = float(y.mean()), sigma * math.sqrt(kappa / len(y))
     if knee.ramp_slope <= 0:
         raise DataQualityError(f"{name}_ft: the tangential force does not rise before the plateau; no slip onset")
-    f_t_sd = max(f_t_sd, F_T_SD_FLOOR)
+    f_t_sd = max(math.sqrt(f_t_sd ** 2 + float(np.mean(bias_var(t[plateau])))), F_T_SD_FLOOR)
     return SlipMeasurement(f_t=f_t, f_t_sd=f_t_sd, f_down=float(fdown[plateau].mean()), knee_t=knee.t,
                            direction=u, t=t - t[0], tangential=ft, plateau_slope=float(coef[1]), n_plateau=len(y),
                            warnings=tuple(warnings))
+
+
+def contact_span(t, ft, a: int, b: int, min_n: int = 50) -> tuple[int, int, int]:
+    """(leaves, settles, n0): the sample where the smoothed tangential force leaves the level of
+    the file's first 0.2 s (within 5 SD) before the threshold crossing a, and the one from which
+    it stays at the level of the last 0.2 s after b. The contact threshold alone would cut off
+    the ends of the force ramps."""
+    n0 = max(min_n, int(0.2 / float(np.median(np.diff(t)))))
+    smooth = median_savgol(ft, median_window=5, sg_window=25, sg_order=2)
+
+    def baseline(x):
+        level = np.median(x)
+        return level, 1.4826 * np.median(np.abs(x - level)) + 1e-9
+    leaves, settles = a, b
+    if a >= n0:
+        level, sd = baseline(smooth[:n0])
+        off = np.abs(smooth[:a] - level) >= 5 * sd
+        leaves = int(np.argmax(off)) if off.any() else a
+    if len(ft) - b >= n0:
+        level, sd = baseline(smooth[-n0:])
+        off = np.abs(smooth[b:] - level) >= 5 * sd
+        settles = b + len(off) - int(np.argmax(off[::-1])) if off.any() else b
+    return leaves, settles, n0
+
+
+def out_of_contact_windows(t, ft, a: int, b: int, min_n: int = 50) -> list[np.ndarray]:
+    """Index windows before the contact and after the release, a margin away from them."""
+    leaves, settles, n0 = contact_span(t, ft, a, b, min_n)
+    margin = n0 // 4
+    out = [np.arange(0, max(0, leaves - margin)) if a >= n0 else np.arange(0),
+           np.arange(min(len(ft), settles + margin), len(ft)) if len(ft) - b >= n0 else np.arange(0)]
+    return [w for w in out if len(w) >= min_n]
+
+
+def bias_line(t, y, windows):
+    """F/T bias of the columns of y as a straight line in time through the windows' means (a
+    constant with one window). Returns (bias(t) -> (n, k), variance(t) -> (n,) of column 0), or
+    (None, None) without windows."""
+    if not windows:
+        return None, None
+    means = [y[w].mean(axis=0) for w in windows]
+    ses = [y[w, 0].std(ddof=1) / math.sqrt(len(w)) for w in windows]
+    tc = [float(t[w].mean()) for w in windows]
+    if len(windows) == 1:
+        return (lambda tt: np.tile(means[0], (len(np.atleast_1d(tt)), 1)),
+                lambda tt: np.full(len(np.atleast_1d(tt)), ses[0] ** 2))
+    (t0, t1), (m0, m1), (s0, s1) = tc, means, ses
+
+    def weight(tt):
+        return (np.atleast_1d(tt) - t0) / (t1 - t0)
+    return (lambda tt: m0 + weight(tt)[:, None] * (m1 - m0),
+            lambda tt: (1 - weight(tt)) ** 2 * s0 ** 2 + weight(tt) ** 2 * s1 ** 2)

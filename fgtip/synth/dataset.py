@@ -19,7 +19,7 @@ class SynthDataset:
     meta: dict
     trials: tuple[tuple[int, FtStream, PoseStream, dict], ...]  # (index, ft, pose, overrides)
     push: tuple[FtStream, PoseStream] | None
-    truth: dict  # per-trial true pivots etc.
+    truth: dict  # per-trial true pivots (by index), the push's true forces ('push')
 
 
 def synthesize(obj: SynthObject, n_trials: int = 1, seed: int = 0, noise: NoiseModel = NoiseModel(),
@@ -30,6 +30,9 @@ def synthesize(obj: SynthObject, n_trials: int = 1, seed: int = 0, noise: NoiseM
     rng = np.random.default_rng(seed)
     push_data = simulate_push(obj, spec, noise, rng) if push else None
     trials, truth, first_vision = [], {}, None
+    if push_data is not None:
+        truth["push"] = push_data[2]
+        push_data = push_data[:2]
     for i in range(n_trials):
         edge = edges[i % len(edges)]
         ft, pose, vision, true_pivot = simulate_trial(obj, replace(spec, edge=edge), noise, rng)

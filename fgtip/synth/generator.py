@@ -169,7 +169,8 @@ def vision_pivot(point: np.ndarray, O_R_B: np.ndarray, noise: NoiseModel, rng) -
 
 
 def simulate_push(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np.random.Generator):
-    """Mode 1: push low on the near face, away from the robot. Returns (FtStream, PoseStream)."""
+    """Mode 1: push low on the near face, away from the robot.
+    Returns (FtStream, PoseStream, truth {"f_t", "f_down"} [N])."""
     g, v, r = spec.gravity, spec.speed, spec.fingertip_radius
     point, O_R_B = edge_frame(obj, spec, "near")
     u = -O_R_B[0]  # into the object
@@ -201,7 +202,7 @@ def simulate_push(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np.
     q = Rotation.from_matrix(base_R_tip(spec)).as_quat()
     pose = PoseStream(t=t, base_t_tip=ball_B + rng.normal(size=ball_B.shape) * noise.pose_sd,
                       base_q_tip=np.tile(q, (len(t), 1)), state=state.astype(int))
-    return FtStream(t=t.copy(), wrench=reading), pose
+    return FtStream(t=t.copy(), wrench=reading), pose, {"f_t": f_slip, "f_down": kdown * f_slip}
 
 
 def base_meta(obj: SynthObject, spec: TrialSpec, vision: dict, rng, x_c_prior_sd: float | None,
