@@ -51,28 +51,22 @@ def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings) -> S
     ft = f_obj @ u
     fdown = -f_obj[:, 2]
     t = s.t
-    idx = np.flatnonzero(pushing)
-    # Contact: a fraction of the sliding force, so light, slippery objects count too.
-    threshold = min(settings.quiet_force_N, 0.3 * float(np.percentile(ft[idx], 95)))
-    contact = idx[ft[idx] > threshold]
-    if len(contact) < 100:
+    a, b, threshold = contact_run(ft, pushing, settings.quiet_force_N)
+    if b - a < 100:
         raise DataQualityError(f"{name}_ft: fx,fy,fz: no contact force above {threshold:.3g} N while pushing")
-    a, b = contact[0], contact[-1] + 1
     warnings = list(push.warnings)
-    bias, bias_var = bias_line(t, np.column_stack([ft, fdown]), out_of_contact_windows(t, ft, a, b))
-    if bias is None:
+    windows = out_of_contact_windows(t, ft, a, b)
+    if not windows:
         warnings.append("push: no out-of-contact samples before or after the push: F/T bias not measured, "
                         "mu_t's SD includes the tare prior")
-        bias = lambda tt: np.zeros((len(np.atleast_1d(tt)), 2))
-        bias_var = lambda tt: np.full(len(np.atleast_1d(tt)), settings.tare_offset_prior_force_N ** 2)
-    corr = bias(t)
+    bias = bias_line(t, np.column_stack([ft, fdown]), windows, settings.tare_offset_prior_force_N)
+    corr = bias.at(t)
     ft, fdown = ft - corr[:, 0], fdown - corr[:, 1]
-    a = contact_span(t, ft, a, b)[0]  # the window starts where the force starts to rise
+    dt = float(np.median(np.diff(t)))
+    a = max(0, a - int(0.1 / dt))  # take in the foot of the ramp below the contact threshold
     knee = find_knee(t[a:b], ft[a:b])
     k0 = a + knee.index
-    dt = float(np.median(np.diff(t)))
     plateau = np.arange(k0 + int(0.1 / dt), b)
-    plateau = plateau[ft[plateau] > 0.5 * knee.level]
     if len(plateau) < 50:
         raise DataQualityError(f"{name}_ft: no sliding plateau after the slip onset at t={knee.t:.2f} s")
     y = ft[plateau]
@@ -83,26 +77,44 @@ def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings) -> S
     sigma = float(np.std(res, ddof=2))
     kappa = integrated_autocorrelation_time(res)
     cov = sigma ** 2 * kappa * np.linalg.inv(A.T @ A)
-    slope_se = math.sqrt(cov[1, 1])
-    if abs(coef[1]) > 3 * slope_se:
-        # The force keeps changing while sliding: take the level at the onset, not a late average.
+    slope_se = math.sqrt(cov[1, 1] + bias.slope_var)  # the bias line's slope error tilts the plateau too
+    change = abs(coef[1]) * float(tt[-1] - tt[0])
+    if abs(coef[1]) > 4 * slope_se and change > 0.01 * abs(coef[0]):
+        # The force keeps changing while sliding (clearly, and by more than 1 %): take the level at
+        # the onset, not a late average. A chance slope is not enough: its intercept is off with it.
         f_t, f_t_sd = float(coef[0]), math.sqrt(cov[0, 0])
         warnings.append(f"push: sliding force drifts at {coef[1]:+.3f} N/s; mu_t uses the level at slip onset")
     else:
         f_t, f_t_sd = float(y.mean()), sigma * math.sqrt(kappa / len(y))
     if knee.ramp_slope <= 0:
         raise DataQualityError(f"{name}_ft: the tangential force does not rise before the plateau; no slip onset")
-    f_t_sd = max(math.sqrt(f_t_sd ** 2 + float(np.mean(bias_var(t[plateau])))), F_T_SD_FLOOR)
+    f_t_sd = max(math.sqrt(f_t_sd ** 2 + bias.var_of_mean(t[plateau])), F_T_SD_FLOOR)
     return SlipMeasurement(f_t=f_t, f_t_sd=f_t_sd, f_down=float(fdown[plateau].mean()), knee_t=knee.t,
                            direction=u, t=t - t[0], tangential=ft, plateau_slope=float(coef[1]), n_plateau=len(y),
                            warnings=tuple(warnings))
 
 
+def contact_run(ft: np.ndarray, pushing: np.ndarray, quiet_force_N: float) -> tuple[int, int, float]:
+    """(start, stop, threshold) of the longest run of pushing samples whose smoothed tangential
+    force is above a fraction of the sliding force: the push itself. Smoothing and the longest run
+    keep single noise excursions of a light object's small force from counting as contact."""
+    smooth = median_savgol(ft, median_window=5, sg_window=25, sg_order=2)
+    threshold = min(quiet_force_N, 0.3 * float(np.percentile(smooth[pushing], 95)))
+    above = np.r_[False, pushing & (smooth > threshold), False]
+    edges = np.flatnonzero(np.diff(above.astype(int)))
+    starts, stops = edges[::2], edges[1::2]
+    if len(starts) == 0:
+        return 0, 0, threshold
+    k = int(np.argmax(stops - starts))
+    return int(starts[k]), int(stops[k]), threshold
+
+
 def contact_span(t, ft, a: int, b: int, min_n: int = 50) -> tuple[int, int, int]:
-    """(leaves, settles, n0): the sample where the smoothed tangential force leaves the level of
-    the file's first 0.2 s (within 5 SD) before the threshold crossing a, and the one from which
-    it stays at the level of the last 0.2 s after b. The contact threshold alone would cut off
-    the ends of the force ramps."""
+    """(leaves, settles, n0): where the smoothed tangential force leaves the level of the file's
+    first 0.2 s (within 5 SD) on its way up to the threshold crossing a, and where it is back at
+    the level of the last 0.2 s after b. Both are found by walking from the contact outwards, so
+    a noise excursion far from the contact does not cut the windows. The contact threshold alone
+    would take in the ends of the force ramps."""
     n0 = max(min_n, int(0.2 / float(np.median(np.diff(t)))))
     smooth = median_savgol(ft, median_window=5, sg_window=25, sg_order=2)
 
@@ -110,14 +122,14 @@ def contact_span(t, ft, a: int, b: int, min_n: int = 50) -> tuple[int, int, int]
         level = np.median(x)
         return level, 1.4826 * np.median(np.abs(x - level)) + 1e-9
     leaves, settles = a, b
-    if a >= n0:
+    if a >= n0:  # back from the crossing while the ramp is still off the baseline
         level, sd = baseline(smooth[:n0])
-        off = np.abs(smooth[:a] - level) >= 5 * sd
-        leaves = int(np.argmax(off)) if off.any() else a
-    if len(ft) - b >= n0:
+        quiet = np.abs(smooth[:a] - level) < 5 * sd
+        leaves = a - int(np.argmax(quiet[::-1])) if quiet.any() else 0
+    if len(ft) - b >= n0:  # on from the end of contact until the release ramp reaches the baseline
         level, sd = baseline(smooth[-n0:])
-        off = np.abs(smooth[b:] - level) >= 5 * sd
-        settles = b + len(off) - int(np.argmax(off[::-1])) if off.any() else b
+        quiet = np.abs(smooth[b:] - level) < 5 * sd
+        settles = b + int(np.argmax(quiet)) if quiet.any() else len(ft)
     return leaves, settles, n0
 
 
@@ -130,21 +142,43 @@ def out_of_contact_windows(t, ft, a: int, b: int, min_n: int = 50) -> list[np.nd
     return [w for w in out if len(w) >= min_n]
 
 
-def bias_line(t, y, windows):
-    """F/T bias of the columns of y as a straight line in time through the windows' means (a
-    constant with one window). Returns (bias(t) -> (n, k), variance(t) -> (n,) of column 0), or
-    (None, None) without windows."""
+@dataclass(frozen=True)
+class BiasLine:
+    """F/T bias of some force columns as a straight line through the means of two windows (a
+    constant with one, zero with none); only column 0's SEs are kept (the tangential force)."""
+
+    t0: float
+    t1: float
+    m0: np.ndarray
+    m1: np.ndarray
+    se0: float  # [N] SE of column 0's mean in each window
+    se1: float
+
+    def weight(self, t) -> np.ndarray:
+        t = np.atleast_1d(t)
+        return np.zeros_like(t, dtype=float) if self.t1 == self.t0 else (t - self.t0) / (self.t1 - self.t0)
+
+    def at(self, t) -> np.ndarray:
+        w = self.weight(t)[:, None]
+        return (1 - w) * self.m0 + w * self.m1
+
+    def var_of_mean(self, t) -> float:
+        """Variance [N^2] of the bias error averaged over the times t (column 0)."""
+        w = float(np.mean(self.weight(t)))
+        return (1 - w) ** 2 * self.se0 ** 2 + w ** 2 * self.se1 ** 2
+
+    @property
+    def slope_var(self) -> float:
+        return 0.0 if self.t1 == self.t0 else (self.se0 ** 2 + self.se1 ** 2) / (self.t1 - self.t0) ** 2
+
+
+def bias_line(t, y, windows, prior_sd: float) -> BiasLine:
     if not windows:
-        return None, None
+        z = np.zeros(y.shape[1])
+        return BiasLine(0.0, 0.0, z, z, prior_sd, prior_sd)
     means = [y[w].mean(axis=0) for w in windows]
-    ses = [y[w, 0].std(ddof=1) / math.sqrt(len(w)) for w in windows]
+    ses = [float(y[w, 0].std(ddof=1) / math.sqrt(len(w))) for w in windows]
     tc = [float(t[w].mean()) for w in windows]
     if len(windows) == 1:
-        return (lambda tt: np.tile(means[0], (len(np.atleast_1d(tt)), 1)),
-                lambda tt: np.full(len(np.atleast_1d(tt)), ses[0] ** 2))
-    (t0, t1), (m0, m1), (s0, s1) = tc, means, ses
-
-    def weight(tt):
-        return (np.atleast_1d(tt) - t0) / (t1 - t0)
-    return (lambda tt: m0 + weight(tt)[:, None] * (m1 - m0),
-            lambda tt: (1 - weight(tt)) ** 2 * s0 ** 2 + weight(tt) ** 2 * s1 ** 2)
+        return BiasLine(tc[0], tc[0], means[0], means[0], ses[0], ses[0])
+    return BiasLine(tc[0], tc[1], means[0], means[1], ses[0], ses[1])

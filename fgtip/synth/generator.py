@@ -177,9 +177,9 @@ def simulate_push(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np.
     kdown = 0.05  # the finger's friction presses down a little: f_down = kdown * f_t
     f_slip = obj.mu_t * obj.m * g / (1 - obj.mu_t * kdown)
     t_ramp = f_slip / (spec.contact_stiffness * v)
-    gap = 0.0025
-    plan = [(gap / v, STATE_PUSH, "approach"), (t_ramp, STATE_PUSH, "ramp"), (3.0, STATE_PUSH, "slide"),
-            (0.2, STATE_RETRACT, "release"), (0.6, STATE_RETRACT, "leave")]
+    gap = 0.010  # approach from 10 mm: 2 s out of contact at 5 mm/s
+    plan = [(gap / v, STATE_PUSH, "approach"), (t_ramp, STATE_PUSH, "ramp"), (5.0, STATE_PUSH, "slide"),
+            (0.2, STATE_RETRACT, "release"), (1.5, STATE_RETRACT, "leave")]
     ts, states, F, xs = [], [], [], []
     t0, x0 = 0.0, 0.0
     for dur, state, kind in plan:
