@@ -1,11 +1,13 @@
 """Streaming estimation: feed F/T and pose rows as they arrive, read the posterior at any time.
 
 A growing batch over the same factors as the offline estimator. The hold phase fixes the rest
-pose and the noise level; from then on each new lifted sample joins the last factor block, and
-every update makes one Gauss-Newton step warm-started from the previous estimate. The same
-linearisation gives the covariance, so an update costs one pass over the factors. The vision
-axis and the raw (causally averaged) force are used until the trial ends; finish() runs the
-full offline pipeline on everything received.
+pose and the first noise level; from then on each new lifted sample joins the newest factor
+block, and every update makes one Gauss-Newton step warm-started from the previous estimate,
+whose linearisation also gives the covariance. Every block_samples samples the noise scales are
+refitted to all residuals (as offline) and the older blocks are relinearised into linear
+factors, so an update costs about one block. Until the trial ends there is no bias window after
+it, and the vision axis and a causal mean of the force are used; finish() runs the full offline
+pipeline on everything received.
 """
 from __future__ import annotations
 
@@ -22,7 +24,7 @@ from fgtip.graph.problem import ObjectProblem, Priors
 from fgtip.graph.residuals import TipBlock, tilt
 from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
 from fgtip.preprocess.push import SlipMeasurement
-from fgtip.preprocess.tip import SIGMA_TAU_FLOOR, PreparedTrial
+from fgtip.preprocess.tip import SIGMA_TAU_FLOOR, PivotFrame, PreparedTrial, bias_windows
 from fgtip.settings import EstimatorSettings
 from fgtip.trial.records import (
     STATE_HOLD, STATE_PULL, STATE_RETURN, FtStream, ObjectMeta, PoseStream, Push, Trial, TrialSet,
@@ -47,6 +49,8 @@ class StreamingEstimator:
         self._n_lifted = 0
         self._problem: ObjectProblem | None = None
         self._frozen_n = 0
+        self._windows = ()
+        self._frozen_scales: tuple[float, float] | None = None
         self._posterior: Posterior | None = None
         self._O_R_B = pivot_R_base_from_axis(meta.pivot.axis)
         self._tip_R_sensor = rotation_matrices(meta.tip_q_sensor)[0]
@@ -84,7 +88,10 @@ class StreamingEstimator:
         p_OS = (t_BS - self.meta.pivot.point) @ self._O_R_B.T
         f_O, tau_O = wrench_on_object(rows[:, 1:7], R_OS, p_OS)
         tip = (pos - self.meta.pivot.point) @ self._O_R_B.T
-        return t, P[k, 8].astype(int), tau_O[:, 1], f_O[:, [0, 2]], tip[:, [0, 2]], p_OS[:, [0, 2]]
+        return PivotFrame(t=t, state=P[k, 8].astype(int), tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],
+                          tip_q=tip[:, [0, 2]], sensor_q=p_OS[:, [0, 2]],
+                          reading_O=np.column_stack([-f_O[:, 0], -f_O[:, 2], np.einsum("nj,nj->n", R_OS[:, 1], rows[:, 4:7])]),
+                          force_norm=np.linalg.norm(rows[:, 1:4], axis=1))
 
     def _init_rest(self) -> bool:
         P = self._pose_all
@@ -92,13 +99,14 @@ class StreamingEstimator:
         if not ((st == STATE_HOLD).any() and (st[-1] in (STATE_PULL, STATE_RETURN))):
             return False
         upto = self._ft_all[self._ft_all[:, 0] <= P[-1, 0]]
-        t, state, tau, f, tip, _ = self._frame(upto)
-        hold = state == STATE_HOLD
+        fr = self._frame(upto)
+        hold = fr.state == STATE_HOLD
         if hold.sum() < 10:
             return False
-        q_rest = tip[hold].mean(axis=0)
-        sigma_tau = max(float(np.std(tau[hold])), SIGMA_TAU_FLOOR)
-        theta_hold = np.arctan2(tip[hold, 0], tip[hold, 1]) - np.arctan2(q_rest[0], q_rest[1])
+        q_rest = fr.tip_q[hold].mean(axis=0)
+        sigma_tau = max(float(np.std(fr.tau_y[hold])), SIGMA_TAU_FLOOR)
+        theta_hold = np.arctan2(fr.tip_q[hold, 0], fr.tip_q[hold, 1]) - np.arctan2(q_rest[0], q_rest[1])
+        self._windows = tuple(bias_windows(fr, self.settings))  # the tare check before contact
         theta_on = max(self.settings.theta_on_min_rad, self.settings.theta_on_noise_multiple * float(np.std(theta_hold)))
         self._rest = (q_rest, sigma_tau, theta_on, float(self._ft_all[0, 0]))
         self._done = int(np.searchsorted(self._ft_all[:, 0], P[:, 0][st == STATE_HOLD][-1], side="right"))
@@ -110,7 +118,8 @@ class StreamingEstimator:
         if end <= self._done:
             return 0
         lo = max(0, self._done - FORCE_AVERAGE_SAMPLES + 1)
-        t, state, tau, f, tip, p = self._frame(self._ft_all[lo:end])
+        fr = self._frame(self._ft_all[lo:end])
+        t, state, tau, f, tip, p = fr.t, fr.state, fr.tau_y, fr.force_xz, fr.tip_q, fr.sensor_q
         c = np.cumsum(np.vstack([np.zeros((1, 2)), f]), axis=0)
         win = np.minimum(np.arange(1, len(f) + 1), FORCE_AVERAGE_SAMPLES)
         f_avg = (c[1:] - c[np.arange(1, len(f) + 1) - win]) / win[:, None]
@@ -142,8 +151,10 @@ class StreamingEstimator:
         block = TipBlock(cat["tau_y"], np.column_stack([cat["fx"], cat["fz"]]), cat["tip_q"], q_rest,
                          cat["sensor_q"], cat["dt"], cat["sign"], self.meta.edge == "far", self.meta.gravity)
         arc = np.vstack([q_rest[None], block.tip_q]) if start == 0 else block.tip_q
+        idx = np.arange(len(block))
+        segments = tuple(seg for seg in (idx[block.sign > 0], idx[block.sign < 0]) if len(seg))
         return PreparedTrial(
-            index=self.index, block=block, arc_points=arc, bias_windows=(), segments=(),
+            index=self.index, block=block, arc_points=arc, bias_windows=self._windows, segments=segments,
             far_edge=self.meta.edge == "far", has_return=self._has_return(), pivot_sd=self.meta.pivot.sd_m,
             delta0=self._delta(), radius0=float(np.linalg.norm(q_rest - self._delta())), sigma_tau0=sigma_tau,
             sigma_arc0=ARC_SIGMA_M, theta_on=theta_on, max_tilt=0.0, press_N=0.0, duration_s=0.0, frame=None,
@@ -179,17 +190,31 @@ class StreamingEstimator:
                                     identified=prob.identified, x_c_source=prob.x_c_source, iterations=1)
 
     def _freeze(self, prob: ObjectProblem, p: PreparedTrial) -> None:
-        """Linearise all but the newest block at the current estimate and keep them as
-        LinearContainerFactors: later updates then cost one block, not the whole history."""
-        n_freeze = (len(p.block) // self.settings.block_samples - 1) * self.settings.block_samples
-        head = dataclasses.replace(p, block=p.block.take(slice(0, n_freeze)),
-                                   arc_points=p.arc_points[: n_freeze + (len(p.arc_points) - len(p.block))])
+        """Refit the noise scales to all residuals so far (robust, with the autocorrelation
+        factor, as offline), then linearise all but the newest block at the current estimate as
+        LinearContainerFactors: updates in between cost one block, not the whole history. Blocks
+        frozen earlier are relinearised only when a noise scale moved by more than 5 %."""
+        bs = self.settings.block_samples
+        n_frozen = self._frozen_n + (len(p.block) // bs - 1) * bs
+        full = self._prepared(0)
+        prob.trials[0] = full
+        prob.refit_noise(prob.values)
+        scales = (prob.sigma_tau[self.index], prob.sigma_arc[self.index])
+        stale = self._frozen_scales is None or any(abs(a / b - 1) > 0.05 for a, b in zip(scales, self._frozen_scales))
+        start = 0 if stale else self._frozen_n
+        head = dataclasses.replace(full, block=full.block.take(slice(start, n_frozen)),
+                                   arc_points=full.arc_points[start + (1 if start else 0): n_frozen + 1])
+        if stale:
+            prob.sigma_tau[self.index], prob.sigma_arc[self.index] = scales
+            prob.extra_factors = []
+            self._frozen_scales = scales
+        else:  # keep the scales the frozen blocks were whitened with
+            prob.sigma_tau[self.index], prob.sigma_arc[self.index] = self._frozen_scales
         G = gtsam.NonlinearFactorGraph()
         prob.add_sample_factors(G, head, {v.name: v for v in prob.object_vars()})
         lin = G.linearize(prob.values)
-        for i in range(lin.size()):
-            prob.extra_factors.append(gtsam.LinearContainerFactor(lin.at(i), prob.values))
-        self._frozen_n += n_freeze
+        prob.extra_factors += [gtsam.LinearContainerFactor(lin.at(i), prob.values) for i in range(lin.size())]
+        self._frozen_n = n_frozen
         prob.trials[0] = self._prepared(self._frozen_n)
 
     def finish(self) -> Result:

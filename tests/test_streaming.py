@@ -54,3 +54,33 @@ def test_finish_is_the_batch_estimate(streamed):
     batch = estimate(ts).fused
     np.testing.assert_allclose(fin.mean, batch.mean, rtol=1e-9)
     np.testing.assert_allclose(fin.cov, batch.cov, rtol=1e-6)
+
+
+def test_streaming_sd_stays_honest_under_correlated_noise():
+    """Slow (correlated) force noise while tipping: the refitted noise scale carries the
+    autocorrelation, so the live SD is not far below the offline one and covers the truth."""
+    from fgtip.synth.dataset import SynthDataset
+    from fgtip.trial.records import FtStream
+    ds = synthesize(OBJECTS["heart"], seed=7, spec=FAST, prior_error=False)
+    idx, ft, pose, ov = ds.trials[0]
+    rng = np.random.default_rng(0)
+    e = np.zeros(len(ft.t))
+    for i in range(1, len(e)):  # AR(1), correlation time 100 samples
+        e[i] = 0.99 * e[i - 1] + rng.normal(0, 0.01)
+    w = ft.wrench.copy()
+    w[:, 0] += e * np.isin(pose.state, (3, 4))
+    ds = SynthDataset(ds.meta, ((idx, FtStream(ft.t, w), pose, ov),), ds.push, ds.truth)
+    ts = to_trial_set(ds)
+    st = EstimatorSettings()
+    tr = ts.trials[0]
+    se = StreamingEstimator(tr.meta, resolve_priors(ts, st), prepare_push(ts.push, ts.meta, st), st)
+    F = np.column_stack([tr.ft.t, tr.ft.wrench])
+    P = np.column_stack([tr.pose.t, tr.pose.base_t_tip, tr.pose.base_q_tip, tr.pose.state])
+    for a in range(0, len(F), 100):
+        se.feed(F[a:a + 100], P[a:a + 100])
+    live, batch = se.posterior(), estimate(ts).fused
+    gt = ds.meta["ground_truth"]
+    for k in ("m", "z_c", "theta_star"):
+        s, b = live.estimate(k), batch.estimate(k)
+        assert s.sd >= 0.7 * b.sd, k
+        assert abs(s.mean - gt[k]) < 3 * s.sd and abs(b.mean - gt[k]) < 3 * b.sd, k
