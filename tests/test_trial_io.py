@@ -127,3 +127,27 @@ def test_missing_directory_and_bad_options(tmp_path, clean_dir):
                           ("--width", "0.1,-1", "--width: SD must be >= 0")):
         p = run_cli("-m", "fgtip.estimate", clean_dir, opt, val)
         assert p.returncode != 0 and msg in p.stderr and "Traceback" not in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("override,expected", [
+    ({"press_attempts": [{"press_N": "x", "outcome": "tipped"}]}, "press_attempts[0].press_N: expected a finite number"),
+    ({"press_attempts": [{"press_N": 5.0, "outcome": "banana"}]}, "press_attempts[0].outcome: expected one of"),
+    ({"x_c": {"mean": 0.05, "sd": 0.001}}, "x_c: not a per-trial key"),
+    ({"edge": "left"}, "edge: expected 'near' or 'far'"),
+])
+def test_bad_trial_meta(tmp_path, clean_dir, override, expected):
+    from tests.helpers import edit_json
+    d = copy_dir(clean_dir, tmp_path / "d")
+    edit_json(os.path.join(d, "trial_01_meta.json"), lambda m: m.update(override))
+    p = run_cli("-m", "fgtip.estimate", d)
+    assert p.returncode != 0 and "Traceback" not in p.stderr and expected in p.stderr, p.stderr
+
+
+def test_recorded_press_attempts_reach_the_report(tmp_path, clean_dir):
+    from tests.helpers import edit_json, load_json
+    d = copy_dir(clean_dir, tmp_path / "d")
+    attempts = [{"press_N": 5.0, "outcome": "table_slid"}, {"press_N": 6.25, "outcome": "tipped"}]
+    edit_json(os.path.join(d, "trial_01_meta.json"), lambda m: m.update(press_attempts=attempts))
+    assert run_cli("-m", "fgtip.estimate", d, "--quiet").returncode == 0
+    rep = load_json(os.path.join(d, "report.json"))
+    assert rep["trials"][0]["press_attempts"] == attempts

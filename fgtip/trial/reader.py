@@ -20,8 +20,10 @@ MAX_NONFINITE_FRACTION = 0.05
 # A pivot axis may tilt this much from horizontal (vision noise); beyond it the frame is wrong.
 MAX_AXIS_TILT_RAD = math.radians(3.0)
 TRIAL_FILE = re.compile(r"^trial_(\d+)_ft\.csv(\.gz)?$")
-OVERRIDE_KEYS = {"pivot", "edge", "x_c", "width", "press_attempts", "gravity", "fingertip_radius",
-                 "tip_T_sensor"}
+# Per-trial keys: what can differ between trials of one object. The priors (x_c, width) and
+# gravity are the object's and live in meta.json only.
+OVERRIDE_KEYS = {"pivot", "edge", "press_attempts", "fingertip_radius", "tip_T_sensor"}
+OUTCOMES = ("tipped", "table_slid", "finger_slipped", "aborted")
 
 
 def find_file(directory: str, stem: str) -> str | None:
@@ -84,7 +86,7 @@ def read_csv(path: str, columns: tuple[str, ...]) -> tuple[np.ndarray, list[str]
     if (step <= 0).any():
         i = int(np.argmax(step <= 0)) + 1
         raise TrialFormatError(f"{path}: t_s: not strictly increasing at data row {i + 1} "
-                               f"({t[i - 1]!r} then {t[i]!r})")
+                               f"({t[i - 1]:.6f} then {t[i]:.6f})")
     return data, warnings
 
 
@@ -198,11 +200,14 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
     gt = d.get("ground_truth")
     if gt is not None:
         _obj(path, "ground_truth", gt)
+    name = d.get("object")
+    if name is not None and not isinstance(name, str):
+        raise TrialFormatError(f"{path}: object: expected a name (string), got {name!r}")
     known = {"schema", "gravity", "fingertip_radius", "tip_T_sensor", "pivot", "x_c", "width",
              "ground_truth", "object"}
     return ObjectMeta(gravity=gravity, fingertip_radius=radius, tip_t_sensor=xyz, tip_q_sensor=q,
                       pivot=pivot, x_c=x_c, width=width, ground_truth=gt,
-                      object=d.get("object"), extra={k: v for k, v in d.items() if k not in known})
+                      object=name, extra={k: v for k, v in d.items() if k not in known})
 
 
 def apply_overrides(path: str, meta: ObjectMeta, d: dict) -> tuple[ObjectMeta, tuple[dict, ...]]:
@@ -217,20 +222,28 @@ def apply_overrides(path: str, meta: ObjectMeta, d: dict) -> tuple[ObjectMeta, t
         if d["edge"] not in ("near", "far"):
             raise TrialFormatError(f"{path}: edge: expected 'near' or 'far', got {d['edge']!r}")
         kw["edge"] = d["edge"]
-    if d.get("x_c") is not None:
-        kw["x_c"] = parse_gaussian(path, "x_c", d["x_c"])
-    if d.get("width") is not None:
-        kw["width"] = parse_gaussian(path, "width", d["width"])
-    if "gravity" in d:
-        kw["gravity"] = _num(path, "gravity", d["gravity"], positive=True)
     if "fingertip_radius" in d:
         kw["fingertip_radius"] = _num(path, "fingertip_radius", d["fingertip_radius"], nonneg=True)
     if "tip_T_sensor" in d:
         kw["tip_t_sensor"], kw["tip_q_sensor"] = parse_tip_t_sensor(path, d["tip_T_sensor"])
-    attempts = d.get("press_attempts", [])
-    if not isinstance(attempts, list) or not all(isinstance(a, dict) for a in attempts):
+    return meta.with_overrides(**kw), parse_attempts(path, d.get("press_attempts", []))
+
+
+def parse_attempts(path: str, attempts) -> tuple[dict, ...]:
+    """press_attempts: [{press_N >= 0, outcome in OUTCOMES}, ...] as the recorder logged them."""
+    if not isinstance(attempts, list):
         raise TrialFormatError(f"{path}: press_attempts: expected a list of objects")
-    return meta.with_overrides(**kw), tuple(attempts)
+    out = []
+    for i, a in enumerate(attempts):
+        a = _obj(path, f"press_attempts[{i}]", a)
+        press = _num(path, f"press_attempts[{i}].press_N", _require(path, f"press_attempts[{i}]", a, "press_N"),
+                     nonneg=True)
+        outcome = _require(path, f"press_attempts[{i}]", a, "outcome")
+        if outcome not in OUTCOMES:
+            raise TrialFormatError(f"{path}: press_attempts[{i}].outcome: expected one of {', '.join(OUTCOMES)}, "
+                                   f"got {outcome!r}")
+        out.append({**a, "press_N": press, "outcome": outcome})
+    return tuple(out)
 
 
 # ---- the directory -----------------------------------------------------------------------
