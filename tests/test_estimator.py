@@ -173,7 +173,6 @@ def test_dead_sensor_trial_is_rejected_not_fused():
 
 
 def test_reversed_pivot_axis_says_so():
-    from fgtip.errors import DataQualityError
     ds = synthesize(OBJECTS["box"], seed=0, spec=FAST)
     idx, ft, pose, ov = ds.trials[0]
     ov = dict(ov, pivot=dict(ov["pivot"], axis=[-a for a in ov["pivot"]["axis"]]))

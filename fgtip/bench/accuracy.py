@@ -40,7 +40,7 @@ def report(r: dict) -> str:
         lines.append(f"{mode}: 10 fused synthetic trials per object; fgtip estimate ± SD (rel err) | paper Table 2 (rel err)")
         for name, row in objs.items():
             cells = []
-            for k, unit, f in (("m", "kg", 1), ("z_c", "cm", 100), ("mu_t", "", 1)):
+            for k, f in (("m", 1), ("z_c", 100), ("mu_t", 1)):
                 c = row[k]
                 cells.append(f"{k} {c['mean'] * f:.4g}±{c['sd'] * f:.2g} ({100 * c['rel_err']:+.2f}%) | "
                              f"{c['paper'] * f:.4g} ({100 * c['paper_rel_err']:+.1f}%)")

@@ -2,8 +2,10 @@
 
 Variables: m, z_c, x_c (with its prior), mu_t (when a push was recorded), the footprint width
 (when trials tip over the far edge), and per trial the pivot offset delta, the arc radius, the
-hysteresis torque b and the sensor bias rate. Factors: moment balance and fingertip arc over
-blocks of samples, Mode 1 slip, vision pivot, out-of-contact bias windows, priors.
+hysteresis torque b and the sensor bias (offset at the tare and rate, in {O}). Factors: moment
+balance and fingertip arc over blocks of samples, Mode 1 slip, vision pivot, out-of-contact bias
+windows, priors. When m is not identified, x_c (and with far-edge trials only, the width) is
+pinned as a gauge so that the identified combinations can still be read off.
 """
 from __future__ import annotations
 
