@@ -26,6 +26,9 @@ def run(trials: int = 10, seed: int = 0) -> dict:
             res = estimate(to_trial_set(ds), per_trial=False)
             gt = ds.meta["ground_truth"]
             row = {"seconds": time.perf_counter() - t0, "x_c_source": res.fused.x_c_source}
+            # The prior that sets m's scale was drawn off the truth; its error in SDs explains m's.
+            key = "x_c" if kw.get("x_c_prior_sd") else "width"
+            row["prior_error_sd"] = (ds.meta[key]["mean"] - gt[key]) / ds.meta[key]["sd"]
             for k in ("m", "z_c", "mu_t"):
                 e = res.fused.estimate(k)
                 row[k] = {"mean": e.mean, "sd": e.sd, "truth": gt[k], "rel_err": (e.mean - gt[k]) / gt[k],
@@ -44,5 +47,5 @@ def report(r: dict) -> str:
                 c = row[k]
                 cells.append(f"{k} {c['mean'] * f:.4g}±{c['sd'] * f:.2g} ({100 * c['rel_err']:+.2f}%) | "
                              f"{c['paper'] * f:.4g} ({100 * c['paper_rel_err']:+.1f}%)")
-            lines.append(f"  {name:<11}" + "   ".join(cells))
+            lines.append(f"  {name:<11}" + "   ".join(cells) + f"   [prior off by {row['prior_error_sd']:+.1f} SD]")
     return "\n".join(lines)
