@@ -1,0 +1,113 @@
+"""The interfaces every driver implements, sim and hardware alike (DESIGN.md: drivers/).
+
+Frames: {B} robot base = world, the tool pose is the fingertip ball centre in {B}. Wrenches are
+the load on the tool in {S}, tared out of contact (the trial-file convention). SI units."""
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class WrenchBatch:
+    """Timestamped F/T samples, oldest first."""
+
+    t: np.ndarray  # shape=(N,) [s]
+    wrench: np.ndarray  # shape=(N, 6) force [N], torque [N m] in {S}
+
+
+@dataclass(frozen=True)
+class SensorHealth:
+    ok: bool
+    rate_hz: float  # measured sample rate
+    dropped: int  # samples lost since start (sequence gaps)
+    saturated: int  # samples with a channel at the calibrated range
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class Pose:
+    """base_T_tool: position [m] and unit quaternion x, y, z, w."""
+
+    t: np.ndarray  # shape=(3,)
+    q_xyzw: np.ndarray  # shape=(4,)
+
+
+@dataclass(frozen=True)
+class JointState:
+    t: float  # [s]
+    q: np.ndarray  # shape=(6,) [rad]
+    qd: np.ndarray  # shape=(6,) [rad/s]
+
+
+@dataclass(frozen=True)
+class PointCloud:
+    """Points in {B} with the time they were captured and the camera pose that saw them."""
+
+    t: float  # [s]
+    points: np.ndarray  # shape=(N, 3) [m], finite
+    base_T_camera: np.ndarray  # shape=(4, 4)
+    serial: str = ""
+
+
+class ForceTorqueSensor(abc.ABC):
+    rate_hz: float = 500.0
+
+    @abc.abstractmethod
+    def start(self) -> None: ...
+
+    @abc.abstractmethod
+    def stop(self) -> None: ...
+
+    @abc.abstractmethod
+    def read(self) -> WrenchBatch:
+        """All samples that arrived since the last read."""
+
+    @abc.abstractmethod
+    def tare(self, duration_s: float = 0.2) -> np.ndarray:
+        """Average over duration_s out of contact and subtract it from now on; returns the bias."""
+
+    @abc.abstractmethod
+    def health(self) -> SensorHealth: ...
+
+
+@dataclass(frozen=True)
+class ServoCommand:
+    """One 250 Hz servo step: a Cartesian target, and optionally a direction (unit, {B}) along
+    which the controller regulates the measured contact force to force_N instead of position."""
+
+    target: Pose
+    force_direction: np.ndarray | None = None  # shape=(3,)
+    force_N: float = 0.0
+
+
+class Robot(abc.ABC):
+    servo_rate_hz: float = 250.0
+
+    @abc.abstractmethod
+    def joint_state(self) -> JointState: ...
+
+    @abc.abstractmethod
+    def tool_pose(self) -> Pose: ...
+
+    @abc.abstractmethod
+    def move_to(self, target: Pose, speed: float) -> None:
+        """Blocking Cartesian move at speed [m/s]; raises UnreachableError or JointLimitError
+        before moving when any point of the path cannot be reached."""
+
+    @abc.abstractmethod
+    def servo(self, command: ServoCommand) -> Pose:
+        """One servo step, paced by the controller; returns the measured tool pose."""
+
+    @abc.abstractmethod
+    def stop(self) -> None:
+        """Stop all motion now."""
+
+
+class DepthCamera(abc.ABC):
+    serial: str
+
+    @abc.abstractmethod
+    def capture(self) -> PointCloud: ...

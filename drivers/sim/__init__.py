@@ -1,0 +1,1 @@
+"""pybullet implementations of the driver interfaces (issue 3)."""

@@ -1,0 +1,110 @@
+"""The IRB120 as a URDF with primitive shapes, generated from fgtip.models.irb120 so the sim arm
+and the kinematics that plan and check its motions cannot disagree.
+
+Every link has an inertial (pybullet gives links without one 1 kg, and the wrist sensor would
+read ~20 N at rest). The wrist F/T sensor is a fixed joint between the flange and the sensor
+body; behind it a rigid finger ends in a sphere (the fingertip, the tool point)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fgtip.models.irb120 import JOINTS, LINK_MASSES
+
+
+@dataclass(frozen=True)
+class ToolGeometry:
+    sensor_thickness: float = 0.0333  # [m] ATI Net F/T Gamma body along the flange x axis
+    sensor_radius: float = 0.0378
+    sensor_mass: float = 0.255
+    finger_length: float = 0.100  # [m] from the sensor face to the fingertip centre
+    finger_radius: float = 0.008
+    finger_mass: float = 0.05
+    tip_radius: float = 0.010
+    tip_mass: float = 0.01
+
+    def flange_T_sensor(self) -> np.ndarray:
+        """The F/T frame {S} at the sensor's tool face, axes as the flange's."""
+        T = np.eye(4)
+        T[0, 3] = self.sensor_thickness
+        return T
+
+    def flange_T_tip(self) -> np.ndarray:
+        T = np.eye(4)
+        T[0, 3] = self.sensor_thickness + self.finger_length
+        return T
+
+
+# Link shapes: (shape, size, centre in the link frame, rpy) - enough volume for the cameras and
+# collision checks, not a CAD model.
+_SHAPES = (
+    ("cylinder", (0.09, 0.20), (0.0, 0.0, 0.10), (0, 0, 0)),          # base
+    ("cylinder", (0.07, 0.18), (0.0, 0.0, 0.16), (0, 0, 0)),          # link 1
+    ("box", (0.08, 0.10, 0.30), (0.0, 0.0, 0.135), (0, 0, 0)),        # link 2 (upper arm)
+    ("box", (0.10, 0.10, 0.12), (0.0, 0.0, 0.035), (0, 0, 0)),        # link 3 (elbow)
+    ("cylinder", (0.045, 0.26), (0.15, 0.0, 0.0), (0, 1.5708, 0)),    # link 4 (forearm)
+    ("cylinder", (0.035, 0.08), (0.0, 0.0, 0.0), (1.5708, 0, 0)),     # link 5 (wrist)
+    ("cylinder", (0.03, 0.012), (0.066, 0.0, 0.0), (0, 1.5708, 0)),   # link 6 (flange)
+)
+
+
+def _geometry(shape, size) -> str:
+    if shape == "cylinder":
+        return f'<cylinder radius="{size[0]}" length="{size[1]}"/>'
+    if shape == "sphere":
+        return f'<sphere radius="{size[0]}"/>'
+    return f'<box size="{size[0]} {size[1]} {size[2]}"/>'
+
+
+def _inertia(shape, size, m) -> tuple[float, float, float]:
+    """Principal inertias of a solid primitive about its centre, in its own axes."""
+    if shape == "cylinder":
+        r, h = size
+        return (m * (3 * r * r + h * h) / 12, m * (3 * r * r + h * h) / 12, m * r * r / 2)
+    if shape == "sphere":
+        i = 0.4 * m * size[0] ** 2
+        return (i, i, i)
+    a, b, c = size
+    return (m * (b * b + c * c) / 12, m * (a * a + c * c) / 12, m * (a * a + b * b) / 12)
+
+
+def _link(name, shape, size, xyz, rpy, mass, rgba="0.9 0.45 0.1 1", contact="") -> str:
+    ix, iy, iz = _inertia(shape, size, mass)
+    g = _geometry(shape, size)
+    o = f'<origin xyz="{xyz[0]} {xyz[1]} {xyz[2]}" rpy="{rpy[0]} {rpy[1]} {rpy[2]}"/>'
+    return (f'  <link name="{name}">\n    {contact}<inertial>{o}<mass value="{mass}"/>'
+            f'<inertia ixx="{ix:.6g}" iyy="{iy:.6g}" izz="{iz:.6g}" ixy="0" ixz="0" iyz="0"/></inertial>\n'
+            f'    <visual>{o}<geometry>{g}</geometry><material name="{name}_m"><color rgba="{rgba}"/></material></visual>\n'
+            f'    <collision>{o}<geometry>{g}</geometry></collision>\n  </link>\n')
+
+
+def irb120_urdf(tool: ToolGeometry = ToolGeometry(), tip_friction: float = 6.0) -> str:
+    """URDF text. Links: base_link, link_1..link_6 (link_6 = flange frame), ft_sensor ({S} at its
+    tool face), finger, fingertip (frame at the sphere centre: the tool point)."""
+    names = ["base_link"] + [f"link_{i}" for i in range(1, 7)]
+    out = ['<?xml version="1.0"?>\n<robot name="irb120">\n']
+    for name, (shape, size, xyz, rpy), mass in zip(names, _SHAPES, LINK_MASSES):
+        out.append(_link(name, shape, size, xyz, rpy, mass))
+    for parent, child, j in zip(names[:-1], names[1:], JOINTS):
+        out.append(f'  <joint name="{j.name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+                   f'<origin xyz="{j.origin[0]} {j.origin[1]} {j.origin[2]}" rpy="0 0 0"/>'
+                   f'<axis xyz="{j.axis[0]} {j.axis[1]} {j.axis[2]}"/>'
+                   f'<limit lower="{j.lower:.6f}" upper="{j.upper:.6f}" effort="100" velocity="4.4"/></joint>\n')
+    t = tool
+    out.append(_link("ft_sensor", "cylinder", (t.sensor_radius, t.sensor_thickness),
+                     (-t.sensor_thickness / 2, 0, 0), (0, 1.5708, 0), t.sensor_mass, "0.6 0.6 0.6 1"))
+    out.append('  <joint name="ft_joint" type="fixed"><parent link="link_6"/><child link="ft_sensor"/>'
+               f'<origin xyz="{t.sensor_thickness} 0 0" rpy="0 0 0"/></joint>\n')
+    finger_len = t.finger_length - t.tip_radius
+    out.append(_link("finger", "cylinder", (t.finger_radius, finger_len), (finger_len / 2, 0, 0),
+                     (0, 1.5708, 0), t.finger_mass, "0.2 0.2 0.2 1"))
+    out.append('  <joint name="finger_joint" type="fixed"><parent link="ft_sensor"/><child link="finger"/>'
+               '<origin xyz="0 0 0" rpy="0 0 0"/></joint>\n')
+    contact = (f'<contact><lateral_friction value="{tip_friction}"/><friction_anchor/>'
+               f'<stiffness value="20000"/><damping value="200"/></contact>\n    ')
+    out.append(_link("fingertip", "sphere", (t.tip_radius,), (0, 0, 0), (0, 0, 0), t.tip_mass, "0.1 0.1 0.1 1", contact))
+    out.append('  <joint name="tip_joint" type="fixed"><parent link="finger"/><child link="fingertip"/>'
+               f'<origin xyz="{t.finger_length} 0 0" rpy="0 0 0"/></joint>\n')
+    out.append("</robot>\n")
+    return "".join(out)
