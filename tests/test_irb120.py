@@ -1,7 +1,6 @@
 """IRB120 model: forward kinematics against the generated URDF in pybullet, IK round trips,
 and refusals with clear reasons."""
 import math
-import os
 
 import numpy as np
 import pybullet as pb

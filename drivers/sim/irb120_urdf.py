@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from fgtip.models.irb120 import JOINTS, LINK_MASSES
 
@@ -69,12 +70,19 @@ def _inertia(shape, size, m) -> tuple[float, float, float]:
     return (m * (b * b + c * c) / 12, m * (a * a + c * c) / 12, m * (a * a + b * b) / 12)
 
 
-def _link(name, shape, size, xyz, rpy, mass, rgba="0.9 0.45 0.1 1", contact="") -> str:
-    ix, iy, iz = _inertia(shape, size, mass)
+def _link(name, shape, size, xyz, rpy, mass, rgba="0.9 0.45 0.1 1", contact="", inertial_xyz=None) -> str:
+    # The inertial frame keeps the link's axes (the shape's inertia is rotated into them):
+    # pybullet reports joint reaction wrenches in the child's inertial frame, so {S} stays the
+    # ft_sensor link frame.
+    R = Rotation.from_euler("xyz", rpy).as_matrix()
+    I = R @ np.diag(_inertia(shape, size, mass)) @ R.T
     g = _geometry(shape, size)
     o = f'<origin xyz="{xyz[0]} {xyz[1]} {xyz[2]}" rpy="{rpy[0]} {rpy[1]} {rpy[2]}"/>'
-    return (f'  <link name="{name}">\n    {contact}<inertial>{o}<mass value="{mass}"/>'
-            f'<inertia ixx="{ix:.6g}" iyy="{iy:.6g}" izz="{iz:.6g}" ixy="0" ixz="0" iyz="0"/></inertial>\n'
+    c = xyz if inertial_xyz is None else inertial_xyz
+    oi = f'<origin xyz="{c[0]} {c[1]} {c[2]}" rpy="0 0 0"/>'
+    return (f'  <link name="{name}">\n    {contact}<inertial>{oi}<mass value="{mass}"/>'
+            f'<inertia ixx="{I[0, 0]:.6g}" iyy="{I[1, 1]:.6g}" izz="{I[2, 2]:.6g}" ixy="{I[0, 1]:.6g}" '
+            f'ixz="{I[0, 2]:.6g}" iyz="{I[1, 2]:.6g}"/></inertial>\n'
             f'    <visual>{o}<geometry>{g}</geometry><material name="{name}_m"><color rgba="{rgba}"/></material></visual>\n'
             f'    <collision>{o}<geometry>{g}</geometry></collision>\n  </link>\n')
 
@@ -92,8 +100,10 @@ def irb120_urdf(tool: ToolGeometry = ToolGeometry(), tip_friction: float = 6.0) 
                    f'<axis xyz="{j.axis[0]} {j.axis[1]} {j.axis[2]}"/>'
                    f'<limit lower="{j.lower:.6f}" upper="{j.upper:.6f}" effort="100" velocity="4.4"/></joint>\n')
     t = tool
+    # Its inertial sits at the {S} origin so that the reaction wrench is taken about {S}.
     out.append(_link("ft_sensor", "cylinder", (t.sensor_radius, t.sensor_thickness),
-                     (-t.sensor_thickness / 2, 0, 0), (0, 1.5708, 0), t.sensor_mass, "0.6 0.6 0.6 1"))
+                     (-t.sensor_thickness / 2, 0, 0), (0, 1.5708, 0), t.sensor_mass, "0.6 0.6 0.6 1",
+                     inertial_xyz=(0, 0, 0)))
     out.append('  <joint name="ft_joint" type="fixed"><parent link="link_6"/><child link="ft_sensor"/>'
                f'<origin xyz="{t.sensor_thickness} 0 0" rpy="0 0 0"/></joint>\n')
     finger_len = t.finger_length - t.tip_radius
