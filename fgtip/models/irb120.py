@@ -118,6 +118,9 @@ def inverse(target: np.ndarray, flange_T_tool: np.ndarray, seed: np.ndarray,
         e = pose_error(tool_pose(sol.x, flange_T_tool), target)
         return sol.x, np.linalg.norm(e[:3]) <= tol_m and np.linalg.norm(e[3:]) <= tol_rad
     seed = np.clip(np.asarray(seed, float), LOWER + 1e-9, UPPER - 1e-9)
+    q = _newton(target, flange_T_tool, seed, tol_m, tol_rad)
+    if q is not None:
+        return q
     seeds = (seed, *_seeds(seed, target[:3, 3]))
     for q0 in seeds:
         q, ok = solve(q0, (LOWER, UPPER))
@@ -131,6 +134,19 @@ def inverse(target: np.ndarray, flange_T_tool: np.ndarray, seed: np.ndarray,
             raise OutOfLimits(f"target {np.round(target[:3, 3], 4).tolist()} m: reachable only with " + ", ".join(bad))
     raise OutOfReach(f"target {np.round(target[:3, 3], 4).tolist()} m: no joint angles reach this pose "
                      f"(orientation not achievable there)")
+
+
+def _newton(target, flange_T_tool, seed, tol_m, tol_rad, iterations: int = 8):
+    """A few damped Gauss-Newton steps from a nearby seed (the servo's case: the previous
+    solution, one 4 ms step away). None unless it converges inside the joint limits."""
+    q = seed.copy()
+    for _ in range(iterations):
+        e = pose_error(tool_pose(q, flange_T_tool), target)
+        if np.linalg.norm(e[:3]) <= tol_m and np.linalg.norm(e[3:]) <= tol_rad:
+            return q if np.all(q >= LOWER) and np.all(q <= UPPER) else None
+        J = jacobian(q, flange_T_tool)
+        q = q + np.linalg.solve(J.T @ J + 1e-9 * np.eye(6), J.T @ e)
+    return None
 
 
 def _translation(x, y, z) -> np.ndarray:

@@ -1,0 +1,65 @@
+"""The wrist F/T sensor of the sim cell at 500 Hz: the fixed joint's reaction, with the noise,
+drift, quantisation and saturation of a Net F/T (parameters: fgtip.synth.noise.NoiseModel)."""
+from __future__ import annotations
+
+import numpy as np
+
+from drivers.interfaces import ForceTorqueSensor, SensorHealth, WrenchBatch
+from drivers.sim.world import SimWorld
+from fgtip.synth.noise import NoiseModel
+
+
+class SimForceTorque(ForceTorqueSensor):
+    def __init__(self, world: SimWorld, noise: NoiseModel = NoiseModel(), seed: int = 0, rate_hz: float = 500.0):
+        self.world, self.noise, self.rate_hz = world, noise, rate_hz
+        self.rng = np.random.default_rng(seed)
+        self._rate = np.r_[self.rng.normal(0, noise.drift_force_sd, 3), self.rng.normal(0, noise.drift_torque_sd, 3)]
+        self._sd = np.r_[[noise.force_sd] * 3, [noise.torque_sd] * 3]
+        self._res = np.r_[[noise.force_resolution] * 3, [noise.torque_resolution] * 3]
+        self._lim = np.r_[noise.force_range, noise.torque_range]
+        self._bias = np.zeros(6)
+        self._buf_t: list[float] = []
+        self._buf_w: list[np.ndarray] = []
+        self._running = False
+        self._saturated = 0
+        world.every(rate_hz, self._sample)
+
+    def _raw(self) -> np.ndarray:
+        """What the gauges see: the load the environment applies to the tool (minus the
+        reaction), plus drift and white noise; quantised and clipped like the DAQ output."""
+        w = -self.world.reaction_wrench() + self._rate * self.world.time + self.rng.normal(size=6) * self._sd
+        q = self._res > 0
+        w[q] = np.round(w[q] / self._res[q]) * self._res[q]
+        if np.any(np.abs(w) >= self._lim):
+            self._saturated += 1
+        return np.clip(w, -self._lim, self._lim)
+
+    def _sample(self, world: SimWorld) -> None:
+        if self._running:
+            self._buf_t.append(world.time)
+            self._buf_w.append(self._raw() - self._bias)
+
+    def start(self) -> None:
+        self._running = True
+
+    def stop(self) -> None:
+        self._running = False
+
+    def read(self) -> WrenchBatch:
+        t, w = np.array(self._buf_t), np.array(self._buf_w).reshape(-1, 6)
+        self._buf_t, self._buf_w = [], []
+        return WrenchBatch(t=t, wrench=w)
+
+    def tare(self, duration_s: float = 0.2) -> np.ndarray:
+        was = self._running
+        self.start()
+        self.read()
+        self.world.step(int(round(duration_s / self.world.settings.timestep_s)))
+        batch = self.read()
+        self._bias = self._bias + batch.wrench.mean(axis=0)
+        if not was:
+            self.stop()
+        return self._bias.copy()
+
+    def health(self) -> SensorHealth:
+        return SensorHealth(ok=self._saturated == 0, rate_hz=self.rate_hz, dropped=0, saturated=self._saturated)

@@ -1,0 +1,128 @@
+"""The IRB120 of the sim cell: joint position servos driven through fgtip.models.irb120 IK,
+Cartesian moves checked end to end before they start, and a 250 Hz servo step with an
+admittance term that regulates the contact force along one direction."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as pb
+from scipy.spatial.transform import Rotation, Slerp
+
+from drivers.errors import JointLimitError, SafetyLimitError, UnreachableError
+from drivers.interfaces import ForceTorqueSensor, JointState, Pose, Robot, ServoCommand
+from drivers.sim.world import SimWorld
+from fgtip.models import irb120 as K
+
+HOME = np.array([0.0, 0.35, 0.35, 0.0, 0.87, 0.0])  # finger pointing down over the table
+ADMITTANCE_M_PER_S_PER_N = 0.002  # offset rate per newton of force error along the direction
+MAX_ADMITTANCE_OFFSET_M = 0.02
+
+
+def pose_to_matrix(p: Pose) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat(p.q_xyzw).as_matrix()
+    T[:3, 3] = p.t
+    return T
+
+
+def matrix_to_pose(T: np.ndarray) -> Pose:
+    return Pose(t=T[:3, 3].copy(), q_xyzw=Rotation.from_matrix(T[:3, :3]).as_quat())
+
+
+class SimRobot(Robot):
+    def __init__(self, world: SimWorld, sensor: ForceTorqueSensor | None = None, q0: np.ndarray = HOME,
+                 max_force_N: float = 60.0):
+        self.world, self.sensor = world, sensor
+        self.flange_T_tool = world.settings.tool.flange_T_tip()
+        self.max_force_N = max_force_N
+        self._q_cmd = np.asarray(q0, float).copy()
+        for i in range(6):
+            pb.resetJointState(world.robot, i, self._q_cmd[i], physicsClientId=world.client)
+        self._command()
+        self._offset = 0.0  # admittance offset along the force direction [m]
+        self._last_wrench = np.zeros(6)
+        self._steps_per_servo = max(1, int(round(1 / (self.servo_rate_hz * world.settings.timestep_s))))
+
+    # ---- state ---------------------------------------------------------------------------
+    def joint_state(self) -> JointState:
+        s = pb.getJointStates(self.world.robot, list(range(6)), physicsClientId=self.world.client)
+        return JointState(t=self.world.time, q=np.array([x[0] for x in s]), qd=np.array([x[1] for x in s]))
+
+    def tool_pose(self) -> Pose:
+        return matrix_to_pose(self.world.link_pose(self.world.tip_link))
+
+    # ---- motion --------------------------------------------------------------------------
+    def _command(self) -> None:
+        pb.setJointMotorControlArray(self.world.robot, list(range(6)), pb.POSITION_CONTROL,
+                                     targetPositions=self._q_cmd, forces=[400.0] * 6,
+                                     positionGains=[0.2] * 6, physicsClientId=self.world.client)
+
+    def ik(self, T: np.ndarray, seed: np.ndarray | None = None) -> np.ndarray:
+        try:
+            return K.inverse(T, self.flange_T_tool, self._q_cmd if seed is None else seed)
+        except K.OutOfReach as e:
+            raise UnreachableError(str(e)) from None
+        except K.OutOfLimits as e:
+            raise JointLimitError(str(e)) from None
+
+    def plan_line(self, target: Pose, step_m: float = 0.002) -> list[np.ndarray]:
+        """Joint waypoints of a straight Cartesian line from the current command to target, every
+        one checked by IK before any motion."""
+        T0 = K.tool_pose(self._q_cmd, self.flange_T_tool)
+        T1 = pose_to_matrix(target)
+        n = max(1, int(math.ceil(np.linalg.norm(T1[:3, 3] - T0[:3, 3]) / step_m)))
+        rots = Slerp([0, 1], Rotation.from_matrix([T0[:3, :3], T1[:3, :3]]))
+        qs, seed = [], self._q_cmd
+        for s in np.linspace(0, 1, n + 1)[1:]:
+            T = np.eye(4)
+            T[:3, :3] = rots([s]).as_matrix()[0]
+            T[:3, 3] = (1 - s) * T0[:3, 3] + s * T1[:3, 3]
+            seed = self.ik(T, seed)
+            qs.append(seed)
+        return qs
+
+    def move_to(self, target: Pose, speed: float) -> None:
+        T0 = K.tool_pose(self._q_cmd, self.flange_T_tool)
+        dist = float(np.linalg.norm(pose_to_matrix(target)[:3, 3] - T0[:3, 3]))
+        qs = self.plan_line(target)
+        steps = max(1, int(round(dist / max(speed, 1e-6) / self.world.settings.timestep_s / len(qs))))
+        for q in qs:
+            self._q_cmd = q
+            self._command()
+            self.world.step(steps)
+        self.world.step(200)  # settle
+
+    def _force_along(self, direction: np.ndarray) -> float:
+        """Force the finger applies on the environment along direction [N] (latest sample)."""
+        batch = self.sensor.read()
+        if len(batch.t):
+            self._last_wrench = batch.wrench[-1] if len(batch.t) < 5 else batch.wrench[-5:].mean(axis=0)
+        R_BS = self.world.link_pose(self.world.ft_joint)[:3, :3]
+        f_tool_B = R_BS @ self._last_wrench[:3]
+        if np.linalg.norm(f_tool_B) > self.max_force_N:
+            self.stop()
+            raise SafetyLimitError(f"wrist force {np.linalg.norm(f_tool_B):.1f} N over the {self.max_force_N:.0f} N limit")
+        return float(-f_tool_B @ direction)
+
+    def servo(self, command: ServoCommand) -> Pose:
+        T = pose_to_matrix(command.target)
+        if command.force_direction is not None and self.sensor is not None:
+            d = np.asarray(command.force_direction, float)
+            d = d / np.linalg.norm(d)
+            err = command.force_N - self._force_along(d)
+            dt = self._steps_per_servo * self.world.settings.timestep_s
+            self._offset = float(np.clip(self._offset + ADMITTANCE_M_PER_S_PER_N * err * dt,
+                                         -MAX_ADMITTANCE_OFFSET_M, MAX_ADMITTANCE_OFFSET_M))
+            T = T.copy()
+            T[:3, 3] += self._offset * d
+        else:
+            self._offset = 0.0
+        self._q_cmd = self.ik(T)
+        self._command()
+        self.world.step(self._steps_per_servo)
+        return self.tool_pose()
+
+    def stop(self) -> None:
+        self._q_cmd = self.joint_state().q
+        self._command()

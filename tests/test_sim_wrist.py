@@ -1,0 +1,88 @@
+"""Sim cell, wrist sensor (issue 3): tare in free space, and the admittance-held press on a
+fixed rigid block read back by the sensor."""
+import numpy as np
+import pybullet as pb
+import pytest
+
+from drivers.errors import UnreachableError
+from drivers.interfaces import ServoCommand
+from drivers.sim.ft_sensor import SimForceTorque
+from drivers.sim.robot import SimRobot, matrix_to_pose
+from drivers.sim.world import SimWorld
+from fgtip.synth.noise import NoiseModel
+
+DOWN = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])  # flange x (the finger) along -z_B
+
+
+def above(x, y, z):
+    T = np.eye(4)
+    T[:3, :3] = DOWN
+    T[:3, 3] = (x, y, z)
+    return matrix_to_pose(T)
+
+
+@pytest.fixture()
+def cell():
+    w = SimWorld()
+    ft = SimForceTorque(w, NoiseModel(), seed=0)
+    rob = SimRobot(w, ft)
+    yield w, ft, rob
+    w.close()
+
+
+def test_tare_in_free_space(cell):
+    w, ft, rob = cell
+    rob.move_to(above(0.45, 0.05, 0.20), 0.1)
+    before = ft.tare()
+    assert abs(before[0]) == pytest.approx(0.315 * 9.81, rel=0.02)  # sensor body + finger + tip weigh on {S}
+    ft.start()
+    w.step(500)
+    f = ft.read().wrench[:, :3]
+    assert len(f) == 250  # 500 Hz
+    assert np.linalg.norm(f.mean(axis=0)) < 0.05
+
+
+def test_press_on_a_fixed_block_holds_the_commanded_force(cell):
+    w, ft, rob = cell
+    target = above(0.45, 0.0, 0.15)
+    rob.move_to(target, 0.1)
+    ft.tare()
+    ft.start()
+    col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.05, 0.05, 0.05], physicsClientId=w.client)
+    pb.createMultiBody(0, col, basePosition=[0.45, 0, 0.15 - 0.01 - 0.05 - 0.002], physicsClientId=w.client)
+    press = np.array([0, 0, -1.0])
+    for F in (5.0, 10.0, 20.0):
+        for _ in range(400):
+            rob.servo(ServoCommand(target, press, F))
+        ft.read()
+        for _ in range(250):
+            rob.servo(ServoCommand(target, press, F))
+        batch = ft.read()
+        R_BS = w.link_pose(w.ft_joint)[:3, :3]
+        normal = -(batch.wrench[:, :3] @ R_BS.T) @ press  # force the finger applies, along the press
+        assert normal.mean() == pytest.approx(F, rel=0.02)
+
+
+def test_same_seed_same_numbers_and_noise_off():
+    def run(seed, noise):
+        w = SimWorld()
+        ft = SimForceTorque(w, noise, seed=seed)
+        SimRobot(w, ft).move_to(above(0.45, 0.0, 0.2), 0.1)
+        ft.start()
+        w.step(100)
+        out = ft.read().wrench
+        w.close()
+        return out
+    a, b, c = run(3, NoiseModel()), run(3, NoiseModel()), run(4, NoiseModel())
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    clean = run(0, NoiseModel.off())
+    assert np.ptp(clean, axis=0).max() < 1e-6  # at rest without noise the reading is constant
+
+
+def test_unreachable_move_is_refused_before_moving(cell):
+    w, ft, rob = cell
+    q0 = rob.joint_state().q
+    with pytest.raises(UnreachableError, match="beyond the arm's"):
+        rob.move_to(above(0.95, 0.0, 0.2), 0.1)
+    np.testing.assert_allclose(rob.joint_state().q, q0, atol=1e-3)
