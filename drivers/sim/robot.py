@@ -53,10 +53,22 @@ class SimRobot(Robot):
         return matrix_to_pose(self.world.link_pose(self.world.tip_link))
 
     # ---- motion --------------------------------------------------------------------------
-    def _command(self) -> None:
+    def _command(self, qd: np.ndarray | None = None) -> None:
         pb.setJointMotorControlArray(self.world.robot, list(range(6)), pb.POSITION_CONTROL,
-                                     targetPositions=self._q_cmd, forces=[400.0] * 6,
+                                     targetPositions=self._q_cmd,
+                                     targetVelocities=np.zeros(6) if qd is None else qd, forces=[400.0] * 6,
                                      positionGains=[0.2] * 6, physicsClientId=self.world.client)
+
+    def _track(self, q_new: np.ndarray, steps: int) -> None:
+        """Move the joint targets to q_new linearly over `steps` physics steps, with the matching
+        velocity feed-forward: a staircase of targets would shake the tool and the F/T sensor
+        would read the inertia of every step."""
+        q_old = self._q_cmd
+        qd = (q_new - q_old) / (steps * self.world.settings.timestep_s)
+        for i in range(1, steps + 1):
+            self._q_cmd = q_old + (q_new - q_old) * (i / steps)
+            self._command(qd)
+            self.world.step(1)
 
     def ik(self, T: np.ndarray, seed: np.ndarray | None = None) -> np.ndarray:
         try:
@@ -88,9 +100,8 @@ class SimRobot(Robot):
         qs = self.plan_line(target)
         steps = max(1, int(round(dist / max(speed, 1e-6) / self.world.settings.timestep_s / len(qs))))
         for q in qs:
-            self._q_cmd = q
-            self._command()
-            self.world.step(steps)
+            self._track(q, steps)
+        self._command()
         self.world.step(200)  # settle
 
     def _force_along(self, direction: np.ndarray) -> float:
@@ -118,9 +129,7 @@ class SimRobot(Robot):
             T[:3, 3] += self._offset * d
         else:
             self._offset = 0.0
-        self._q_cmd = self.ik(T)
-        self._command()
-        self.world.step(self._steps_per_servo)
+        self._track(self.ik(T), self._steps_per_servo)
         return self.tool_pose()
 
     def stop(self) -> None:

@@ -18,7 +18,8 @@ class WorldSettings:
     gravity: float = 9.81
     table_height: float = 0.0  # the table top is the plane z = 0 of {B} (robot base on it)
     table_friction: float = 1.0  # pybullet multiplies frictions: the object's value is mu_t
-    tip_friction: float = 6.0
+    tip_friction: float = 6.0  # until an object is placed (against the table: 6.0)
+    finger_friction: float = 0.9  # finger-object friction mu_f, whatever the object's mu_t
     tool: ToolGeometry = ToolGeometry()
 
 
@@ -76,6 +77,12 @@ class SimWorld:
         T[:3, :3] = np.array(pb.getMatrixFromQuaternion(s[5])).reshape(3, 3)
         T[:3, 3] = s[4]
         return T
+
+    def set_finger_friction_against(self, object_friction: float) -> None:
+        """pybullet multiplies the two bodies' lateral frictions: give the fingertip
+        mu_f / mu_object so that the finger-object pair has mu_f."""
+        pb.changeDynamics(self.robot, self.tip_link, lateralFriction=self.settings.finger_friction / object_friction,
+                          physicsClientId=self.client)
 
     def close(self) -> None:
         if pb.isConnected(self.client):

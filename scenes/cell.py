@@ -1,0 +1,82 @@
+"""Objects in the sim cell: placement on the table in front of the robot, and their state."""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+from scipy.spatial.transform import Rotation
+
+from drivers.sim.world import SimWorld
+from fgtip.models.irb120 import WRIST_REACH
+from scenes.objects import ObjectError, ObjectSpec
+
+TABLE_X = (-0.6, 1.4)  # table extent in {B} [m] (SimWorld's table)
+TABLE_Y = (-1.0, 1.0)
+
+
+@dataclass
+class PlacedObject:
+    spec: ObjectSpec
+    body: int
+    base_T_object: np.ndarray  # at placement: the object frame {P} in {B}
+
+    def near_edge(self) -> tuple[np.ndarray, np.ndarray]:
+        """(a point on the near edge, the edge direction y_O) in {B} at placement; x_O = y_O x z."""
+        x_P = self.base_T_object[:3, 0]
+        p = self.base_T_object[:3, 3] + self.spec.near_edge_x * x_P
+        return p, np.cross([0, 0, 1.0], x_P)
+
+
+def object_orientation(yaw: float) -> np.ndarray:
+    """At yaw 0 the object's x_P (towards its near edge) points back at the robot (-x_B)."""
+    return Rotation.from_euler("z", math.pi + yaw).as_matrix()
+
+
+def place(world: SimWorld, spec: ObjectSpec, x: float, y: float, yaw: float) -> PlacedObject:
+    """Put the object on the table with its frame {P} at (x, y) and the given yaw."""
+    if not (TABLE_X[0] + 0.1 < x < TABLE_X[1] - 0.1 and TABLE_Y[0] + 0.1 < y < TABLE_Y[1] - 0.1):
+        raise ObjectError(f"pose ({x:.3f}, {y:.3f}): off the table")
+    if math.hypot(x, y) > WRIST_REACH + 0.25 or math.hypot(x, y) < 0.2:
+        raise ObjectError(f"pose ({x:.3f}, {y:.3f}): {math.hypot(x, y):.2f} m from the robot, out of its reach")
+    R = object_orientation(yaw)
+    with tempfile.TemporaryDirectory() as d:
+        for name, text in spec.meshes.items():
+            with open(os.path.join(d, name), "w") as f:
+                f.write(text)
+        path = os.path.join(d, spec.name + ".urdf")
+        with open(path, "w") as f:
+            f.write(spec.urdf)
+        try:
+            body = pb.loadURDF(path, basePosition=[x, y, 0.0], baseOrientation=Rotation.from_matrix(R).as_quat(),
+                               flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=world.client)
+        except pb.error as e:
+            raise ObjectError(f"{spec.name}: pybullet could not load the URDF ({e})") from None
+    world.set_finger_friction_against(spec.mu_t)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, (x, y, 0.0)
+    return PlacedObject(spec, body, T)
+
+
+def object_pose(world: SimWorld, obj: PlacedObject) -> np.ndarray:
+    """base_T_object now: pybullet reports the inertial frame, shifted back to {P}."""
+    pos, q = pb.getBasePositionAndOrientation(obj.body, physicsClientId=world.client)
+    com_in_P = np.array(pb.getDynamicsInfo(obj.body, -1, physicsClientId=world.client)[3])
+    R = np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3)
+    T = np.eye(4)
+    T[:3, :3] = R  # inertial axes are the link's (URDF inertial rpy 0)
+    T[:3, 3] = np.asarray(pos) - R @ com_in_P
+    return T
+
+
+def yaw_of(T: np.ndarray) -> float:
+    return float(math.atan2(T[1, 0], T[0, 0]))
+
+
+def yaw_change(T0: np.ndarray, T1: np.ndarray) -> float:
+    """Yaw of T1 relative to T0 [rad], wrapped to (-pi, pi]."""
+    d = yaw_of(T1) - yaw_of(T0)
+    return float((d + math.pi) % (2 * math.pi) - math.pi)
