@@ -63,7 +63,11 @@ class ForceTorqueSensor(abc.ABC):
 
     @abc.abstractmethod
     def read(self) -> WrenchBatch:
-        """All samples that arrived since the last read."""
+        """All samples that arrived since the last read (the recorder's stream)."""
+
+    @abc.abstractmethod
+    def latest(self, n: int = 1) -> WrenchBatch:
+        """The newest n samples, without taking them from read(): for controllers."""
 
     @abc.abstractmethod
     def tare(self, duration_s: float = 0.2) -> np.ndarray:

@@ -20,6 +20,7 @@ class SimForceTorque(ForceTorqueSensor):
         self._bias = np.zeros(6)
         self._buf_t: list[float] = []
         self._buf_w: list[np.ndarray] = []
+        self._recent = np.zeros((0, 7))  # newest samples (t, wrench) for latest()
         self._running = False
         self._saturated = 0
         world.every(rate_hz, self._sample)
@@ -36,8 +37,10 @@ class SimForceTorque(ForceTorqueSensor):
 
     def _sample(self, world: SimWorld) -> None:
         if self._running:
+            w = self._raw() - self._bias
             self._buf_t.append(world.time)
-            self._buf_w.append(self._raw() - self._bias)
+            self._buf_w.append(w)
+            self._recent = np.vstack([self._recent[-15:], np.r_[world.time, w]])
 
     def start(self) -> None:
         self._running = True
@@ -50,6 +53,10 @@ class SimForceTorque(ForceTorqueSensor):
         self._buf_t, self._buf_w = [], []
         return WrenchBatch(t=t, wrench=w)
 
+    def latest(self, n: int = 1) -> WrenchBatch:
+        r = self._recent[-n:]
+        return WrenchBatch(t=r[:, 0].copy(), wrench=r[:, 1:].copy())
+
     def tare(self, duration_s: float = 0.2) -> np.ndarray:
         was = self._running
         self.start()
@@ -57,6 +64,7 @@ class SimForceTorque(ForceTorqueSensor):
         self.world.step(int(round(duration_s / self.world.settings.timestep_s)))
         batch = self.read()
         self._bias = self._bias + batch.wrench.mean(axis=0)
+        self._recent = np.zeros((0, 7))
         if not was:
             self.stop()
         return self._bias.copy()

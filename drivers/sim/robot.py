@@ -15,8 +15,8 @@ from drivers.sim.world import SimWorld
 from fgtip.models import irb120 as K
 
 HOME = np.array([0.0, 0.35, 0.35, 0.0, 0.87, 0.0])  # finger pointing down over the table
-ADMITTANCE_M_PER_S_PER_N = 0.002  # offset rate per newton of force error along the direction
-MAX_ADMITTANCE_OFFSET_M = 0.02
+ADMITTANCE_M_PER_S_PER_N = 0.001  # offset rate per newton of force error along the direction
+MAX_ADMITTANCE_OFFSET_M = 0.005  # a soft fingertip needs ~1 mm for 20 N: more is wind-up
 
 
 def pose_to_matrix(p: Pose) -> np.ndarray:
@@ -106,9 +106,9 @@ class SimRobot(Robot):
 
     def _force_along(self, direction: np.ndarray) -> float:
         """Force the finger applies on the environment along direction [N] (latest sample)."""
-        batch = self.sensor.read()
+        batch = self.sensor.latest(4)  # the last 8 ms at 500 Hz
         if len(batch.t):
-            self._last_wrench = batch.wrench[-1] if len(batch.t) < 5 else batch.wrench[-5:].mean(axis=0)
+            self._last_wrench = batch.wrench.mean(axis=0)
         R_BS = self.world.link_pose(self.world.ft_joint)[:3, :3]
         f_tool_B = R_BS @ self._last_wrench[:3]
         if np.linalg.norm(f_tool_B) > self.max_force_N:

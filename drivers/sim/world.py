@@ -49,6 +49,9 @@ class SimWorld:
         self.ft_joint = self.links["ft_sensor"]
         self.tip_link = self.links["fingertip"]
         pb.enableJointForceTorqueSensor(self.robot, self.ft_joint, True, physicsClientId=c)
+        # DESIGN: without a friction anchor the sphere contact drags the object sideways (~2 N)
+        pb.changeDynamics(self.robot, self.tip_link, frictionAnchor=1, contactStiffness=2e4, contactDamping=200,
+                          physicsClientId=c)
         self.time = 0.0
         self._callbacks: list[tuple[int, callable]] = []
         self._step = 0
@@ -82,7 +85,7 @@ class SimWorld:
         """pybullet multiplies the two bodies' lateral frictions: give the fingertip
         mu_f / mu_object so that the finger-object pair has mu_f."""
         pb.changeDynamics(self.robot, self.tip_link, lateralFriction=self.settings.finger_friction / object_friction,
-                          physicsClientId=self.client)
+                          frictionAnchor=1, physicsClientId=self.client)
 
     def close(self) -> None:
         if pb.isConnected(self.client):

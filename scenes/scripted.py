@@ -1,0 +1,142 @@
+"""A scripted press-and-pull in the sim cell, recorded in the trial format (no planner yet):
+fixed press on the top face a from the near edge, arc about the known edge at 5 mm/s with the
+finger's orientation world-fixed and the press held by admittance, stop when the balancing
+moment falls to eta of its peak, return along the arc, retract."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from drivers.interfaces import ServoCommand
+from drivers.sim.ft_sensor import SimForceTorque
+from drivers.sim.robot import SimRobot, matrix_to_pose
+from drivers.sim.world import SimWorld
+from fgtip.models.frames import pivot_R_base_from_axis, wrench_on_object
+from fgtip.trial.records import (
+    SCHEMA, STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream,
+)
+from scenes.cell import PlacedObject
+
+DOWN = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])  # flange x (the finger) along -z_B
+
+
+@dataclass(frozen=True)
+class PressPull:
+    press_N: float = 10.0
+    a: float = 0.012  # press point from the edge into the footprint [m]
+    speed: float = 0.005  # fingertip speed on the arc [m/s]
+    eta: float = 0.1
+    max_tilt_rad: float = math.radians(25)
+
+
+class Recorder:
+    """F/T at the sensor's rate, pose at the servo rate, with the controller state."""
+
+    def __init__(self, world: SimWorld, robot: SimRobot, ft: SimForceTorque):
+        self.world, self.robot, self.ft = world, robot, ft
+        self.state = STATE_PRESS
+        self.t_ft, self.w_ft, self.t_pose, self.pose = [], [], [], []
+
+    def sample(self) -> np.ndarray:
+        b = self.ft.read()
+        self.t_ft += list(b.t)
+        self.w_ft += list(b.wrench)
+        p = self.robot.tool_pose()
+        self.t_pose.append(self.world.time)
+        self.pose.append(np.r_[p.t, p.q_xyzw, self.state])
+        return b.wrench
+
+    def streams(self) -> tuple[FtStream, PoseStream]:
+        P = np.array(self.pose)
+        t0 = self.t_ft[0]
+        return (FtStream(np.array(self.t_ft) - t0, np.array(self.w_ft)),
+                PoseStream(np.array(self.t_pose) - t0, P[:, :3], P[:, 3:7], P[:, 7].astype(int)))
+
+
+def tip_pose(p: np.ndarray):
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = DOWN, p
+    return matrix_to_pose(T)
+
+
+def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject, plan: PressPull = PressPull()):
+    """Returns (FtStream, PoseStream, meta dict of the pivot and tool)."""
+    edge_point, axis = obj.near_edge()
+    O_R_B = pivot_R_base_from_axis(axis)
+    x_O = O_R_B[0]
+    r = world.settings.tool.tip_radius
+    contact = edge_point - plan.a * x_O + np.array([0, 0, obj.spec.top_height])
+    rest = contact + np.array([0, 0, r])
+    robot.move_to(tip_pose(rest + [0, 0, 0.04]), 0.05)
+    ft.tare()
+    ft.start()
+    rec = Recorder(world, robot, ft)
+    press = np.array([0.0, 0.0, -1.0])
+    dt = 1.0 / robot.servo_rate_hz
+    # press: descend in position mode until contact, then the admittance takes the force up
+    z = 0.04
+    while z > -0.01:
+        z -= 0.01 * dt
+        robot.servo(ServoCommand(tip_pose(rest + [0, 0, z])))
+        w = rec.sample()
+        if len(w) and -(world.link_pose(world.ft_joint)[:3, :3] @ w[-1, :3]) @ press > 0.5:
+            break
+    touch = robot.tool_pose().t
+    for _ in range(int(0.5 * robot.servo_rate_hz)):
+        robot.servo(ServoCommand(tip_pose(touch), press, plan.press_N))
+        rec.sample()
+    rec.state = STATE_HOLD
+    for _ in range(int(1.0 * robot.servo_rate_hz)):
+        robot.servo(ServoCommand(tip_pose(touch), press, plan.press_N))
+        rec.sample()
+    # the arc about the edge, in the tipping plane: fingertip centre relative to the pivot
+    q0 = O_R_B @ (robot.tool_pose().t - edge_point)
+    q0 = O_R_B @ (touch - edge_point)  # the commanded arc starts at the contact target
+    R_arc = math.hypot(q0[0], q0[2])
+    omega = plan.speed / R_arc
+
+    def on_arc(theta):
+        c, s = math.cos(theta), math.sin(theta)
+        q = np.array([q0[0] * c + q0[2] * s, q0[1], -q0[0] * s + q0[2] * c])
+        return edge_point + O_R_B.T @ q
+
+    def moment(w):
+        if len(w) == 0:
+            return None
+        R_BS = world.link_pose(world.ft_joint)[:3, :3]
+        p_S = world.link_pose(world.ft_joint)[:3, 3]
+        _, tau = wrench_on_object(np.atleast_2d(w.mean(axis=0)), O_R_B @ R_BS, np.atleast_2d(O_R_B @ (p_S - edge_point)))
+        return float(tau[0, 1])
+
+    rec.state = STATE_PULL
+    theta, peak = 0.0, 0.0
+    while theta < plan.max_tilt_rad:
+        theta += omega * dt
+        robot.servo(ServoCommand(tip_pose(on_arc(theta)), press, plan.press_N))
+        tau = moment(rec.sample())
+        if tau is not None:
+            peak = max(peak, tau)
+            if theta > math.radians(2) and tau < plan.eta * peak:
+                break
+    rec.state = STATE_RETURN
+    while theta > -0.002:
+        theta -= omega * dt
+        robot.servo(ServoCommand(tip_pose(on_arc(max(theta, -0.002))), press, plan.press_N))
+        rec.sample()
+    for _ in range(int(0.3 * robot.servo_rate_hz)):
+        robot.servo(ServoCommand(tip_pose(on_arc(-0.002)), press, plan.press_N))
+        rec.sample()
+    rec.state = STATE_RETRACT
+    up = robot.tool_pose().t
+    for k in range(int(1.5 * robot.servo_rate_hz)):
+        robot.servo(ServoCommand(tip_pose(up + [0, 0, min(0.03, 0.02 * k * dt)])))
+        rec.sample()
+    ft_stream, pose_stream = rec.streams()
+    tool = world.settings.tool
+    meta = {"schema": SCHEMA, "object": obj.spec.name, "gravity": world.settings.gravity, "fingertip_radius": r,
+            "tip_T_sensor": {"xyz": [-tool.finger_length, 0.0, 0.0], "qxyzw": [0.0, 0.0, 0.0, 1.0]},
+            "pivot": {"point": edge_point.tolist(), "axis": axis.tolist(), "sd_m": 0.001}}
+    return ft_stream, pose_stream, meta
