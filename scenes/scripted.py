@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from scipy.spatial.transform import Rotation
 
 from drivers.interfaces import ServoCommand
@@ -15,6 +16,7 @@ from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot, matrix_to_pose
 from drivers.sim.world import SimWorld
 from fgtip.models.frames import pivot_R_base_from_axis, wrench_on_object
+from fgtip.models.tool_gravity import untare_orientation_change
 from fgtip.trial.records import (
     SCHEMA, STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream,
 )
@@ -30,6 +32,10 @@ class PressPull:
     speed: float = 0.005  # fingertip speed on the arc [m/s]
     eta: float = 0.1
     max_tilt_rad: float = math.radians(25)
+    # Turn the finger with the object (the paper's alternative): the rigid sphere then stays put
+    # on the top face instead of skidding ~r*theta across it, at the cost of tool-gravity
+    # compensation (meta.json "tool").
+    pitch_with_arc: bool = True
 
 
 class Recorder:
@@ -56,9 +62,9 @@ class Recorder:
                 PoseStream(np.array(self.t_pose) - t0, P[:, :3], P[:, 3:7], P[:, 7].astype(int)))
 
 
-def tip_pose(p: np.ndarray):
+def tip_pose(p: np.ndarray, R: np.ndarray = DOWN):
     T = np.eye(4)
-    T[:3, :3], T[:3, 3] = DOWN, p
+    T[:3, :3], T[:3, 3] = R, p
     return matrix_to_pose(T)
 
 
@@ -103,31 +109,46 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
         q = np.array([q0[0] * c + q0[2] * s, q0[1], -q0[0] * s + q0[2] * c])
         return edge_point + O_R_B.T @ q
 
+    def finger(theta):
+        if not plan.pitch_with_arc:
+            return DOWN
+        return Rotation.from_rotvec(axis * theta).as_matrix() @ DOWN
+
+    tool_weight = world.tool_gravity()
+    R_BS_tare = world.link_pose(world.ft_joint)[:3, :3]
+
     def moment(w):
+        """Balancing moment about the edge from the latest samples, as the estimator sees it."""
         if len(w) == 0:
             return None
-        R_BS = world.link_pose(world.ft_joint)[:3, :3]
-        p_S = world.link_pose(world.ft_joint)[:3, 3]
-        _, tau = wrench_on_object(np.atleast_2d(w.mean(axis=0)), O_R_B @ R_BS, np.atleast_2d(O_R_B @ (p_S - edge_point)))
+        T_BS = world.link_pose(world.ft_joint)
+        R = np.stack([R_BS_tare, T_BS[:3, :3]])
+        w = untare_orientation_change(np.vstack([np.zeros(6), w.mean(axis=0)]), R, tool_weight["mass"],
+                                      np.asarray(tool_weight["com"]), world.settings.gravity)[1:]
+        _, tau = wrench_on_object(w, O_R_B @ T_BS[:3, :3], np.atleast_2d(O_R_B @ (T_BS[:3, 3] - edge_point)))
         return float(tau[0, 1])
 
     rec.state = STATE_PULL
-    theta, peak = 0.0, 0.0
+    theta, peak, recent = 0.0, 0.0, []
     while theta < plan.max_tilt_rad:
         theta += omega * dt
-        robot.servo(ServoCommand(tip_pose(on_arc(theta)), press, plan.press_N))
+        robot.servo(ServoCommand(tip_pose(on_arc(theta), finger(theta)), press, plan.press_N))
         tau = moment(rec.sample())
-        if tau is not None:
-            peak = max(peak, tau)
-            if theta > math.radians(2) and tau < plan.eta * peak:
-                break
+        if tau is None:
+            continue
+        recent = (recent + [tau])[-25:]  # a 0.1 s running median: one contact transient is no peak
+        level = float(np.median(recent))
+        peak = max(peak, level)
+        if theta > math.radians(2) and level < plan.eta * peak:
+            break
     rec.state = STATE_RETURN
     while theta > -0.002:
         theta -= omega * dt
-        robot.servo(ServoCommand(tip_pose(on_arc(max(theta, -0.002))), press, plan.press_N))
+        th = max(theta, -0.002)
+        robot.servo(ServoCommand(tip_pose(on_arc(th), finger(th)), press, plan.press_N))
         rec.sample()
     for _ in range(int(0.3 * robot.servo_rate_hz)):
-        robot.servo(ServoCommand(tip_pose(on_arc(-0.002)), press, plan.press_N))
+        robot.servo(ServoCommand(tip_pose(on_arc(-0.002), finger(-0.002)), press, plan.press_N))
         rec.sample()
     rec.state = STATE_RETRACT
     up = robot.tool_pose().t
@@ -138,5 +159,6 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
     tool = world.settings.tool
     meta = {"schema": SCHEMA, "object": obj.spec.name, "gravity": world.settings.gravity, "fingertip_radius": r,
             "tip_T_sensor": {"xyz": [-tool.finger_length, 0.0, 0.0], "qxyzw": [0.0, 0.0, 0.0, 1.0]},
-            "pivot": {"point": edge_point.tolist(), "axis": axis.tolist(), "sd_m": 0.001}}
+            "pivot": {"point": edge_point.tolist(), "axis": axis.tolist(), "sd_m": 0.001},
+            "tool": tool_weight}
     return ft_stream, pose_stream, meta

@@ -87,6 +87,20 @@ class SimWorld:
         pb.changeDynamics(self.robot, self.tip_link, lateralFriction=self.settings.finger_friction / object_friction,
                           frictionAnchor=1, physicsClientId=self.client)
 
+    def tool_gravity(self) -> dict:
+        """{"mass", "com"} of everything the wrist sensor carries (sensor body, finger, tip),
+        CoM in {S}: what a tool identification on the real cell would give."""
+        c = self.client
+        links = [self.ft_joint, self.links["finger"], self.tip_link]
+        masses = [pb.getDynamicsInfo(self.robot, i, physicsClientId=c)[0] for i in links]
+        S_inv = np.linalg.inv(self.link_pose(self.ft_joint))
+        coms = []
+        for i in links:
+            s = pb.getLinkState(self.robot, i, computeForwardKinematics=True, physicsClientId=c)
+            coms.append((S_inv @ np.r_[s[0], 1.0])[:3])  # link CoM (inertial frame origin) in {S}
+        m = float(sum(masses))
+        return {"mass": m, "com": (np.array(masses) @ np.array(coms) / m).tolist()}
+
     def close(self) -> None:
         if pb.isConnected(self.client):
             pb.disconnect(self.client)

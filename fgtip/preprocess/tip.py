@@ -12,6 +12,7 @@ from fgtip.models.filters import median_savgol
 from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
 from fgtip.models.phases import lifted_mask, quiet_runs, segments
 from fgtip.models.tilt import axis_from_arc, fit_circle
+from fgtip.models.tool_gravity import untare_orientation_change
 from fgtip.preprocess.sync import sync
 from fgtip.settings import EstimatorSettings
 from fgtip.trial.records import STATE_HOLD, STATE_PULL, STATE_RETURN, Trial
@@ -100,13 +101,14 @@ def pivot_frame(trial: Trial, settings: EstimatorSettings,
         s.base_t_tip, base_R_tip, meta.tip_t_sensor, rotation_matrices(meta.tip_q_sensor)[0])
     pivot_R_sensor = O_R_B @ base_R_sensor
     pivot_t_sensor = (base_t_sensor - meta.pivot.point) @ O_R_B.T
-    wrench = s.wrench
+    raw = untare_orientation_change(s.wrench, base_R_sensor, meta.tool_mass, meta.tool_com, meta.gravity)
+    wrench = raw
     if settings.filter_fit:
-        wrench = median_savgol(wrench, settings.median_window, settings.sg_window, settings.sg_order)
+        wrench = median_savgol(raw, settings.median_window, settings.sg_window, settings.sg_order)
     f_O, tau_O = wrench_on_object(wrench, pivot_R_sensor, pivot_t_sensor)
     tip_O = (s.base_t_tip - meta.pivot.point) @ O_R_B.T
-    f_read = np.einsum("nij,nj->ni", pivot_R_sensor, s.wrench[:, :3])
-    t_read = np.einsum("nij,nj->ni", pivot_R_sensor, s.wrench[:, 3:])
+    f_read = np.einsum("nij,nj->ni", pivot_R_sensor, raw[:, :3])
+    t_read = np.einsum("nij,nj->ni", pivot_R_sensor, raw[:, 3:])
     return axis, PivotFrame(t=s.t, state=s.state, tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],
                       tip_q=tip_O[:, [0, 2]], sensor_q=pivot_t_sensor[:, [0, 2]],
                       reading_O=np.column_stack([f_read[:, 0], f_read[:, 2], t_read[:, 1]]),

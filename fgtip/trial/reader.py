@@ -203,10 +203,15 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
     name = d.get("object")
     if name is not None and not isinstance(name, str):
         raise TrialFormatError(f"{path}: object: expected a name (string), got {name!r}")
+    tool_mass, tool_com = 0.0, np.zeros(3)
+    if d.get("tool") is not None:  # optional: the tool's weight, for trials whose orientation changes
+        tool = _obj(path, "tool", d["tool"])
+        tool_mass = _num(path, "tool.mass", _require(path, "tool", tool, "mass"), nonneg=True)
+        tool_com = _vec(path, "tool.com", _require(path, "tool", tool, "com"), 3)
     known = {"schema", "gravity", "fingertip_radius", "tip_T_sensor", "pivot", "x_c", "width",
-             "ground_truth", "object"}
+             "ground_truth", "object", "tool"}
     return ObjectMeta(gravity=gravity, fingertip_radius=radius, tip_t_sensor=xyz, tip_q_sensor=q,
-                      pivot=pivot, x_c=x_c, width=width, ground_truth=gt,
+                      pivot=pivot, x_c=x_c, width=width, ground_truth=gt, tool_mass=tool_mass, tool_com=tool_com,
                       object=name, extra={k: v for k, v in d.items() if k not in known})
 
 

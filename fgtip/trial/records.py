@@ -61,6 +61,8 @@ class ObjectMeta:
     tip_q_sensor: np.ndarray  # shape=(4,) x, y, z, w
     pivot: Pivot
     x_c: Gaussian1 | None = None  # prior on the CoM distance from the near (true) edge [m]
+    tool_mass: float = 0.0  # [kg] of everything behind the sensor's gauges (tool gravity)
+    tool_com: np.ndarray = field(default_factory=lambda: np.zeros(3))  # its CoM in {S} [m]
     width: Gaussian1 | None = None  # footprint width along x_O [m]
     edge: str = "near"  # "near" | "far": the edge this trial tips over
     ground_truth: dict | None = None
