@@ -11,7 +11,3 @@ class TrialFormatError(FgtipError):
 
 class DataQualityError(FgtipError):
     """The data are well-formed but cannot support an estimate (too many bad samples, no tilt)."""
-
-
-class NotIdentifiedError(FgtipError):
-    """A quantity was asked for that the recorded modes do not identify."""

@@ -96,15 +96,6 @@ def build_report(res: Result, ts: TrialSet, driver: str = "offline") -> dict:
     return rep
 
 
-def relative_errors(rep: dict) -> dict[str, float]:
-    gt = rep.get("ground_truth") or {}
-    out = {}
-    for k, e in rep["estimates"].items():
-        if e["mean"] is not None and isinstance(gt.get(k), (int, float)) and gt[k]:
-            out[k] = (e["mean"] - gt[k]) / gt[k]
-    return out
-
-
 def format_table(rep: dict) -> str:
     gt = rep.get("ground_truth") or {}
     n_ok = sum(t["status"] == "ok" for t in rep["trials"])

@@ -39,4 +39,3 @@ class EstimatorSettings:
     noise_passes: int = 1  # solve, refit noise scales from residuals, solve again
     x_c_given_sd: float = 5e-4  # SD [m] used when x_c is given without one (never exact)
     width_given_sd: float = 5e-4
-    push_speed_min: float = 1e-3  # [m/s] below this the finger is not pushing

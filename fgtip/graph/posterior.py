@@ -53,9 +53,6 @@ class Posterior:
     def index(self, name: str) -> int:
         return self.names.index(name)
 
-    def has(self, name: str) -> bool:
-        return name in self.names
-
     def derived(self, f, grad: dict[str, float]) -> tuple[float, float]:
         g = np.zeros(len(self.names))
         for n, v in grad.items():
@@ -88,7 +85,3 @@ class Posterior:
         out["m_x_c"] = self.estimate("m_x_c")
         out["m_z_c"] = self.estimate("m_z_c")
         return out
-
-    def correlation(self) -> np.ndarray:
-        sd = np.sqrt(np.maximum(np.diag(self.cov), 1e-300))
-        return self.cov / np.outer(sd, sd)

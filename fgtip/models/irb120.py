@@ -34,7 +34,6 @@ JOINTS = (
     Joint("joint_6", (0.072, 0.0, 0.0), (1, 0, 0), D(-400), D(400)),
 )
 LINK_MASSES = (6.2, 3.1, 3.9, 2.9, 1.3, 0.55, 0.14)  # base, links 1-6 [kg]
-REACH = 0.58  # [m] wrist centre from the shoulder axis, nominal
 LOWER = np.array([j.lower for j in JOINTS])
 UPPER = np.array([j.upper for j in JOINTS])
 SHOULDER = np.array([0.0, 0.0, 0.290])
