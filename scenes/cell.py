@@ -55,6 +55,10 @@ def place(world: SimWorld, spec: ObjectSpec, x: float, y: float, yaw: float) -> 
                                flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=world.client)
         except pb.error as e:
             raise ObjectError(f"{spec.name}: pybullet could not load the URDF ({e})") from None
+    # Bullet's velocity-level friction creeps under a sustained tangential load: without an
+    # anchor the tipping box's edge crept 0.5 mm towards the robot over 12 deg, and the table
+    # reaction's moment about the edge (N x 0.5 mm) biased z_c by -3 %. Real static friction holds.
+    pb.changeDynamics(body, -1, frictionAnchor=1, physicsClientId=world.client)
     world.set_finger_friction_against(spec.mu_t)
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = R, (x, y, 0.0)

@@ -40,8 +40,11 @@ def test_object_rests_still(name):
 
 
 MONITOR_OPEN = pytest.mark.xfail(strict=True, reason=(
-    "open (issue 3): the monitor slides at ~0.56 (m g + f_down) instead of mu_t = 0.643 times it; "
-    "box, heart and flashlight hold"))
+    "open (issue 3): the table friction is exact (sum of friction / sum of normal = 0.6430 while "
+    "sliding) but Bullet's solver loads the finger's vertical friction to its cone (f_down ~ mu_f f_t, "
+    "65 N, with no relative vertical motion: the squeeze between the position-driven arm and the "
+    "table is indeterminate), so the monitor needs a 74 N push and saturates the SI-65-5 (65 N, "
+    "5 N m); box, heart and flashlight stay in range"))
 
 
 @pytest.mark.parametrize("name", [n if n != "monitor" else pytest.param(n, marks=MONITOR_OPEN) for n in sorted(PAPER)])

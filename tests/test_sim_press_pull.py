@@ -46,12 +46,6 @@ def test_the_trial_is_in_the_project_format_and_the_box_comes_back(box_trial):
     assert abs(yaw_change(T0, T1)) < np.radians(2)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "open (issue 3): with the finger pitched along the arc (no skid) and tool-gravity "
-    "compensation, m -3.3 % and z_c -3.4 % over a 17 deg arc (-0.7 % / -2.2 % when the arc "
-    "stopped at 8 deg; -1.1 % / -1.4 % with a 5 N press): the moment residual at the truth "
-    "drifts ~1 mN m/deg with tilt and scales with the press, a finger-contact effect of the sim "
-    "still to find (not the collision margin)"))
 def test_estimate_recovers_m_and_z_c_within_3_percent(box_trial):
     d, spec, _, _ = box_trial
     p = run_cli("-m", "fgtip.estimate", d, "--quiet")
