@@ -5,17 +5,17 @@ moment falls to eta of its peak, return along the arc, retract."""
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
-
-from scipy.spatial.transform import Rotation
 
 from drivers.interfaces import ServoCommand
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot, matrix_to_pose
 from drivers.sim.world import SimWorld
 from fgtip.models.frames import pivot_R_base_from_axis, wrench_on_object
+from fgtip.models.so3 import rot_about_unit_axis
 from fgtip.models.tool_gravity import untare_orientation_change
 from fgtip.trial.records import (
     SCHEMA, STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream,
@@ -39,12 +39,23 @@ class PressPull:
 
 
 class Recorder:
-    """F/T at the sensor's rate, pose at the servo rate, with the controller state."""
+    """F/T at the sensor's rate, pose at the servo rate, with the controller state; each state
+    change is logged with the sim and wall clocks (the sim benchmark's phases)."""
 
     def __init__(self, world: SimWorld, robot: SimRobot, ft: SimForceTorque):
         self.world, self.robot, self.ft = world, robot, ft
-        self.state = STATE_PRESS
         self.t_ft, self.w_ft, self.t_pose, self.pose = [], [], [], []
+        self.clock: list[tuple[int, float, float]] = []  # (state, sim time [s], wall time [s])
+        self.state = STATE_PRESS
+
+    @property
+    def state(self) -> int:
+        return self._state
+
+    @state.setter
+    def state(self, s: int) -> None:
+        self._state = s
+        self.clock.append((s, self.world.time, time.perf_counter()))
 
     def sample(self) -> np.ndarray:
         b = self.ft.read()
@@ -52,7 +63,7 @@ class Recorder:
         self.w_ft += list(b.wrench)
         p = self.robot.tool_pose()
         self.t_pose.append(self.world.time)
-        self.pose.append(np.r_[p.t, p.q_xyzw, self.state])
+        self.pose.append((*p.t, *p.q_xyzw, self.state))
         return b.wrench
 
     def streams(self) -> tuple[FtStream, PoseStream]:
@@ -68,8 +79,10 @@ def tip_pose(p: np.ndarray, R: np.ndarray = DOWN):
     return matrix_to_pose(T)
 
 
-def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject, plan: PressPull = PressPull()):
-    """Returns (FtStream, PoseStream, meta dict of the pivot and tool)."""
+def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject, plan: PressPull = PressPull(),
+        clock: list | None = None):
+    """Returns (FtStream, PoseStream, meta dict of the pivot and tool). clock, if given, receives
+    the (state, sim time, wall time) of each phase start and a final (-1, ...) at the end."""
     edge_point, axis = obj.near_edge()
     O_R_B = pivot_R_base_from_axis(axis)
     x_O = O_R_B[0]
@@ -112,7 +125,7 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
     def finger(theta):
         if not plan.pitch_with_arc:
             return DOWN
-        return Rotation.from_rotvec(axis * theta).as_matrix() @ DOWN
+        return rot_about_unit_axis(axis, theta) @ DOWN
 
     tool_weight = world.tool_gravity()
     R_BS_tare = world.link_pose(world.ft_joint)[:3, :3]
@@ -129,14 +142,18 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
         return float(tau[0, 1])
 
     rec.state = STATE_PULL
-    theta, peak, recent = 0.0, 0.0, []
+    theta, peak, recent, step = 0.0, 0.0, [], 0
     while theta < plan.max_tilt_rad:
         theta += omega * dt
         robot.servo(ServoCommand(tip_pose(on_arc(theta), finger(theta)), press, plan.press_N))
-        tau = moment(rec.sample())
+        w = rec.sample()
+        step += 1
+        if step % 4:  # the stop rule at 62.5 Hz: 0.08 mm of arc between looks
+            continue
+        tau = moment(w)
         if tau is None:
             continue
-        recent = (recent + [tau])[-25:]  # a 0.1 s running median: one contact transient is no peak
+        recent = (recent + [tau])[-7:]  # a 0.1 s running median: one contact transient is no peak
         level = float(np.median(recent))
         peak = max(peak, level)
         if theta > math.radians(2) and level < plan.eta * peak:
@@ -155,6 +172,9 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
     for k in range(int(1.5 * robot.servo_rate_hz)):
         robot.servo(ServoCommand(tip_pose(up + [0, 0, min(0.03, 0.02 * k * dt)])))
         rec.sample()
+    rec.state = -1
+    if clock is not None:
+        clock.extend(rec.clock)
     ft_stream, pose_stream = rec.streams()
     tool = world.settings.tool
     meta = {"schema": SCHEMA, "object": obj.spec.name, "gravity": world.settings.gravity, "fingertip_radius": r,

@@ -2,6 +2,8 @@
 drift, quantisation and saturation of a Net F/T (parameters: fgtip.synth.noise.NoiseModel)."""
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 
 from drivers.interfaces import ForceTorqueSensor, SensorHealth, WrenchBatch
@@ -16,11 +18,14 @@ class SimForceTorque(ForceTorqueSensor):
         self._rate = np.r_[self.rng.normal(0, noise.drift_force_sd, 3), self.rng.normal(0, noise.drift_torque_sd, 3)]
         self._sd = np.r_[[noise.force_sd] * 3, [noise.torque_sd] * 3]
         self._res = np.r_[[noise.force_resolution] * 3, [noise.torque_resolution] * 3]
+        self._quantised = self._res > 0
+        self._res_or_1 = np.where(self._quantised, self._res, 1.0)
         self._lim = np.r_[noise.force_range, noise.torque_range]
         self._bias = np.zeros(6)
         self._buf_t: list[float] = []
         self._buf_w: list[np.ndarray] = []
-        self._recent = np.zeros((0, 7))  # newest samples (t, wrench) for latest()
+        self._recent: collections.deque = collections.deque(maxlen=16)  # newest (t, wrench) for latest()
+        self._white = np.zeros((0, 6))  # white noise drawn in blocks: one rng call a sample is slow
         self._running = False
         self._saturated = 0
         world.every(rate_hz, self._sample)
@@ -28,9 +33,11 @@ class SimForceTorque(ForceTorqueSensor):
     def _raw(self) -> np.ndarray:
         """What the gauges see: the load the environment applies to the tool (minus the
         reaction), plus drift and white noise; quantised and clipped like the DAQ output."""
-        w = -self.world.reaction_wrench() + self._rate * self.world.time + self.rng.normal(size=6) * self._sd
-        q = self._res > 0
-        w[q] = np.round(w[q] / self._res[q]) * self._res[q]
+        if not len(self._white):
+            self._white = self.rng.normal(size=(500, 6)) * self._sd
+        w = -np.array(self.world.reaction_wrench_tuple()) + self._rate * self.world.time + self._white[0]
+        self._white = self._white[1:]
+        w = np.where(self._quantised, np.round(w / self._res_or_1) * self._res_or_1, w)
         if np.any(np.abs(w) >= self._lim):
             self._saturated += 1
         return np.clip(w, -self._lim, self._lim)
@@ -40,7 +47,7 @@ class SimForceTorque(ForceTorqueSensor):
             w = self._raw() - self._bias
             self._buf_t.append(world.time)
             self._buf_w.append(w)
-            self._recent = np.vstack([self._recent[-15:], np.r_[world.time, w]])
+            self._recent.append((world.time, w))
 
     def start(self) -> None:
         self._running = True
@@ -54,8 +61,8 @@ class SimForceTorque(ForceTorqueSensor):
         return WrenchBatch(t=t, wrench=w)
 
     def latest(self, n: int = 1) -> WrenchBatch:
-        r = self._recent[-n:]
-        return WrenchBatch(t=r[:, 0].copy(), wrench=r[:, 1:].copy())
+        r = list(self._recent)[-n:]
+        return WrenchBatch(t=np.array([x[0] for x in r]), wrench=np.array([x[1] for x in r]).reshape(-1, 6))
 
     def tare(self, duration_s: float = 0.2) -> np.ndarray:
         was = self._running
@@ -64,7 +71,7 @@ class SimForceTorque(ForceTorqueSensor):
         self.world.step(int(round(duration_s / self.world.settings.timestep_s)))
         batch = self.read()
         self._bias = self._bias + batch.wrench.mean(axis=0)
-        self._recent = np.zeros((0, 7))
+        self._recent.clear()
         if not was:
             self.stop()
         return self._bias.copy()

@@ -13,6 +13,7 @@ from drivers.errors import JointLimitError, SafetyLimitError, UnreachableError
 from drivers.interfaces import ForceTorqueSensor, JointState, Pose, Robot, ServoCommand
 from drivers.sim.world import SimWorld
 from fgtip.models import irb120 as K
+from fgtip.models.so3 import matrix_from_quat_xyzw, quat_xyzw_from_matrix
 
 HOME = np.array([0.0, 0.35, 0.35, 0.0, 0.87, 0.0])  # finger pointing down over the table
 ADMITTANCE_M_PER_S_PER_N = 0.001  # offset rate per newton of force error along the direction
@@ -21,13 +22,13 @@ MAX_ADMITTANCE_OFFSET_M = 0.005  # a soft fingertip needs ~1 mm for 20 N: more i
 
 def pose_to_matrix(p: Pose) -> np.ndarray:
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_quat(p.q_xyzw).as_matrix()
+    T[:3, :3] = matrix_from_quat_xyzw(p.q_xyzw)
     T[:3, 3] = p.t
     return T
 
 
 def matrix_to_pose(T: np.ndarray) -> Pose:
-    return Pose(t=T[:3, 3].copy(), q_xyzw=Rotation.from_matrix(T[:3, :3]).as_quat())
+    return Pose(t=T[:3, 3].copy(), q_xyzw=quat_xyzw_from_matrix(T[:3, :3]))
 
 
 class SimRobot(Robot):
@@ -50,28 +51,36 @@ class SimRobot(Robot):
         return JointState(t=self.world.time, q=np.array([x[0] for x in s]), qd=np.array([x[1] for x in s]))
 
     def tool_pose(self) -> Pose:
-        return matrix_to_pose(self.world.link_pose(self.world.tip_link))
+        s = pb.getLinkState(self.world.robot, self.world.tip_link, computeForwardKinematics=True,
+                            physicsClientId=self.world.client)
+        return Pose(t=np.array(s[4]), q_xyzw=np.array(s[5]))
 
     # ---- motion --------------------------------------------------------------------------
-    def _command(self, qd: np.ndarray | None = None) -> None:
-        pb.setJointMotorControlArray(self.world.robot, list(range(6)), pb.POSITION_CONTROL,
-                                     targetPositions=self._q_cmd,
-                                     targetVelocities=np.zeros(6) if qd is None else qd, forces=[400.0] * 6,
-                                     positionGains=[0.2] * 6, physicsClientId=self.world.client)
+    _JOINTS, _FORCES, _GAINS, _ZERO = list(range(6)), [400.0] * 6, [0.2] * 6, [0.0] * 6
+
+    def _command(self, qd: list | None = None) -> None:
+        # plain lists: pybullet reads numpy arrays element by element, several times slower
+        pb.setJointMotorControlArray(self.world.robot, self._JOINTS, pb.POSITION_CONTROL,
+                                     targetPositions=self._q_cmd.tolist(),
+                                     targetVelocities=self._ZERO if qd is None else qd, forces=self._FORCES,
+                                     positionGains=self._GAINS, physicsClientId=self.world.client)
 
     def _track(self, q_new: np.ndarray, steps: int) -> None:
         """Move the joint targets to q_new linearly over `steps` physics steps, with the matching
         velocity feed-forward: a staircase of targets would shake the tool and the F/T sensor
         would read the inertia of every step."""
         q_old = self._q_cmd
-        qd = (q_new - q_old) / (steps * self.world.settings.timestep_s)
+        dq = q_new - q_old
+        qd = (dq / (steps * self.world.settings.timestep_s)).tolist()
         for i in range(1, steps + 1):
-            self._q_cmd = q_old + (q_new - q_old) * (i / steps)
+            self._q_cmd = q_old + dq * (i / steps)
             self._command(qd)
             self.world.step(1)
 
-    def ik(self, T: np.ndarray, seed: np.ndarray | None = None) -> np.ndarray:
+    def ik(self, T: np.ndarray, seed: np.ndarray | None = None, servo: bool = False) -> np.ndarray:
         try:
+            if servo:
+                return K.servo_step(T, self.flange_T_tool, self._q_cmd)
             return K.inverse(T, self.flange_T_tool, self._q_cmd if seed is None else seed)
         except K.OutOfReach as e:
             raise UnreachableError(str(e)) from None
@@ -129,7 +138,7 @@ class SimRobot(Robot):
             T[:3, 3] += self._offset * d
         else:
             self._offset = 0.0
-        self._track(self.ik(T), self._steps_per_servo)
+        self._track(self.ik(T, servo=True), self._steps_per_servo)
         return self.tool_pose()
 
     def stop(self) -> None:

@@ -16,6 +16,7 @@ from drivers.sim.irb120_urdf import ToolGeometry, irb120_urdf
 class WorldSettings:
     timestep_s: float = 1e-3  # DESIGN: physics at >= 1 kHz
     gravity: float = 9.81
+    solver_iterations: int = 100  # 100 cost 1.4x the physics time for no change in the sim tests
     table_height: float = 0.0  # the table top is the plane z = 0 of {B} (robot base on it)
     table_friction: float = 1.0  # pybullet multiplies frictions: the object's value is mu_t
     tip_friction: float = 6.0  # until an object is placed (against the table: 6.0)
@@ -30,7 +31,7 @@ class SimWorld:
         c = self.client
         pb.setGravity(0, 0, -settings.gravity, physicsClientId=c)
         pb.setTimeStep(settings.timestep_s, physicsClientId=c)
-        pb.setPhysicsEngineParameter(numSolverIterations=100, physicsClientId=c)
+        pb.setPhysicsEngineParameter(numSolverIterations=settings.solver_iterations, physicsClientId=c)
         half = [1.0, 1.0, 0.02]
         table = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=c)
         self.table = pb.createMultiBody(0, table, basePosition=[0.4, 0, settings.table_height - half[2]],
@@ -73,6 +74,10 @@ class SimWorld:
         """Wrench the flange (parent) applies on the sensor and everything behind it, in {S},
         about its origin. shape=(6,)."""
         return np.array(pb.getJointState(self.robot, self.ft_joint, physicsClientId=self.client)[2])
+
+    def reaction_wrench_tuple(self) -> tuple:
+        """reaction_wrench() as pybullet gives it (no array): the 500 Hz sensor callback's path."""
+        return pb.getJointState(self.robot, self.ft_joint, physicsClientId=self.client)[2]
 
     def link_pose(self, link: int) -> np.ndarray:
         s = pb.getLinkState(self.robot, link, computeForwardKinematics=True, physicsClientId=self.client)

@@ -10,9 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.spatial.transform import Rotation
-
 from fgtip.errors import FgtipError
+from fgtip.models.so3 import rotvec_from_matrix
 
 
 @dataclass(frozen=True)
@@ -52,19 +51,34 @@ class OutOfLimits(IKError):
     pass
 
 
-def _rot(axis, angle: float) -> np.ndarray:
-    return Rotation.from_rotvec(np.asarray(axis, float) * angle).as_matrix()
+
+
+def _elementary(axis: int, angle: float) -> np.ndarray:
+    """Rotation about the base axis x (0), y (1) or z (2), shape=(3, 3); the servo's IK calls
+    this ~10^5 times a trial, so no general axis-angle here."""
+    c, s = math.cos(angle), math.sin(angle)
+    if axis == 0:
+        return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    if axis == 1:
+        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+_AXIS_INDEX = tuple(int(np.argmax(j.axis)) for j in JOINTS)
+assert all(sorted(j.axis) == [0, 0, 1] for j in JOINTS)  # joint axes are base axes at q = 0
+_ORIGINS = tuple(np.asarray(j.origin, float) for j in JOINTS)
+JOINTS_ORIGIN_TUPLES = tuple(tuple(float(v) for v in j.origin) for j in JOINTS)
 
 
 def joint_frames(q: np.ndarray) -> list[np.ndarray]:
     """base_T_joint_i (4x4) after joint i's rotation, i = 1..6."""
-    T = np.eye(4)
+    R, p = np.eye(3), np.zeros(3)
     out = []
-    for j, qi in zip(JOINTS, q):
-        step = np.eye(4)
-        step[:3, 3] = j.origin
-        step[:3, :3] = _rot(j.axis, qi)
-        T = T @ step
+    for origin, axis, qi in zip(_ORIGINS, _AXIS_INDEX, q):
+        p = p + R @ origin
+        R = R @ _elementary(axis, qi)
+        T = np.zeros((4, 4))
+        T[:3, :3], T[:3, 3], T[3, 3] = R, p, 1.0
         out.append(T)
     return out
 
@@ -80,20 +94,24 @@ def tool_pose(q: np.ndarray, flange_T_tool: np.ndarray) -> np.ndarray:
 
 def jacobian(q: np.ndarray, flange_T_tool: np.ndarray) -> np.ndarray:
     """Geometric Jacobian of the tool point: rows (v, omega) in {B}, shape=(6, 6)."""
-    frames = joint_frames(q)
+    return _jacobian_from_frames(joint_frames(q), flange_T_tool)
+
+
+def _jacobian_from_frames(frames: list[np.ndarray], flange_T_tool: np.ndarray) -> np.ndarray:
     p_tool = (frames[-1] @ flange_T_tool)[:3, 3]
     J = np.zeros((6, 6))
-    for i, (j, T) in enumerate(zip(JOINTS, frames)):
-        z = T[:3, :3] @ np.asarray(j.axis, float)
-        J[:3, i] = np.cross(z, p_tool - T[:3, 3])
+    for i, (axis, T) in enumerate(zip(_AXIS_INDEX, frames)):
+        z = T[:3, axis]  # the joint axis in {B}: that column of the joint's rotation
+        r = p_tool - T[:3, 3]
+        J[:3, i] = (z[1] * r[2] - z[2] * r[1], z[2] * r[0] - z[0] * r[2], z[0] * r[1] - z[1] * r[0])
         J[3:, i] = z
     return J
 
 
 def pose_error(T: np.ndarray, target: np.ndarray) -> np.ndarray:
     """(position error [m], rotation error as a rotation vector [rad]), shape=(6,)."""
-    dR = Rotation.from_matrix(target[:3, :3] @ T[:3, :3].T).as_rotvec()
-    return np.r_[target[:3, 3] - T[:3, 3], dR]
+    dR = rotvec_from_matrix(target[:3, :3] @ T[:3, :3].T)
+    return np.concatenate((target[:3, 3] - T[:3, 3], dR))
 
 
 def inverse(target: np.ndarray, flange_T_tool: np.ndarray, seed: np.ndarray,
@@ -135,15 +153,65 @@ def inverse(target: np.ndarray, flange_T_tool: np.ndarray, seed: np.ndarray,
                      f"(orientation not achievable there)")
 
 
+def tool_pose_and_jacobian(q: np.ndarray, flange_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(base_T_tool shape=(4, 4), the geometric Jacobian shape=(6, 6)) in plain float
+    arithmetic: the 250 Hz servo loops (sim and EGM) call this every period, and numpy's
+    per-call overhead on 3x3 blocks made joint_frames + jacobian ~4x slower. Same model as
+    joint_frames / jacobian (tested against them)."""
+    cols = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]  # columns of base_R_joint
+    px = py = pz = 0.0
+    axes, origins = [], []
+    for (ox, oy, oz), k, qi in zip(JOINTS_ORIGIN_TUPLES, _AXIS_INDEX, q):
+        c0, c1, c2 = cols
+        px += c0[0] * ox + c1[0] * oy + c2[0] * oz
+        py += c0[1] * ox + c1[1] * oy + c2[1] * oz
+        pz += c0[2] * ox + c1[2] * oy + c2[2] * oz
+        c, s = math.cos(qi), math.sin(qi)
+        i, j = ((1, 2), (2, 0), (0, 1))[k]  # R @ R_k(q) mixes the other two columns
+        a, b = cols[i], cols[j]
+        cols[i] = [c * a[0] + s * b[0], c * a[1] + s * b[1], c * a[2] + s * b[2]]
+        cols[j] = [c * b[0] - s * a[0], c * b[1] - s * a[1], c * b[2] - s * a[2]]
+        axes.append(cols[k])
+        origins.append((px, py, pz))
+    base_T_flange = np.array([[cols[0][0], cols[1][0], cols[2][0], px], [cols[0][1], cols[1][1], cols[2][1], py],
+                              [cols[0][2], cols[1][2], cols[2][2], pz], [0.0, 0.0, 0.0, 1.0]])
+    T = base_T_flange @ flange_T_tool
+    tx, ty, tz = T[0, 3], T[1, 3], T[2, 3]
+    J = []
+    for (zx, zy, zz), (ox, oy, oz) in zip(axes, origins):
+        rx, ry, rz = tx - ox, ty - oy, tz - oz
+        J.append((zy * rz - zz * ry, zz * rx - zx * rz, zx * ry - zy * rx, zx, zy, zz))
+    return T, np.array(J).T
+
+
+def servo_step(target: np.ndarray, flange_T_tool: np.ndarray, q: np.ndarray, max_step_m: float = 2e-3,
+               max_step_rad: float = 0.02) -> np.ndarray:
+    """Joint angles for a servo target one control period from the arm at q: one Gauss-Newton
+    step when the target is near (the residual is then second order, < 1e-5 m for a 4 ms step),
+    the full inverse otherwise. Refuses joint-limit violations like inverse()."""
+    T, J = tool_pose_and_jacobian(q, flange_T_tool)
+    e = pose_error(T, target)
+    if math.hypot(e[0], e[1], e[2]) > max_step_m or math.hypot(e[3], e[4], e[5]) > max_step_rad:
+        return inverse(target, flange_T_tool, q)
+    try:
+        q_new = q + np.linalg.solve(J, e)
+    except np.linalg.LinAlgError:  # at a singularity: the damped general solver
+        return inverse(target, flange_T_tool, q)
+    if (q_new >= LOWER).all() and (q_new <= UPPER).all():
+        return q_new
+    return inverse(target, flange_T_tool, q)  # says which joint, or finds another branch
+
+
 def _newton(target, flange_T_tool, seed, tol_m, tol_rad, iterations: int = 8):
     """A few damped Gauss-Newton steps from a nearby seed (the servo's case: the previous
     solution, one 4 ms step away). None unless it converges inside the joint limits."""
     q = seed.copy()
     for _ in range(iterations):
-        e = pose_error(tool_pose(q, flange_T_tool), target)
+        frames = joint_frames(q)
+        e = pose_error(frames[-1] @ flange_T_tool, target)
         if np.linalg.norm(e[:3]) <= tol_m and np.linalg.norm(e[3:]) <= tol_rad:
             return q if np.all(q >= LOWER) and np.all(q <= UPPER) else None
-        J = jacobian(q, flange_T_tool)
+        J = _jacobian_from_frames(frames, flange_T_tool)
         q = q + np.linalg.solve(J.T @ J + 1e-9 * np.eye(6), J.T @ e)
     return None
 
