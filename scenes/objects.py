@@ -123,15 +123,18 @@ def heart() -> ObjectSpec:
 
 
 def flashlight() -> ObjectSpec:
-    """Flashlight standing on its rounded lens end: radius 0.028 m, 0.19 m tall, the bottom rim a
-    12 mm fillet, so it rests and tips on a curve. m 0.387 kg, CoM on the axis 0.0938 m up."""
-    m, r, h, f = 0.387, 0.028, 0.19, 0.012
-    prof = [(r - f + f * math.sin(a), f - f * math.cos(a)) for a in np.linspace(0, math.pi / 2, 8)] + [(r, h)]
-    prof[0] = (r - f, 0.0)
+    """Flashlight standing on its lens end: a round base of radius 0.028 m (a 48-gon, a vertex
+    towards the robot), 0.19 m tall. Its footprint is curved, so it tips about one point of its
+    rim and nothing but friction at that point holds its yaw. pybullet collides the convex hull
+    of a mesh, so the lens recess is not modelled; a fillet on the rim is left out too: it
+    would roll the pivot outwards by (radius x tilt) and the paper's x_c = 0.028 m is the rim's
+    radius. m 0.387 kg; CoM on the axis 0.0938 m up."""
+    m, r, h = 0.387, 0.028, 0.19
     I = (m * (3 * r * r + h * h) / 12, m * (3 * r * r + h * h) / 12, m * r * r / 2)
     urdf = _urdf("flashlight", 0.240, _inertial(m, (0, 0, 0.0938), I),
                  [('<mesh filename="flashlight.obj"/>', (0, 0, 0))], "0.15 0.15 0.15 1")
-    return ObjectSpec("flashlight", urdf, {"flashlight.obj": _revolved_obj(prof)}, m, 0.028, 0.0938, 0.240, h, 2 * r, r)
+    return ObjectSpec("flashlight", urdf, {"flashlight.obj": _revolved_obj([(r, 0.0), (r, h)])}, m, 0.028, 0.0938,
+                      0.240, h, 2 * r, r)
 
 
 def monitor() -> ObjectSpec:
