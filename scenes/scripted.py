@@ -180,5 +180,5 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
     meta = {"schema": SCHEMA, "object": obj.spec.name, "gravity": world.settings.gravity, "fingertip_radius": r,
             "tip_T_sensor": {"xyz": [-tool.finger_length, 0.0, 0.0], "qxyzw": [0.0, 0.0, 0.0, 1.0]},
             "pivot": {"point": edge_point.tolist(), "axis": axis.tolist(), "sd_m": 0.001},
-            "tool": tool_weight}
+            "tool": {**tool_weight, "pad_stiffness": tool.pad_stiffness}}
     return ft_stream, pose_stream, meta

@@ -39,15 +39,7 @@ def test_object_rests_still(name):
     w.close()
 
 
-MONITOR_OPEN = pytest.mark.xfail(strict=True, reason=(
-    "open (issue 3): the table friction is exact (sum of friction / sum of normal = 0.6430 while "
-    "sliding) but Bullet's solver loads the finger's vertical friction to its cone (f_down ~ mu_f f_t, "
-    "65 N, with no relative vertical motion: the squeeze between the position-driven arm and the "
-    "table is indeterminate), so the monitor needs a 74 N push and saturates the SI-65-5 (65 N, "
-    "5 N m); box, heart and flashlight stay in range"))
-
-
-@pytest.mark.parametrize("name", [n if n != "monitor" else pytest.param(n, marks=MONITOR_OPEN) for n in sorted(PAPER)])
+@pytest.mark.parametrize("name", sorted(PAPER))
 def test_low_push_slides_at_mu_m_g(name):
     w = SimWorld()
     ft = SimForceTorque(w, NoiseModel(), seed=1)
@@ -72,9 +64,11 @@ def test_low_push_slides_at_mu_m_g(name):
             forces.append(-(R_BS @ b.wrench[:, :3].mean(axis=0)))  # the finger's force on the object
     f = np.array(forces)[len(forces) // 2:]  # the second half: well past the slip onset
     f_t, f_down = f[:, 0].mean(), -f[:, 2].mean()
-    # DESIGN's Mode 1 balance: the finger's friction also presses the object down a little
+    # DESIGN's Mode 1 balance, and (the pad's compliance keeps the finger's vertical friction
+    # near zero) the issue's mu_t m g itself
     expected = spec.mu_t * (spec.m * w.settings.gravity + f_down)
     assert f_t == pytest.approx(expected, rel=0.03), (f_t, f_down, expected)
+    assert f_t == pytest.approx(spec.mu_t * spec.m * w.settings.gravity, rel=0.03), (f_t, f_down)
     moved = object_pose(w, obj)[0, 3] - (edge_x + spec.near_edge_x)
     assert moved > 0.005  # it slid, not tipped
     w.close()

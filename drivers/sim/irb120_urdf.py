@@ -3,7 +3,9 @@ and the kinematics that plan and check its motions cannot disagree.
 
 Every link has an inertial (pybullet gives links without one 1 kg, and the wrist sensor would
 read ~20 N at rest). The wrist F/T sensor is a fixed joint between the flange and the sensor
-body; behind it a rigid finger ends in a sphere (the fingertip, the tool point)."""
+body; behind it a rigid finger carries the tool point (the rigid link "tool_point", what the
+robot's kinematics report) and, on three spring joints (the pad), the sphere that touches (the
+fingertip)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -23,7 +25,15 @@ class ToolGeometry:
     finger_radius: float = 0.008
     finger_mass: float = 0.05
     tip_radius: float = 0.010
-    tip_mass: float = 0.01
+    tip_mass: float = 0.03
+    # The fingertip pad's compliance: the sphere hangs on three orthogonal spring joints,
+    # equally stiff, so a load deflects it along the load. A rigid tip clamps an object between
+    # the position-driven arm and the table, and Bullet then loads the finger's static friction
+    # to its cone on the arm's micro-drift (a monitor push pressed it down with 0.9 x the push
+    # force); compliance only across the finger made the tip slide down the face under the push.
+    pad_stiffness: float = 1e4  # [N/m] per axis
+    pad_damping: float = 25.0  # [N s/m], ~0.7 of critical for the tip's mass
+    pad_travel: float = 0.008  # [m] the pad's end stops
 
     def flange_T_sensor(self) -> np.ndarray:
         """The F/T frame {S} at the sensor's tool face, axes as the flange's."""
@@ -113,8 +123,17 @@ def irb120_urdf(tool: ToolGeometry = ToolGeometry(), tip_friction: float = 6.0) 
                '<origin xyz="0 0 0" rpy="0 0 0"/></joint>\n')
     contact = (f'<contact><lateral_friction value="{tip_friction}"/><friction_anchor/>'
                f'<stiffness value="20000"/><damping value="200"/></contact>\n    ')
-    out.append(_link("fingertip", "sphere", (t.tip_radius,), (0, 0, 0), (0, 0, 0), t.tip_mass, "0.1 0.1 0.1 1", contact))
-    out.append('  <joint name="tip_joint" type="fixed"><parent link="finger"/><child link="fingertip"/>'
+    out.append(_link("tool_point", "sphere", (0.001,), (0, 0, 0), (0, 0, 0), 1e-3, "0.1 0.1 0.1 1"))
+    out.append('  <joint name="tool_joint" type="fixed"><parent link="finger"/><child link="tool_point"/>'
                f'<origin xyz="{t.finger_length} 0 0" rpy="0 0 0"/></joint>\n')
+    lim = f'<limit lower="{-t.pad_travel}" upper="{t.pad_travel}" effort="200" velocity="1"/>'
+    chain = (("tool_point", "pad_x", "1 0 0"), ("pad_x", "pad_y", "0 1 0"), ("pad_y", "fingertip", "0 0 1"))
+    for parent, child, axis in chain:
+        if child != "fingertip":
+            out.append(_link(child, "sphere", (0.001,), (0, 0, 0), (0, 0, 0), 0.005, "0.1 0.1 0.1 1"))
+        else:
+            out.append(_link(child, "sphere", (t.tip_radius,), (0, 0, 0), (0, 0, 0), t.tip_mass, "0.1 0.1 0.1 1", contact))
+        out.append(f'  <joint name="{child}_spring" type="prismatic"><parent link="{parent}"/><child link="{child}"/>'
+                   f'<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="{axis}"/>{lim}</joint>\n')
     out.append("</robot>\n")
     return "".join(out)

@@ -51,7 +51,7 @@ class SimRobot(Robot):
         return JointState(t=self.world.time, q=np.array([x[0] for x in s]), qd=np.array([x[1] for x in s]))
 
     def tool_pose(self) -> Pose:
-        s = pb.getLinkState(self.world.robot, self.world.tip_link, computeForwardKinematics=True,
+        s = pb.getLinkState(self.world.robot, self.world.tool_link, computeForwardKinematics=True,
                             physicsClientId=self.world.client)
         return Pose(t=np.array(s[4]), q_xyzw=np.array(s[5]))
 

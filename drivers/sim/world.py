@@ -48,7 +48,16 @@ class SimWorld:
         self.links = {pb.getJointInfo(self.robot, i, physicsClientId=c)[12].decode(): i
                       for i in range(pb.getNumJoints(self.robot, physicsClientId=c))}
         self.ft_joint = self.links["ft_sensor"]
-        self.tip_link = self.links["fingertip"]
+        self.tip_link = self.links["fingertip"]  # the sphere that touches
+        self.tool_link = self.links["tool_point"]  # the rigid tool point the kinematics report
+        pad = [self.links["pad_x"], self.links["pad_y"], self.tip_link]  # a link's index is its joint's
+        self._tool_links = [self.ft_joint, self.links["finger"], self.tool_link, *pad]
+        t = settings.tool
+        # the pad's springs: PD_CONTROL is an explicit spring-damper evaluated inside each step
+        pb.setJointMotorControlArray(self.robot, pad, pb.VELOCITY_CONTROL, forces=[0.0] * 3, physicsClientId=c)
+        pb.setJointMotorControlArray(self.robot, pad, pb.PD_CONTROL, targetPositions=[0.0] * 3,
+                                     targetVelocities=[0.0] * 3, positionGains=[t.pad_stiffness] * 3,
+                                     velocityGains=[t.pad_damping] * 3, forces=[200.0] * 3, physicsClientId=c)
         pb.enableJointForceTorqueSensor(self.robot, self.ft_joint, True, physicsClientId=c)
         # DESIGN: without a friction anchor the sphere contact drags the object sideways (~2 N)
         pb.changeDynamics(self.robot, self.tip_link, frictionAnchor=1, contactStiffness=2e4, contactDamping=200,
@@ -93,10 +102,10 @@ class SimWorld:
                           frictionAnchor=1, physicsClientId=self.client)
 
     def tool_gravity(self) -> dict:
-        """{"mass", "com"} of everything the wrist sensor carries (sensor body, finger, tip),
-        CoM in {S}: what a tool identification on the real cell would give."""
+        """{"mass", "com"} of everything the wrist sensor carries (sensor body, finger, pad, tip;
+        the pad at rest), CoM in {S}: what a tool identification on the real cell would give."""
         c = self.client
-        links = [self.ft_joint, self.links["finger"], self.tip_link]
+        links = self._tool_links
         masses = [pb.getDynamicsInfo(self.robot, i, physicsClientId=c)[0] for i in links]
         S_inv = np.linalg.inv(self.link_pose(self.ft_joint))
         coms = []

@@ -12,6 +12,7 @@ from fgtip.models.filters import median_savgol
 from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
 from fgtip.models.phases import lifted_mask, quiet_runs, segments
 from fgtip.models.tilt import axis_from_arc, fit_circle
+from fgtip.models.pad_compliance import deflected_tip
 from fgtip.models.tool_gravity import untare_orientation_change
 from fgtip.preprocess.sync import sync
 from fgtip.settings import EstimatorSettings
@@ -74,12 +75,13 @@ AXIS_MIN_TRAVEL_M = 5e-3  # horizontal arc travel SD needed to trust the arc's a
 AXIS_MAX_CORRECTION_RAD = math.radians(10.0)
 
 
-def refined_axis(s, axis_vision: np.ndarray, warnings: list[str]) -> np.ndarray:
+def refined_axis(state: np.ndarray, base_t_ball: np.ndarray, axis_vision: np.ndarray,
+                 warnings: list[str]) -> np.ndarray:
     """The arc's axis when the arc is long enough and agrees with vision within 10 deg."""
-    moving = np.isin(s.state, (STATE_PULL, STATE_RETURN))
+    moving = np.isin(state, (STATE_PULL, STATE_RETURN))
     if moving.sum() < 50:
         return axis_vision
-    axis, travel = axis_from_arc(s.base_t_tip[moving], axis_vision)
+    axis, travel = axis_from_arc(base_t_ball[moving], axis_vision)
     if travel < AXIS_MIN_TRAVEL_M:
         return axis_vision
     angle = math.acos(min(1.0, abs(float(axis[:2] @ axis_vision[:2]) / np.linalg.norm(axis_vision[:2]))))
@@ -94,19 +96,21 @@ def pivot_frame(trial: Trial, settings: EstimatorSettings,
                 warnings: list[str] | None = None) -> tuple[np.ndarray, PivotFrame]:
     s = sync(trial.ft, trial.pose)
     meta = trial.meta
-    axis = refined_axis(s, meta.pivot.axis, warnings if warnings is not None else [])
-    O_R_B = pivot_R_base_from_axis(axis)
     base_R_tip = rotation_matrices(s.base_q_tip)
     base_R_sensor, base_t_sensor = base_pose_sensor(
         s.base_t_tip, base_R_tip, meta.tip_t_sensor, rotation_matrices(meta.tip_q_sensor)[0])
+    raw = untare_orientation_change(s.wrench, base_R_sensor, meta.tool_mass, meta.tool_com, meta.gravity)
+    # the ball that rolls with the object sits off the reported (rigid-finger) point on a pad
+    base_t_ball = deflected_tip(s.base_t_tip, base_R_sensor, raw[:, :3], meta.pad_compliance)
+    axis = refined_axis(s.state, base_t_ball, meta.pivot.axis, warnings if warnings is not None else [])
+    O_R_B = pivot_R_base_from_axis(axis)
     pivot_R_sensor = O_R_B @ base_R_sensor
     pivot_t_sensor = (base_t_sensor - meta.pivot.point) @ O_R_B.T
-    raw = untare_orientation_change(s.wrench, base_R_sensor, meta.tool_mass, meta.tool_com, meta.gravity)
     wrench = raw
     if settings.filter_fit:
         wrench = median_savgol(raw, settings.median_window, settings.sg_window, settings.sg_order)
     f_O, tau_O = wrench_on_object(wrench, pivot_R_sensor, pivot_t_sensor)
-    tip_O = (s.base_t_tip - meta.pivot.point) @ O_R_B.T
+    tip_O = (base_t_ball - meta.pivot.point) @ O_R_B.T
     f_read = np.einsum("nij,nj->ni", pivot_R_sensor, raw[:, :3])
     t_read = np.einsum("nij,nj->ni", pivot_R_sensor, raw[:, 3:])
     return axis, PivotFrame(t=s.t, state=s.state, tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],

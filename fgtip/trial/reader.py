@@ -203,15 +203,22 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
     name = d.get("object")
     if name is not None and not isinstance(name, str):
         raise TrialFormatError(f"{path}: object: expected a name (string), got {name!r}")
-    tool_mass, tool_com = 0.0, np.zeros(3)
+    tool_mass, tool_com, pad_compliance = 0.0, np.zeros(3), 0.0
     if d.get("tool") is not None:  # optional: the tool's weight, for trials whose orientation changes
         tool = _obj(path, "tool", d["tool"])
         tool_mass = _num(path, "tool.mass", _require(path, "tool", tool, "mass"), nonneg=True)
         tool_com = _vec(path, "tool.com", _require(path, "tool", tool, "com"), 3)
+        if tool.get("pad_stiffness") is not None:  # optional: a compliant fingertip pad [N/m]
+            pad_compliance = 1.0 / _num(path, "tool.pad_stiffness", tool["pad_stiffness"], positive=True)
+        unknown = set(tool) - {"mass", "com", "pad_stiffness"}
+        if unknown:
+            raise TrialFormatError(f"{path}: tool: unknown key(s) {', '.join(sorted(unknown))} "
+                                   f"(known: mass, com, pad_stiffness)")
     known = {"schema", "gravity", "fingertip_radius", "tip_T_sensor", "pivot", "x_c", "width",
              "ground_truth", "object", "tool"}
     return ObjectMeta(gravity=gravity, fingertip_radius=radius, tip_t_sensor=xyz, tip_q_sensor=q,
                       pivot=pivot, x_c=x_c, width=width, ground_truth=gt, tool_mass=tool_mass, tool_com=tool_com,
+                      pad_compliance=pad_compliance,
                       object=name, extra={k: v for k, v in d.items() if k not in known})
 
 

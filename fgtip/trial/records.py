@@ -63,6 +63,7 @@ class ObjectMeta:
     x_c: Gaussian1 | None = None  # prior on the CoM distance from the near (true) edge [m]
     tool_mass: float = 0.0  # [kg] of everything behind the sensor's gauges (tool gravity)
     tool_com: np.ndarray = field(default_factory=lambda: np.zeros(3))  # its CoM in {S} [m]
+    pad_compliance: float = 0.0  # [m/N] fingertip pad, 1 / stiffness; 0: a rigid finger
     width: Gaussian1 | None = None  # footprint width along x_O [m]
     edge: str = "near"  # "near" | "far": the edge this trial tips over
     ground_truth: dict | None = None
