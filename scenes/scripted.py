@@ -79,6 +79,24 @@ def tip_pose(p: np.ndarray, R: np.ndarray = DOWN):
     return matrix_to_pose(T)
 
 
+def descend_until_contact(world: SimWorld, robot: SimRobot, ft: SimForceTorque, start: np.ndarray, depth: float,
+                          speed: float = 0.01, contact_N: float = 0.5, on_step=None) -> np.ndarray:
+    """Lower the fingertip from start [m] by up to depth [m] at speed [m/s] in position mode
+    until it presses with contact_N: from there the admittance takes the force up. Returns the
+    tool point at contact. on_step() runs after every servo period (a recorder)."""
+    down = np.array([0.0, 0.0, -1.0])
+    z = 0.0
+    while z < depth:
+        z += speed / robot.servo_rate_hz
+        robot.servo(ServoCommand(tip_pose(start + z * down)))
+        if on_step is not None:
+            on_step()
+        w = ft.latest()
+        if len(w.t) and -(world.link_pose(world.ft_joint)[:3, :3] @ w.wrench[-1, :3]) @ down > contact_N:
+            break
+    return robot.tool_pose().t
+
+
 def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject, plan: PressPull = PressPull(),
         clock: list | None = None):
     """Returns (FtStream, PoseStream, meta dict of the pivot and tool). clock, if given, receives
@@ -95,15 +113,7 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
     rec = Recorder(world, robot, ft)
     press = np.array([0.0, 0.0, -1.0])
     dt = 1.0 / robot.servo_rate_hz
-    # press: descend in position mode until contact, then the admittance takes the force up
-    z = 0.04
-    while z > -0.01:
-        z -= 0.01 * dt
-        robot.servo(ServoCommand(tip_pose(rest + [0, 0, z])))
-        w = rec.sample()
-        if len(w) and -(world.link_pose(world.ft_joint)[:3, :3] @ w[-1, :3]) @ press > 0.5:
-            break
-    touch = robot.tool_pose().t
+    touch = descend_until_contact(world, robot, ft, rest + [0, 0, 0.04], 0.05, on_step=rec.sample)
     for _ in range(int(0.5 * robot.servo_rate_hz)):
         robot.servo(ServoCommand(tip_pose(touch), press, plan.press_N))
         rec.sample()

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 
@@ -42,3 +43,20 @@ def edit_json(path, fn):
     fn(d)
     with open(path, "w") as f:
         json.dump(d, f)
+
+
+def write_scripted_trial(directory: str, spec, ft_stream, pose_stream, meta: dict, x_c_sd: float = 5e-4) -> str:
+    """A sim press-and-pull as trial 1 of a directory, with x_c given (an SD, never exact) and
+    the truth for the report."""
+    from fgtip.trial.writer import write_json, write_trial
+    meta = {**meta, "x_c": {"mean": spec.x_c, "sd": x_c_sd}, "ground_truth": spec.truth()}
+    write_json(os.path.join(directory, "meta.json"), meta)
+    write_trial(directory, 1, ft_stream, pose_stream)
+    return directory
+
+
+def estimate(directory: str) -> dict:
+    """Run the fgtip.estimate CLI on a directory and return its report."""
+    p = run_cli("-m", "fgtip.estimate", directory, "--quiet")
+    assert p.returncode == 0, p.stderr
+    return load_json(os.path.join(directory, "report.json"))

@@ -42,13 +42,8 @@ def test_the_sim_pad_deflects_as_the_model_says_under_a_press():
     w.step(300)
     ft.tare()
     ft.start()
-    down, z = np.array([0, 0, -1.0]), 0.02
-    while z > -0.005:
-        z -= 0.01 / rob.servo_rate_hz
-        rob.servo(ServoCommand(scripted.tip_pose(top + [0, 0, z])))
-        if -(w.link_pose(w.ft_joint)[:3, :3] @ ft.latest().wrench[-1, :3]) @ down > 0.5:
-            break
-    touch = rob.tool_pose().t
+    down = np.array([0, 0, -1.0])
+    touch = scripted.descend_until_contact(w, rob, ft, top + [0, 0, 0.02], 0.025)
     for _ in range(500):
         rob.servo(ServoCommand(scripted.tip_pose(touch), down, 10.0))
     f_S = ft.latest(10).wrench[:, :3].mean(axis=0)

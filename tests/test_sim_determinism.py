@@ -28,14 +28,8 @@ def press_on_box(seed: int, noise: NoiseModel):
     w.step(1000)
     free = ft.read().wrench
     poses, down = [], np.array([0, 0, -1.0])
-    z = 0.02
-    while z > -0.005:  # descend at 1 cm/s until the finger feels the top
-        z -= 0.01 / rob.servo_rate_hz
-        rob.servo(ServoCommand(scripted.tip_pose(top + [0, 0, z])))
-        poses.append(rob.tool_pose().t)
-        if -(w.link_pose(w.ft_joint)[:3, :3] @ ft.latest().wrench[-1, :3]) @ down > 0.5:
-            break
-    touch = rob.tool_pose().t
+    touch = scripted.descend_until_contact(w, rob, ft, top + [0, 0, 0.02], 0.025,
+                                           on_step=lambda: poses.append(rob.tool_pose().t))
     for _ in range(500):  # then 2 s of a 10 N press held by the admittance
         rob.servo(ServoCommand(scripted.tip_pose(touch), down, 10.0))
         poses.append(rob.tool_pose().t)

@@ -1,9 +1,7 @@
 """Sim cell (issue 3): the flashlight, whose round base gives a point pivot that nothing but
 friction holds in yaw, tips about one point of its rim under the scripted press-and-pull without
 swirling, and the trial it leaves estimates m and z_c (x_c given)."""
-import json
 import math
-import os
 
 import numpy as np
 import pytest
@@ -12,11 +10,10 @@ from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
 from fgtip.synth.noise import NoiseModel
-from fgtip.trial.writer import write_json, write_trial
 from scenes import scripted
 from scenes.cell import object_pose, place, yaw_change
 from scenes.objects import load_spec
-from tests.helpers import run_cli
+from tests.helpers import estimate, write_scripted_trial
 
 # (pivot x, pivot y, yaw) in {B}; CI runs the first, FGTIP_FULL=1 all
 POSES = [(0.42, 0.12, 0.4), pytest.param((0.40, -0.10, -0.5), marks=pytest.mark.slow),
@@ -44,11 +41,7 @@ def flashlight_trial(request, tmp_path_factory):
     ft_s, pose_s, meta = scripted.run(w, rob, ft, obj)
     T1 = object_pose(w, obj)
     w.close()
-    d = str(tmp_path_factory.mktemp("flashlight"))
-    meta["x_c"] = {"mean": spec.x_c, "sd": 5e-4}
-    meta["ground_truth"] = spec.truth()
-    write_json(os.path.join(d, "meta.json"), meta)
-    write_trial(d, 1, ft_s, pose_s)
+    d = write_scripted_trial(str(tmp_path_factory.mktemp("flashlight")), spec, ft_s, pose_s, meta)
     return d, spec, T0, T1, track
 
 
@@ -66,9 +59,6 @@ def test_it_tips_about_one_rim_point_without_swirling(flashlight_trial):
 
 def test_the_trial_estimates_m_and_z_c_within_3_percent(flashlight_trial):
     d, spec, *_ = flashlight_trial
-    p = run_cli("-m", "fgtip.estimate", d, "--quiet")
-    assert p.returncode == 0, p.stderr
-    with open(os.path.join(d, "report.json")) as f:
-        rep = json.load(f)
+    rep = estimate(d)
     for k in ("m", "z_c"):
         assert rep["estimates"][k]["mean"] == pytest.approx(spec.truth()[k], rel=0.03), k

@@ -1,6 +1,5 @@
 """Sim cell (issue 3): a scripted press-and-pull on the box yields a trial directory that
 fgtip.estimate turns into m and z_c within 3 % (x_c given)."""
-import json
 import os
 
 import numpy as np
@@ -10,11 +9,10 @@ from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
 from fgtip.synth.noise import NoiseModel
-from fgtip.trial.writer import write_json, write_trial
 from scenes import scripted
 from scenes.cell import object_pose, place, yaw_change
 from scenes.objects import load_spec
-from tests.helpers import run_cli
+from tests.helpers import estimate, write_scripted_trial
 
 
 @pytest.fixture(scope="module")
@@ -30,11 +28,7 @@ def box_trial(tmp_path_factory):
     ft_s, pose_s, meta = scripted.run(w, rob, ft, obj)
     T1 = object_pose(w, obj)
     w.close()
-    d = str(tmp_path_factory.mktemp("box"))
-    meta["x_c"] = {"mean": spec.x_c, "sd": 5e-4}
-    meta["ground_truth"] = spec.truth()
-    write_json(os.path.join(d, "meta.json"), meta)
-    write_trial(d, 1, ft_s, pose_s)
+    d = write_scripted_trial(str(tmp_path_factory.mktemp("box")), spec, ft_s, pose_s, meta)
     return d, spec, T0, T1
 
 
@@ -48,9 +42,6 @@ def test_the_trial_is_in_the_project_format_and_the_box_comes_back(box_trial):
 
 def test_estimate_recovers_m_and_z_c_within_3_percent(box_trial):
     d, spec, _, _ = box_trial
-    p = run_cli("-m", "fgtip.estimate", d, "--quiet")
-    assert p.returncode == 0, p.stderr
-    with open(os.path.join(d, "report.json")) as f:
-        rep = json.load(f)
+    rep = estimate(d)
     for k in ("m", "z_c"):
         assert rep["estimates"][k]["mean"] == pytest.approx(spec.truth()[k], rel=0.03), k
