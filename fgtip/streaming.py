@@ -23,6 +23,8 @@ from fgtip.graph.posterior import Posterior
 from fgtip.graph.problem import ObjectProblem, Priors
 from fgtip.graph.residuals import TipBlock, tilt
 from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
+from fgtip.models.pad_compliance import deflected_tip
+from fgtip.models.tool_gravity import untare_orientation_change
 from fgtip.preprocess.push import SlipMeasurement
 from fgtip.preprocess.tip import SIGMA_TAU_FLOOR, PivotFrame, PreparedTrial, bias_windows
 from fgtip.settings import EstimatorSettings
@@ -54,6 +56,7 @@ class StreamingEstimator:
         self._posterior: Posterior | None = None
         self._O_R_B = pivot_R_base_from_axis(meta.pivot.axis)
         self._tip_R_sensor = rotation_matrices(meta.tip_q_sensor)[0]
+        self._base_R_sensor_tare = None  # shape=(1, 3, 3) once the first pose row is in
 
     # ---- input ---------------------------------------------------------------------------
     def feed(self, ft_rows: np.ndarray | None = None, pose_rows: np.ndarray | None = None) -> Posterior | None:
@@ -84,13 +87,21 @@ class StreamingEstimator:
         k = np.clip(np.searchsorted(P[:, 0], t, side="right") - 1, 0, len(P) - 1)
         R_tip = rotation_matrices(P[k, 4:8])
         R_BS, t_BS = base_pose_sensor(pos, R_tip, self.meta.tip_t_sensor, self._tip_R_sensor)
+        if self._base_R_sensor_tare is None:  # the tare was taken at the stream's first pose
+            self._base_R_sensor_tare = base_pose_sensor(
+                P[:1, 1:4], rotation_matrices(P[:1, 4:8]), self.meta.tip_t_sensor, self._tip_R_sensor)[0]
+        m = self.meta
+        wrench = untare_orientation_change(np.vstack([np.zeros(6), rows[:, 1:7]]),
+                                           np.concatenate([self._base_R_sensor_tare, R_BS]),
+                                           m.tool_mass, m.tool_com, m.gravity)[1:]
+        ball = deflected_tip(pos, R_BS, wrench[:, :3], m.pad_compliance)  # as pivot_frame does
         R_OS = self._O_R_B @ R_BS
-        p_OS = (t_BS - self.meta.pivot.point) @ self._O_R_B.T
-        f_O, tau_O = wrench_on_object(rows[:, 1:7], R_OS, p_OS)
-        tip = (pos - self.meta.pivot.point) @ self._O_R_B.T
+        p_OS = (t_BS - m.pivot.point) @ self._O_R_B.T
+        f_O, tau_O = wrench_on_object(wrench, R_OS, p_OS)
+        tip = (ball - m.pivot.point) @ self._O_R_B.T
         return PivotFrame(t=t, state=P[k, 8].astype(int), tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],
                           tip_q=tip[:, [0, 2]], sensor_q=p_OS[:, [0, 2]],
-                          reading_O=np.column_stack([-f_O[:, 0], -f_O[:, 2], np.einsum("nj,nj->n", R_OS[:, 1], rows[:, 4:7])]),
+                          reading_O=np.column_stack([-f_O[:, 0], -f_O[:, 2], np.einsum("nj,nj->n", R_OS[:, 1], wrench[:, 3:])]),
                           force_norm=np.linalg.norm(rows[:, 1:4], axis=1))
 
     def _init_rest(self) -> bool:

@@ -10,8 +10,9 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation
 
+from drivers.sim.robot import HOME
 from drivers.sim.world import SimWorld
-from fgtip.models.irb120 import WRIST_REACH
+from fgtip.models import irb120 as K
 from scenes.objects import ObjectError, ObjectSpec
 
 TABLE_X = (-0.6, 1.4)  # table extent in {B} [m] (SimWorld's table)
@@ -40,9 +41,8 @@ def place(world: SimWorld, spec: ObjectSpec, x: float, y: float, yaw: float) -> 
     """Put the object on the table with its frame {P} at (x, y) and the given yaw."""
     if not (TABLE_X[0] + 0.1 < x < TABLE_X[1] - 0.1 and TABLE_Y[0] + 0.1 < y < TABLE_Y[1] - 0.1):
         raise ObjectError(f"pose ({x:.3f}, {y:.3f}): off the table")
-    if math.hypot(x, y) > WRIST_REACH + 0.25 or math.hypot(x, y) < 0.2:
-        raise ObjectError(f"pose ({x:.3f}, {y:.3f}): {math.hypot(x, y):.2f} m from the robot, out of its reach")
     R = object_orientation(yaw)
+    _check_reach(world, spec, x, y, R)
     with tempfile.TemporaryDirectory() as d:
         for name, text in spec.meshes.items():
             with open(os.path.join(d, name), "w") as f:
@@ -63,6 +63,38 @@ def place(world: SimWorld, spec: ObjectSpec, x: float, y: float, yaw: float) -> 
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = R, (x, y, 0.0)
     return PlacedObject(spec, body, T)
+
+
+# The push finger 45 deg down towards +x_B, as the tests hold it (turned to face the object).
+_PUSH_45 = np.array([[0.5 ** 0.5, 0, 0.5 ** 0.5], [0, 1, 0], [-(0.5 ** 0.5), 0, 0.5 ** 0.5]])
+
+
+def _check_reach(world: SimWorld, spec: ObjectSpec, x: float, y: float, base_R_object: np.ndarray) -> None:
+    """The arm must reach the two points it will work at: the near edge's press point (12 mm in,
+    the finger down or tilted up to 60 deg towards the robot, which brings a tall object's top
+    within reach) and low on the near face (the push, the finger 45 deg down). IK decides."""
+    if math.hypot(x, y) < 0.2:
+        raise ObjectError(f"pose ({x:.3f}, {y:.3f}): {math.hypot(x, y):.2f} m from the robot base, inside its footprint")
+    x_P = base_R_object[:, 0]  # towards the robot at yaw 0
+    edge = np.array([x, y, 0.0]) + spec.near_edge_x * x_P
+    r = world.settings.tool.tip_radius
+    face_robot = Rotation.from_euler("z", math.atan2(-x_P[1], -x_P[0])).as_matrix()  # finger x along -x_P
+    press = [face_robot @ Rotation.from_euler("y", math.radians(90 - tilt)).as_matrix() for tilt in (0, 30, 45, 60)]
+    targets = (("press point", edge - 0.012 * x_P + [0, 0, spec.top_height + r], press),
+               ("push point", edge + (r + 0.004) * x_P + [0, 0, 0.013], [face_robot @ _PUSH_45]))
+    flange_T_tip = world.settings.tool.flange_T_tip()
+    for what, p, rotations in targets:
+        errors = []
+        for R in rotations:
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = R, p
+            try:
+                K.inverse(T, flange_T_tip, HOME)
+                break
+            except K.IKError as e:
+                errors.append(str(e))
+        else:
+            raise ObjectError(f"pose ({x:.3f}, {y:.3f}): the {what} is out of its reach ({errors[0]})")
 
 
 def object_pose(world: SimWorld, obj: PlacedObject) -> np.ndarray:

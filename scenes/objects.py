@@ -172,14 +172,17 @@ def load_spec(name_or_path: str) -> ObjectSpec:
     inertial = links[0].find("inertial")
     if inertial is None or inertial.find("mass") is None:
         raise ObjectError(f"{name_or_path}: link {links[0].get('name')!r}: no <inertial> with a <mass>")
-    m = float(inertial.find("mass").get("value"))
+    m = _number(name_or_path, "inertial/mass@value", inertial.find("mass").get("value"), positive=True)
     o = inertial.find("origin")
-    com = np.array([float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()])
+    com = _numbers(name_or_path, "inertial/origin@xyz", o.get("xyz", "0 0 0") if o is not None else "0 0 0", 3)
     fr = links[0].find("contact/lateral_friction")
     if fr is None:
         raise ObjectError(f"{name_or_path}: no <contact><lateral_friction> to give mu_t")
-    mu = float(fr.get("value"))
+    mu = _number(name_or_path, "contact/lateral_friction@value", fr.get("value"), positive=True)
     xs, zs = _collision_extent(name_or_path, links[0])
+    if not xs[0] < com[0] < xs[1]:
+        raise ObjectError(f"{name_or_path}: the CoM (x = {com[0]:.3f} m) is outside the collision footprint "
+                          f"({xs[0]:.3f}..{xs[1]:.3f} m): it would not stand")
     with open(name_or_path) as f:
         text = f.read()
     near = xs[1]
@@ -192,14 +195,16 @@ def _collision_extent(path, link) -> tuple[tuple[float, float], tuple[float, flo
     xs, zs = [], []
     for c in link.findall("collision"):
         o = c.find("origin")
-        xyz = np.array([float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()])
+        xyz = _numbers(path, "collision/origin@xyz", o.get("xyz", "0 0 0") if o is not None else "0 0 0", 3)
         g = c.find("geometry")
-        if g.find("box") is not None:
-            hx, _, hz = (float(v) / 2 for v in g.find("box").get("size").split())
-        elif g.find("cylinder") is not None:
-            hx, hz = float(g.find("cylinder").get("radius")), float(g.find("cylinder").get("length")) / 2
-        elif g.find("sphere") is not None:
-            hx = hz = float(g.find("sphere").get("radius"))
+        if g is not None and g.find("box") is not None:
+            hx, _, hz = _numbers(path, "collision/box@size", g.find("box").get("size"), 3, positive=True) / 2
+        elif g is not None and g.find("cylinder") is not None:
+            cyl = g.find("cylinder")
+            hx = _number(path, "collision/cylinder@radius", cyl.get("radius"), positive=True)
+            hz = _number(path, "collision/cylinder@length", cyl.get("length"), positive=True) / 2
+        elif g is not None and g.find("sphere") is not None:
+            hx = hz = _number(path, "collision/sphere@radius", g.find("sphere").get("radius"), positive=True)
         else:
             raise ObjectError(f"{path}: collision geometry other than box, cylinder or sphere: give a paper object "
                               f"or primitive shapes")
@@ -208,3 +213,20 @@ def _collision_extent(path, link) -> tuple[tuple[float, float], tuple[float, flo
     if not xs:
         raise ObjectError(f"{path}: no <collision> geometry")
     return (min(xs), max(xs)), (min(zs), max(zs))
+
+
+def _number(path: str, field: str, text, positive: bool = False) -> float:
+    try:
+        v = float(text)
+    except (TypeError, ValueError):
+        raise ObjectError(f"{path}: {field}: expected a number, got {text!r}") from None
+    if not np.isfinite(v) or (positive and v <= 0):
+        raise ObjectError(f"{path}: {field}: expected a {'positive ' if positive else ''}finite number, got {text!r}")
+    return v
+
+
+def _numbers(path: str, field: str, text, n: int, positive: bool = False) -> np.ndarray:
+    parts = (text or "").split()
+    if len(parts) != n:
+        raise ObjectError(f"{path}: {field}: expected {n} numbers, got {text!r}")
+    return np.array([_number(path, field, p, positive) for p in parts])

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drivers.errors import DriverError
 from drivers.interfaces import ServoCommand
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot, matrix_to_pose
@@ -55,7 +56,11 @@ class Recorder:
     @state.setter
     def state(self, s: int) -> None:
         self._state = s
-        self.clock.append((s, self.world.time, time.perf_counter()))
+        self.mark(s)
+
+    def mark(self, label) -> None:
+        """Log an event (a state, or a label such as "touch") with both clocks."""
+        self.clock.append((label, self.world.time, time.perf_counter()))
 
     def sample(self) -> np.ndarray:
         b = self.ft.read()
@@ -93,8 +98,9 @@ def descend_until_contact(world: SimWorld, robot: SimRobot, ft: SimForceTorque, 
             on_step()
         w = ft.latest()
         if len(w.t) and -(world.link_pose(world.ft_joint)[:3, :3] @ w.wrench[-1, :3]) @ down > contact_N:
-            break
-    return robot.tool_pose().t
+            return robot.tool_pose().t
+    robot.stop()
+    raise DriverError(f"no contact within {1e3 * depth:.0f} mm below {np.round(start, 4).tolist()} m")
 
 
 def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject, plan: PressPull = PressPull(),
@@ -114,6 +120,7 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
     press = np.array([0.0, 0.0, -1.0])
     dt = 1.0 / robot.servo_rate_hz
     touch = descend_until_contact(world, robot, ft, rest + [0, 0, 0.04], 0.05, on_step=rec.sample)
+    rec.mark("touch")
     for _ in range(int(0.5 * robot.servo_rate_hz)):
         robot.servo(ServoCommand(tip_pose(touch), press, plan.press_N))
         rec.sample()
@@ -122,7 +129,6 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
         robot.servo(ServoCommand(tip_pose(touch), press, plan.press_N))
         rec.sample()
     # the arc about the edge, in the tipping plane: fingertip centre relative to the pivot
-    q0 = O_R_B @ (robot.tool_pose().t - edge_point)
     q0 = O_R_B @ (touch - edge_point)  # the commanded arc starts at the contact target
     R_arc = math.hypot(q0[0], q0[2])
     omega = plan.speed / R_arc

@@ -45,11 +45,19 @@ def edit_json(path, fn):
         json.dump(d, f)
 
 
-def write_scripted_trial(directory: str, spec, ft_stream, pose_stream, meta: dict, x_c_sd: float = 5e-4) -> str:
-    """A sim press-and-pull as trial 1 of a directory, with x_c given (an SD, never exact) and
-    the truth for the report."""
+def write_scripted_trial(directory: str, spec, ft_stream, pose_stream, meta: dict, x_c_sd: float = 5e-4,
+                         pivot_error_m=(0.002, 0.001)) -> str:
+    """A sim press-and-pull as trial 1 of a directory, with x_c given (an SD, never exact), the
+    truth for the report, and the scripted (exact) pivot moved by pivot_error_m = (along x_O,
+    along z) with a 2 mm SD, as vision would give it: the estimate must find the pivot itself."""
+    import numpy as np
+
     from fgtip.trial.writer import write_json, write_trial
-    meta = {**meta, "x_c": {"mean": spec.x_c, "sd": x_c_sd}, "ground_truth": spec.truth()}
+    axis = np.asarray(meta["pivot"]["axis"], float)
+    x_O = np.cross(axis, [0.0, 0.0, 1.0])
+    point = np.asarray(meta["pivot"]["point"], float) + pivot_error_m[0] * x_O + [0, 0, pivot_error_m[1]]
+    meta = {**meta, "x_c": {"mean": spec.x_c, "sd": x_c_sd}, "ground_truth": spec.truth(),
+            "pivot": {**meta["pivot"], "point": point.tolist(), "sd_m": 0.002}}
     write_json(os.path.join(directory, "meta.json"), meta)
     write_trial(directory, 1, ft_stream, pose_stream)
     return directory

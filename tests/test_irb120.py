@@ -126,3 +126,13 @@ def test_servo_step_tracks_a_small_move_and_refuses_a_joint_limit():
     beyond = K.tool_pose(near + np.r_[0, 0, 0, 0, 1e-4, 0], flange_T_tool)
     with pytest.raises(K.IKError):
         K.servo_step(beyond, flange_T_tool, near)
+
+
+def test_servo_step_refuses_to_whip_the_wrist_near_its_singularity():
+    flange_T_tool = np.eye(4)
+    flange_T_tool[:3, 3] = (0.1333, 0.0, 0.0)
+    q = np.array([0.0, 0.35, 0.35, 0.0, 1e-5, 0.0])  # wrist straight: joints 4 and 6 aligned
+    target = K.tool_pose(q, flange_T_tool)
+    target[:3, 3] += (0.0, 2e-5, 0.0)  # a sideways step the wrist can only make by spinning
+    with pytest.raises(K.TooFast, match="joint_"):
+        K.servo_step(target, flange_T_tool, q)

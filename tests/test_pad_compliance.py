@@ -61,8 +61,10 @@ def test_meta_tool_pad_stiffness(tmp_path):
     edit_json(os.path.join(d, "meta.json"), lambda m: m.update(tool={"mass": 0.3, "com": [0.01, 0, 0],
                                                                         "pad_stiffness": 2e4}))
     assert read_trial_set(d).meta.pad_compliance == pytest.approx(5e-5)
-    for tool, match in (({"mass": 0.3, "com": [0, 0, 0], "pad_stiffness": -1}, "tool.pad_stiffness"),
-                        ({"mass": 0.3, "com": [0, 0, 0], "stiffness": 1e4}, "unknown key")):
+    edit_json(os.path.join(d, "meta.json"), lambda m: m.update(tool={"pad_stiffness": 1e4}))  # no weight given
+    assert read_trial_set(d).meta.pad_compliance == pytest.approx(1e-4)
+    for tool, match in (({"pad_stiffness": -1}, "tool.pad_stiffness"), ({"pad_stiffness": "soft"}, "tool.pad_stiffness"),
+                        ({"mass": 0.3}, "com")):
         edit_json(os.path.join(d, "meta.json"), lambda m, tool=tool: m.update(tool=tool))
         with pytest.raises(TrialFormatError, match=match):
             read_trial_set(d)

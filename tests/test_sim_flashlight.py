@@ -9,7 +9,11 @@ import pytest
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
+from fgtip.estimator import resolve_priors
+from fgtip.settings import EstimatorSettings
+from fgtip.streaming import StreamingEstimator
 from fgtip.synth.noise import NoiseModel
+from fgtip.trial.reader import read_trial_set
 from scenes import scripted
 from scenes.cell import object_pose, place, yaw_change
 from scenes.objects import load_spec
@@ -62,3 +66,22 @@ def test_the_trial_estimates_m_and_z_c_within_3_percent(flashlight_trial):
     rep = estimate(d)
     for k in ("m", "z_c"):
         assert rep["estimates"][k]["mean"] == pytest.approx(spec.truth()[k], rel=0.03), k
+
+
+def test_the_live_posterior_on_the_sim_stream_agrees(flashlight_trial):
+    """The streaming estimator sees the same tool gravity and pad deflection as the batch."""
+    d, spec, *_ = flashlight_trial
+    ts = read_trial_set(d)
+    st = EstimatorSettings()
+    tr = ts.trials[0]
+    se = StreamingEstimator(tr.meta, resolve_priors(ts, st), None, st)
+    ft = np.column_stack([tr.ft.t, tr.ft.wrench])
+    pose = np.column_stack([tr.pose.t, tr.pose.base_t_tip, tr.pose.base_q_tip, tr.pose.state])
+    post, t_prev = None, -1.0
+    for a in range(0, len(ft), 100):  # 0.2 s chunks, each with the poses up to its last sample
+        t1 = ft[min(a + 99, len(ft) - 1), 0]
+        post = se.feed(ft[a:a + 100], pose[(pose[:, 0] > t_prev) & (pose[:, 0] <= t1)]) or post
+        t_prev = t1
+    for k in ("m", "z_c"):
+        e = post.estimate(k)
+        assert abs(e.mean - spec.truth()[k]) < 3 * e.sd, k

@@ -34,9 +34,9 @@ def test_tare_in_free_space(cell):
     w, ft, rob = cell
     rob.move_to(above(0.45, 0.05, 0.20), 0.1)
     before = ft.tare()
-    t = w.settings.tool
-    carried = t.sensor_mass + t.finger_mass + t.tip_mass + 0.011  # + tool point and the pad's two inner links
-    assert abs(before[0]) == pytest.approx(carried * 9.81, rel=0.02)  # what the sensor carries weighs on {S}
+    carried = w.tool_gravity()["mass"]  # the URDF's links behind the sensor (pybullet: 1 kg if none)
+    assert 0.3 < carried < 0.4
+    assert abs(before[0]) == pytest.approx(carried * 9.81, rel=0.02)  # and that is what weighs on {S}
     ft.start()
     w.step(500)
     f = ft.read().wrench[:, :3]

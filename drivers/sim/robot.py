@@ -17,7 +17,9 @@ from fgtip.models.so3 import matrix_from_quat_xyzw, quat_xyzw_from_matrix
 
 HOME = np.array([0.0, 0.35, 0.35, 0.0, 0.87, 0.0])  # finger pointing down over the table
 ADMITTANCE_M_PER_S_PER_N = 0.001  # offset rate per newton of force error along the direction
-MAX_ADMITTANCE_OFFSET_M = 0.005  # a soft fingertip needs ~1 mm for 20 N: more is wind-up
+# The pad (1e4 N/m) and the contact (2e4 N/m) in series give 0.15 mm/N: the 60 N force limit
+# needs 9 mm. A clipped offset is counted (admittance_saturations): the press then falls short.
+MAX_ADMITTANCE_OFFSET_M = 0.010
 
 
 def pose_to_matrix(p: Pose) -> np.ndarray:
@@ -42,6 +44,7 @@ class SimRobot(Robot):
             pb.resetJointState(world.robot, i, self._q_cmd[i], physicsClientId=world.client)
         self._command()
         self._offset = 0.0  # admittance offset along the force direction [m]
+        self.admittance_saturations = 0  # servo periods whose offset hit its limit
         self._last_wrench = np.zeros(6)
         self._steps_per_servo = max(1, int(round(1 / (self.servo_rate_hz * world.settings.timestep_s))))
 
@@ -80,12 +83,15 @@ class SimRobot(Robot):
     def ik(self, T: np.ndarray, seed: np.ndarray | None = None, servo: bool = False) -> np.ndarray:
         try:
             if servo:
-                return K.servo_step(T, self.flange_T_tool, self._q_cmd)
+                return K.servo_step(T, self.flange_T_tool, self._q_cmd, 1.0 / self.servo_rate_hz)
             return K.inverse(T, self.flange_T_tool, self._q_cmd if seed is None else seed)
         except K.OutOfReach as e:
             raise UnreachableError(str(e)) from None
         except K.OutOfLimits as e:
             raise JointLimitError(str(e)) from None
+        except K.TooFast as e:
+            self.stop()
+            raise SafetyLimitError(str(e)) from None
 
     def plan_line(self, target: Pose, step_m: float = 0.002) -> list[np.ndarray]:
         """Joint waypoints of a straight Cartesian line from the current command to target, every
@@ -132,8 +138,9 @@ class SimRobot(Robot):
             d = d / np.linalg.norm(d)
             err = command.force_N - self._force_along(d)
             dt = self._steps_per_servo * self.world.settings.timestep_s
-            self._offset = float(np.clip(self._offset + ADMITTANCE_M_PER_S_PER_N * err * dt,
-                                         -MAX_ADMITTANCE_OFFSET_M, MAX_ADMITTANCE_OFFSET_M))
+            wanted = self._offset + ADMITTANCE_M_PER_S_PER_N * err * dt
+            self._offset = float(np.clip(wanted, -MAX_ADMITTANCE_OFFSET_M, MAX_ADMITTANCE_OFFSET_M))
+            self.admittance_saturations += int(self._offset != wanted)
             T = T.copy()
             T[:3, 3] += self._offset * d
         else:

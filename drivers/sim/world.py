@@ -16,7 +16,7 @@ from drivers.sim.irb120_urdf import ToolGeometry, irb120_urdf
 class WorldSettings:
     timestep_s: float = 1e-3  # DESIGN: physics at >= 1 kHz
     gravity: float = 9.81
-    solver_iterations: int = 100  # 100 cost 1.4x the physics time for no change in the sim tests
+    solver_iterations: int = 100  # 50 saved 20 % of the physics time but moved the box estimate by 0.7 %
     table_height: float = 0.0  # the table top is the plane z = 0 of {B} (robot base on it)
     table_friction: float = 1.0  # pybullet multiplies frictions: the object's value is mu_t
     tip_friction: float = 6.0  # until an object is placed (against the table: 6.0)

@@ -12,21 +12,19 @@ from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld, WorldSettings
 from fgtip.synth.noise import NoiseModel
-from fgtip.trial.records import STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN
+from fgtip.trial.records import STATE_RETRACT
 from scenes import scripted
 from scenes.cell import place
 from scenes.objects import load_spec
 
-CONTACT = (STATE_PRESS, STATE_HOLD, STATE_PULL, STATE_RETURN)
-
-
 def _phase_factors(clock: list) -> dict:
-    """sim seconds / wall seconds for contact (press to the end of the return) and retract."""
+    """sim seconds / wall seconds for contact (from the touch to the end of the return: the
+    descent through air is not contact) and the retract."""
+    at = {label: (t, w) for label, t, w in clock}  # each label once per run
+    spans = {"contact": ("touch", STATE_RETRACT), "retract": (STATE_RETRACT, -1)}
     out = {}
-    spans = {s: (t1 - t0, w1 - w0) for (s, t0, w0), (_, t1, w1) in zip(clock, clock[1:])}
-    for name, states in (("contact", CONTACT), ("retract", (STATE_RETRACT,))):
-        sim = sum(spans[s][0] for s in states if s in spans)
-        wall = sum(spans[s][1] for s in states if s in spans)
+    for name, (a, b) in spans.items():
+        sim, wall = at[b][0] - at[a][0], at[b][1] - at[a][1]
         out[name] = {"sim_s": sim, "wall_s": wall, "realtime_factor": sim / wall if wall > 0 else float("nan")}
     return out
 

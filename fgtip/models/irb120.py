@@ -21,20 +21,22 @@ class Joint:
     axis: tuple[float, float, float]
     lower: float  # [rad]
     upper: float
+    max_speed: float  # [rad/s], ABB's product specification
 
 
 D = math.radians
 JOINTS = (
-    Joint("joint_1", (0.0, 0.0, 0.0), (0, 0, 1), D(-165), D(165)),
-    Joint("joint_2", (0.0, 0.0, 0.290), (0, 1, 0), D(-110), D(110)),
-    Joint("joint_3", (0.0, 0.0, 0.270), (0, 1, 0), D(-110), D(70)),
-    Joint("joint_4", (0.0, 0.0, 0.070), (1, 0, 0), D(-160), D(160)),
-    Joint("joint_5", (0.302, 0.0, 0.0), (0, 1, 0), D(-120), D(120)),
-    Joint("joint_6", (0.072, 0.0, 0.0), (1, 0, 0), D(-400), D(400)),
+    Joint("joint_1", (0.0, 0.0, 0.0), (0, 0, 1), D(-165), D(165), D(250)),
+    Joint("joint_2", (0.0, 0.0, 0.290), (0, 1, 0), D(-110), D(110), D(250)),
+    Joint("joint_3", (0.0, 0.0, 0.270), (0, 1, 0), D(-110), D(70), D(250)),
+    Joint("joint_4", (0.0, 0.0, 0.070), (1, 0, 0), D(-160), D(160), D(320)),
+    Joint("joint_5", (0.302, 0.0, 0.0), (0, 1, 0), D(-120), D(120), D(320)),
+    Joint("joint_6", (0.072, 0.0, 0.0), (1, 0, 0), D(-400), D(400), D(420)),
 )
 LINK_MASSES = (6.2, 3.1, 3.9, 2.9, 1.3, 0.55, 0.14)  # base, links 1-6 [kg]
 LOWER = np.array([j.lower for j in JOINTS])
 UPPER = np.array([j.upper for j in JOINTS])
+MAX_SPEED = np.array([j.max_speed for j in JOINTS])
 SHOULDER = np.array([0.0, 0.0, 0.290])
 WRIST_REACH = math.hypot(0.070, 0.302) + 0.270  # shoulder to wrist centre, fully stretched
 
@@ -49,6 +51,11 @@ class OutOfReach(IKError):
 
 class OutOfLimits(IKError):
     pass
+
+
+class TooFast(IKError):
+    """A servo target that would need a joint faster than its rated speed (near a singularity,
+    or a branch switch): refused rather than whipping the wrist while in contact."""
 
 
 
@@ -184,22 +191,30 @@ def tool_pose_and_jacobian(q: np.ndarray, flange_T_tool: np.ndarray) -> tuple[np
     return T, np.array(J).T
 
 
-def servo_step(target: np.ndarray, flange_T_tool: np.ndarray, q: np.ndarray, max_step_m: float = 2e-3,
-               max_step_rad: float = 0.02) -> np.ndarray:
+def servo_step(target: np.ndarray, flange_T_tool: np.ndarray, q: np.ndarray, period_s: float = 0.004,
+               max_step_m: float = 2e-3, max_step_rad: float = 0.02) -> np.ndarray:
     """Joint angles for a servo target one control period from the arm at q: one Gauss-Newton
     step when the target is near (the residual is then second order, < 1e-5 m for a 4 ms step),
-    the full inverse otherwise. Refuses joint-limit violations like inverse()."""
+    the full inverse otherwise. Refuses joint-limit violations like inverse(), and any joint
+    motion faster than the joint's rated speed over the period (TooFast)."""
     T, J = tool_pose_and_jacobian(q, flange_T_tool)
     e = pose_error(T, target)
-    if math.hypot(e[0], e[1], e[2]) > max_step_m or math.hypot(e[3], e[4], e[5]) > max_step_rad:
-        return inverse(target, flange_T_tool, q)
-    try:
-        q_new = q + np.linalg.solve(J, e)
-    except np.linalg.LinAlgError:  # at a singularity: the damped general solver
-        return inverse(target, flange_T_tool, q)
-    if (q_new >= LOWER).all() and (q_new <= UPPER).all():
-        return q_new
-    return inverse(target, flange_T_tool, q)  # says which joint, or finds another branch
+    q_new = None
+    if math.hypot(e[0], e[1], e[2]) <= max_step_m and math.hypot(e[3], e[4], e[5]) <= max_step_rad:
+        try:
+            q_new = q + np.linalg.solve(J, e)
+        except np.linalg.LinAlgError:  # exactly singular: the damped general solver below
+            pass
+    if q_new is None or not ((q_new >= LOWER).all() and (q_new <= UPPER).all()):
+        q_new = inverse(target, flange_T_tool, q)  # says which joint, or finds another branch
+    speed = np.abs(q_new - q) / period_s
+    if (speed > MAX_SPEED).any():
+        i = int(np.argmax(speed / MAX_SPEED))
+        raise TooFast(f"target {np.round(target[:3, 3], 4).tolist()} m: {JOINTS[i].name} would turn "
+                      f"{math.degrees(q_new[i] - q[i]):.1f} deg in one {1e3 * period_s:.0f} ms period "
+                      f"({math.degrees(speed[i]):.0f} deg/s, rated {math.degrees(MAX_SPEED[i]):.0f}): "
+                      f"a singularity or a change of arm configuration")
+    return q_new
 
 
 def _newton(target, flange_T_tool, seed, tol_m, tol_rad, iterations: int = 8):

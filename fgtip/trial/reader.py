@@ -204,16 +204,13 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
     if name is not None and not isinstance(name, str):
         raise TrialFormatError(f"{path}: object: expected a name (string), got {name!r}")
     tool_mass, tool_com, pad_compliance = 0.0, np.zeros(3), 0.0
-    if d.get("tool") is not None:  # optional: the tool's weight, for trials whose orientation changes
+    if d.get("tool") is not None:  # optional: the tool's weight and its fingertip pad (extension)
         tool = _obj(path, "tool", d["tool"])
-        tool_mass = _num(path, "tool.mass", _require(path, "tool", tool, "mass"), nonneg=True)
-        tool_com = _vec(path, "tool.com", _require(path, "tool", tool, "com"), 3)
-        if tool.get("pad_stiffness") is not None:  # optional: a compliant fingertip pad [N/m]
+        if tool.get("mass") is not None:  # for trials whose orientation changes after the tare
+            tool_mass = _num(path, "tool.mass", tool["mass"], nonneg=True)
+            tool_com = _vec(path, "tool.com", _require(path, "tool", tool, "com"), 3)
+        if tool.get("pad_stiffness") is not None:  # a compliant fingertip pad [N/m]
             pad_compliance = 1.0 / _num(path, "tool.pad_stiffness", tool["pad_stiffness"], positive=True)
-        unknown = set(tool) - {"mass", "com", "pad_stiffness"}
-        if unknown:
-            raise TrialFormatError(f"{path}: tool: unknown key(s) {', '.join(sorted(unknown))} "
-                                   f"(known: mass, com, pad_stiffness)")
     known = {"schema", "gravity", "fingertip_radius", "tip_T_sensor", "pivot", "x_c", "width",
              "ground_truth", "object", "tool"}
     return ObjectMeta(gravity=gravity, fingertip_radius=radius, tip_t_sensor=xyz, tip_q_sensor=q,
