@@ -1,0 +1,105 @@
+"""The footprint where the object meets the table, in the table frame {T} (x_T, y_T in the
+plane): the pivot for tipping towards the robot and the width along the tipping direction."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fgtip.perception.boundary import contact_line, fit_circle, front_samples, merged_front, upper_hull_line
+from fgtip.perception.settings import PerceptionSettings
+
+
+@dataclass(frozen=True)
+class Pivot2D:
+    """Pivot in {T}: a point on the table and the edge direction y_O; x_O = y_O x z."""
+
+    point: np.ndarray  # shape=(2,) [m]
+    x_O: np.ndarray  # shape=(2,) unit, out of the footprint over the pivot
+    round: bool  # a curved footprint: the point nearest the robot and the tangent there
+    edge_length: float  # [m] of the straight edge seen (0 for a round footprint)
+
+
+def rot(x_O: np.ndarray) -> np.ndarray:
+    """Rows (x_O, y_O) in {T} coordinates: uv = rot @ xy. y_O = z x x_O."""
+    return np.array([x_O, [-x_O[1], x_O[0]]])
+
+
+def band(obj_T: np.ndarray, top_height: float, s: PerceptionSettings) -> np.ndarray:
+    """xy of the points in the footprint band (just above the table). shape=(N, 2)."""
+    hi = min(s.band_high_m, 0.5 * top_height)
+    z = obj_T[:, 2]
+    return obj_T[(z > s.band_low_m) & (z < hi), :2]
+
+
+def pivot_towards(band_xy: np.ndarray, top_xy: np.ndarray, towards_xy: np.ndarray, s: PerceptionSettings) -> Pivot2D:
+    """The pivot facing the point towards_xy (the robot base). band_xy: the walls just above the
+    table (the low camera); top_xy: the top face seen from above (the footprint too, for a
+    prism). Seen from the robot, the boundary's upper hull: its long edge whose normal is
+    nearest the robot is the pivot edge, refined on its own samples; without one, a round
+    footprint: a circle through the front samples and its point nearest the robot."""
+    centre = np.median(top_xy, axis=0)
+    d0 = towards_xy - centre
+    d0 /= np.linalg.norm(d0)
+    v, u = _front(band_xy, top_xy, d0, s)
+    line = upper_hull_line(v, u, s.long_edge_m)
+    if line is not None and abs(line[1]) < math.tan(math.radians(50)):
+        b = line[1]  # the edge's normal, in the robot-direction frame
+        return _edge(band_xy, top_xy, rot(d0).T @ np.array([1.0, -b]) / math.hypot(1.0, b), s)
+    return _round(band_xy, top_xy, d0, s)
+
+
+def _front(band_xy, top_xy, x_O, s):
+    """Boundary samples (v, u) towards x_O from the walls and the top face together."""
+    R = rot(x_O)
+    b, t = band_xy @ R.T, top_xy @ R.T
+    walls = front_samples(b[:, 0], b[:, 1], s.bin_m)
+    areas = front_samples(t[:, 0], t[:, 1], s.bin_m, stat="area", min_points=2)
+    return merged_front(walls, areas, s.bin_m)
+
+
+def _edge(band_xy, top_xy, x_O: np.ndarray, s: PerceptionSettings) -> Pivot2D:
+    for _ in range(2):  # the refined line's normal becomes the frame of the next pass
+        v, u = _front(band_xy, top_xy, x_O, s)
+        a, b, use = contact_line(v, u, s.contact_band_m)
+        x_new = rot(x_O).T @ np.array([1.0, -b]) / math.hypot(1.0, b)
+        v_mid = 0.5 * (v[use].min() + v[use].max())
+        point = rot(x_O).T @ np.array([a + b * v_mid, v_mid])
+        length = float(v[use].max() - v[use].min())
+        x_O = x_new
+    return Pivot2D(point, x_O, False, length)
+
+
+def _round(band_xy, top_xy, d0: np.ndarray, s: PerceptionSettings) -> Pivot2D:
+    v, u = _front(band_xy, top_xy, d0, s)
+    c, r = fit_circle(u, v)
+    for _ in range(2):  # keep the samples on the circle (drop side-face or stray bins)
+        keep = np.abs(np.hypot(u - c[0], v - c[1]) - r) < 3e-3
+        c, r = fit_circle(u[keep], v[keep])
+    centre = rot(d0).T @ c
+    return Pivot2D(centre + r * d0, d0, True, 0.0)
+
+
+def back_support(top_xy: np.ndarray, pivot: Pivot2D, s: PerceptionSettings, edge_loss_m: float = 0.0) -> float:
+    """How far behind the pivot line the footprint reaches, along -x_O [m]: the width. The far
+    boundary of what the overhead camera sees (a top face's far edge, flat, round or a corner),
+    grown back by the edge_loss_m the camera drops at a depth edge, along the boundary's normal
+    (at fixed v that is edge_loss / cos(slope): a corner gets its lost tip back, a flat edge
+    edge_loss), then its furthest reach."""
+    uv = top_xy @ rot(pivot.x_O).T
+    u0 = pivot.x_O @ pivot.point
+    v, u = front_samples(-uv[:, 0], uv[:, 1], s.bin_m, stat="area", min_points=2)
+    if len(u) >= 9:
+        k = 3  # the slope over +-3 bins; the outermost bins (a side seen end-on) are not the reach
+        slope = (u[2 * k:] - u[:-2 * k]) / (v[2 * k:] - v[:-2 * k])
+        u = u[k:-k] + edge_loss_m * np.sqrt(1.0 + np.minimum(slope ** 2, 4.0))  # past 63 deg: a side
+    return float(u0 + u.max())
+
+
+def point_spacing(xy: np.ndarray, n: int = 4000) -> float:
+    """Median distance between neighbouring points [m]: the camera's pixel footprint there."""
+    from scipy.spatial import cKDTree
+    q = xy[:: max(1, len(xy) // n)]
+    d, _ = cKDTree(q).query(q, k=2)
+    return float(np.median(d[:, 1]))

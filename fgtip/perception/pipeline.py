@@ -1,0 +1,110 @@
+"""perceive(): the two cameras' clouds -> the object's geometry before contact (Perception)."""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from drivers.interfaces import PointCloud
+from fgtip.perception import footprint as fp
+from fgtip.perception.cloud import merged_in_workspace, overhead_camera
+from fgtip.perception.result import Perception, PressCandidate
+from fgtip.perception.segment import check_single_object, object_points
+from fgtip.perception.settings import PerceptionSettings
+from fgtip.perception.table import table_frame, table_plane
+from fgtip.perception.top_face import top_face
+
+
+def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSettings(),
+             robot_xy: tuple[float, float] = (0.0, 0.0)) -> Perception:
+    """The object nearest the robot (whose base is at robot_xy in {B}), tipped towards it."""
+    t = {"start": time.perf_counter()}
+    pts, cam = merged_in_workspace(clouds, s)
+    t["merge"] = time.perf_counter()
+    sample = np.random.default_rng(0).choice(len(pts), min(len(pts), s.table_sample), replace=False)
+    plane = table_plane(pts[sample], s)
+    t["table"] = time.perf_counter()
+    idx = object_points(pts, plane, s)
+    obj_B, from_above = pts[idx], cam[idx] == overhead_camera(clouds)
+    base_T_table = table_frame(plane)
+    table_T_base = np.linalg.inv(base_T_table)
+    obj = obj_B @ table_T_base[:3, :3].T + table_T_base[:3, 3]  # {T}: z is the height
+    check_single_object(obj, obj[:, 2], s)
+    t["segment"] = time.perf_counter()
+
+    top = top_face(obj, s)
+    towards = (table_T_base @ np.r_[robot_xy, 0.0, 1.0])[:2]
+    # the overhead camera sees faces as areas with little lateral noise: their outline is the
+    # footprint's for a prism; the low camera sees the walls just above the table (the band)
+    upper = obj[from_above & (obj[:, 2] > s.band_high_m), :2]
+    pivot = fp.pivot_towards(fp.band(obj[~from_above], top.height, s), upper, towards, s)
+    # a depth edge costs the camera about one pixel of the face next to it (its hole mask)
+    width = fp.back_support(upper, pivot, s, edge_loss_m=fp.point_spacing(upper))
+    t["geometry"] = time.perf_counter()
+
+    R = base_T_table[:3, :3]
+    to_B = lambda p: R @ p + base_T_table[:3, 3]  # noqa: E731 - {T} point -> {B}
+    x_O = np.r_[pivot.x_O, 0.0]
+    y_O = np.cross([0.0, 0.0, 1.0], x_O)
+    pivot_T = np.r_[pivot.point, 0.0]
+    candidates = _press_candidates(top, pivot_T, x_O, s)
+    push_T = pivot_T + [0.0, 0.0, min(s.push_height_m, 0.4 * top.height)]
+    hull2 = ConvexHull(obj[:, :2])
+    outline = obj[hull2.vertices, :2]
+    com_T, sd_uv = _com_prior(outline, x_O[:2])
+    x_c_mean = float(x_O[:2] @ (pivot.point - com_T))
+    sd_B = np.sqrt(np.diag(R[:2, :2] @ fp.rot(x_O[:2]).T @ np.diag(sd_uv ** 2) @ fp.rot(x_O[:2]) @ R[:2, :2].T))
+    notes = []
+    tilt = math.degrees(math.acos(min(1.0, top.normal[2])))
+    if tilt > s.top_normal_tolerance_deg:
+        notes.append(f"top face tilted {tilt:.1f} deg from the table normal: no press candidates")
+    t["end"] = time.perf_counter()
+    keys = list(t)
+    timings = {k: 1e3 * (t[k] - t[p]) for p, k in zip(keys, keys[1:])}
+    timings["total"] = 1e3 * (t["end"] - t["start"])
+    return Perception(
+        pivot_point=to_B(pivot_T), pivot_axis=R @ y_O, round_footprint=pivot.round, width=width,
+        top_height=top.height, top_normal=R @ top.normal, push_point=to_B(push_T), push_direction=-(R @ x_O),
+        press_candidates=tuple(PressCandidate(to_B(c.point), c.h, c.a) for c in candidates) if tilt <= s.top_normal_tolerance_deg else (),
+        com_xy_mean=to_B(np.r_[com_T, 0.0])[:2], com_xy_sd=sd_B, x_c_prior=(x_c_mean, float(sd_uv[0])),
+        table_plane=plane, footprint_hull=np.array([to_B(np.r_[p, 0.0]) for p in outline]),
+        object_points=obj_B, timings_ms=timings, notes=tuple(notes))
+
+
+def _press_candidates(top, pivot_T: np.ndarray, x_O: np.ndarray, s: PerceptionSettings) -> list[PressCandidate]:
+    """Points on the top face along the line through the pivot's centre, from the pivot edge
+    inwards every press_spacing_m, where the face extends a fingertip radius plus an inset
+    around the point; ordered by a (distance from the pivot edge)."""
+    y_O = np.cross([0.0, 0.0, 1.0], x_O)
+    rel = top.points - pivot_T
+    a_pts = -(rel @ x_O)  # into the footprint
+    v_pts = rel @ y_O
+    clearance = s.fingertip_radius_m + s.press_edge_inset_m
+    on_line = np.abs(v_pts) < clearance
+    if not on_line.any():
+        return []
+    a_lo, a_hi = a_pts[on_line].min() + clearance, a_pts[on_line].max() - clearance
+    out = []
+    n = top.normal
+    for a in np.arange(max(a_lo, 0.0), a_hi + 1e-9, s.press_spacing_m):
+        xy = pivot_T[:2] - a * x_O[:2]
+        near = np.hypot(top.points[:, 0] - xy[0], top.points[:, 1] - xy[1]) < s.fingertip_radius_m
+        if near.sum() < 5:
+            continue
+        z = top.centroid[2] - (n[0] * (xy[0] - top.centroid[0]) + n[1] * (xy[1] - top.centroid[1])) / n[2]
+        out.append(PressCandidate(np.r_[xy, z], float(z), float(a)))
+    return out
+
+
+def _com_prior(outline: np.ndarray, x_O: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centroid of the top view's convex outline, and an SD per axis (x_O, y_O) of a CoM anywhere
+    in it with equal chance: vision sees the shape, not the density, and a standing object's CoM
+    lies over its footprint. extent / sqrt(12) each way."""
+    x, y = outline[:, 0], outline[:, 1]
+    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+    area = cross.sum() / 2
+    c = np.array([((x + np.roll(x, -1)) * cross).sum(), ((y + np.roll(y, -1)) * cross).sum()]) / (6 * area)
+    uv = outline @ fp.rot(x_O).T
+    return c, np.ptp(uv, axis=0) / math.sqrt(12)

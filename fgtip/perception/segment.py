@@ -1,0 +1,87 @@
+"""The object in front of the robot: DBSCAN over the voxel grid above the table, the cluster
+nearest the robot base, then every full-resolution point of it."""
+from __future__ import annotations
+
+import numpy as np
+import open3d as o3d
+from scipy.spatial import cKDTree
+
+from fgtip.perception.cloud import voxel_grid
+from fgtip.perception.errors import NoObjectError, ObjectsTouchingError, PartlyOutOfViewError
+from fgtip.perception.settings import PerceptionSettings
+from fgtip.perception.table import heights
+
+
+def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings) -> np.ndarray:
+    """Indices into points of the object nearest the robot (full resolution). points: every
+    point in the workspace; plane: the table. Clusters are seeded well above the table, where
+    depth noise cannot reach (seed_height_m), then grown down towards it."""
+    above = heights(points, plane) > s.above_table_m
+    grid = voxel_grid(points[above], s.voxel_m)
+    grid_h = heights(grid, plane)
+    seeds = grid[grid_h > s.seed_height_m]
+    if len(seeds) < s.object_min_points:
+        raise NoObjectError(f"nothing stands on the table in the workspace ({len(seeds)} voxels higher than "
+                            f"{1e3 * s.seed_height_m:.0f} mm above it)")
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(seeds))
+    labels = np.asarray(pc.cluster_dbscan(s.cluster_eps_m, s.cluster_min_points))
+    best, best_d = None, np.inf
+    for k in range(labels.max() + 1):
+        c = seeds[labels == k]
+        if len(c) < s.object_min_points:
+            continue
+        d = float(np.linalg.norm(np.median(c[:, :2], axis=0)))  # horizontal distance to the base
+        if d < best_d:
+            best, best_d = k, d
+    if best is None:
+        raise NoObjectError(f"no cluster of >= {s.object_min_points} voxels above the table")
+    cluster = seeds[labels == best]
+    # grow down: the voxels clear of the table's noise within a neighbourhood of the cluster,
+    # twice (the full-resolution points below them join within 1.5 voxels)
+    clear = grid[grid_h > 2 * s.above_table_m]
+    for _ in range(2):
+        dist, _ = cKDTree(cluster).query(clear, distance_upper_bound=s.cluster_eps_m)
+        cluster = clear[np.isfinite(dist)]
+    check_in_view(cluster, s)
+    lo, hi = cluster.min(axis=0) - s.voxel_m, cluster.max(axis=0) + s.voxel_m
+    idx = np.flatnonzero(above & ((points >= lo) & (points <= hi)).all(axis=1))
+    dist, _ = cKDTree(cluster).query(points[idx], distance_upper_bound=s.voxel_m * 1.5)
+    return idx[np.isfinite(dist)]
+
+
+def check_in_view(cluster: np.ndarray, s: PerceptionSettings) -> None:
+    lo, hi = np.asarray(s.workspace_min), np.asarray(s.workspace_max)
+    near_side = (cluster[:, :2].min(axis=0) < lo[:2] + s.edge_margin_m) | (cluster[:, :2].max(axis=0) > hi[:2] - s.edge_margin_m)
+    if near_side.any() or cluster[:, 2].max() > hi[2] - s.edge_margin_m:
+        raise PartlyOutOfViewError(
+            f"the object in front of the robot reaches the edge of the cameras' workspace (x {lo[0]:.2f}..{hi[0]:.2f}, "
+            f"y {lo[1]:.2f}..{hi[1]:.2f}, z up to {hi[2]:.2f} m): move it into view")
+
+
+def check_single_object(points: np.ndarray, h: np.ndarray, s: PerceptionSettings, cell_m: float = 0.005) -> None:
+    """Two objects touching make one cluster. Seen from above, a single object here has one
+    broad top: two separate top plateaus at different levels, each at least min_extent wide in
+    both directions and min_height up, mean two objects (a monitor's screen top is too narrow
+    and its base too low to count; two touching objects of one height are not detected)."""
+    min_extent, min_height = 0.05, 0.05  # a top this broad and this high above the table
+    ij = np.floor(points[:, :2] / cell_m).astype(int)
+    ij -= ij.min(axis=0)
+    top = np.full(ij.max(axis=0) + 1, -np.inf)
+    np.maximum.at(top, (ij[:, 0], ij[:, 1]), h)
+    occupied = np.isfinite(top)
+    levels = np.round(top[occupied] / s.levels_gap_m)
+    plateaus = []
+    for lv in np.unique(levels):
+        mask = np.zeros_like(occupied)
+        mask[occupied] = levels == lv
+        from scipy import ndimage
+        lab, n = ndimage.label(mask)
+        for k in range(1, n + 1):
+            cells = np.argwhere(lab == k)
+            ext = (cells.max(axis=0) - cells.min(axis=0) + 1) * cell_m
+            if (ext >= min_extent).all() and lv * s.levels_gap_m >= min_height:
+                plateaus.append(lv)
+    if len(set(plateaus)) >= 2 and len(plateaus) >= 2:
+        raise ObjectsTouchingError(
+            f"the object in front of the robot touches another: {len(plateaus)} separate top faces at "
+            f"{', '.join(f'{lv * s.levels_gap_m:.2f}' for lv in sorted(plateaus))} m in one cluster; separate them")

@@ -1,0 +1,33 @@
+"""Perception settings, SI units."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PerceptionSettings:
+    # The region in {B} both cameras cover (scenes.cameras): objects must lie inside it.
+    workspace_min: tuple[float, float, float] = (0.20, -0.35, -0.03)  # [m]
+    workspace_max: tuple[float, float, float] = (0.85, 0.35, 0.70)
+    edge_margin_m: float = 0.01  # an object this close to the workspace's side is partly out of view
+    voxel_m: float = 0.004  # grid for the table and the clustering (the geometry uses every point)
+    table_distance_m: float = 0.006  # RANSAC inlier distance (depth noise ~2-5 mm)
+    table_iterations: int = 300
+    table_sample: int = 40000  # points the plane is fitted on (a random subset: the plane has 3 numbers)
+    above_table_m: float = 0.004  # points higher than this above the plane may belong to objects
+    seed_height_m: float = 0.015  # objects are found from voxels this high (table noise stays below)
+    cluster_eps_m: float = 0.012  # DBSCAN neighbourhood on the voxel grid
+    cluster_min_points: int = 8
+    object_min_points: int = 60  # clusters smaller than this are noise
+    band_low_m: float = 0.004  # the footprint band: this high above the table ...
+    band_high_m: float = 0.025  # ... up to this (or half the object's height if lower)
+    bin_m: float = 0.002  # boundary bins along the edge
+    long_edge_m: float = 0.03  # a hull edge this long can be a pivot edge; else a round footprint
+    contact_band_m: float = 0.0015  # boundary bins this close to the support line define the edge
+    top_band_m: float = 0.008  # top-face points: within this of the top level
+    top_normal_tolerance_deg: float = 10.0  # press candidates need the top's normal this close to +z
+    press_spacing_m: float = 0.005
+    press_edge_inset_m: float = 0.004  # press points keep this (plus the fingertip radius) from the edges
+    fingertip_radius_m: float = 0.010
+    push_height_m: float = 0.013  # push point above the table (all paper bases are >= 3 cm)
+    levels_gap_m: float = 0.03  # two top levels this far apart in one cluster: two objects

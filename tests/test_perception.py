@@ -1,0 +1,120 @@
+"""Perception (issue 4, in progress): geometry from the sim cell's two noisy depth clouds against
+the scene's truth, and the typed errors on bad clouds."""
+import numpy as np
+import pytest
+
+from drivers.interfaces import PointCloud
+from fgtip.bench.perception import errors, random_poses
+from fgtip.perception.errors import EmptyCloudError, NoObjectError, ObjectsTouchingError, PartlyOutOfViewError
+from fgtip.perception.pipeline import perceive
+from scenes.objects import load_spec
+
+CI_POSES = 2  # per object; FGTIP_FULL=1 runs the bench's five
+CASES = [(name, i) for name in ("box", "flashlight", "heart") for i in range(5)]
+
+
+def _case(name, i):
+    marks = [pytest.mark.slow] if i >= CI_POSES else []
+    return pytest.param(name, i, marks=marks, id=f"{name}-{i}")
+
+
+@pytest.fixture(scope="module")
+def captured():
+    from scenes.show import capture_scene
+    cache = {}
+
+    def get(name, i):
+        if (name, i) not in cache:
+            pose = random_poses(name, 5, 0)[i]
+            spec = load_spec(name)
+            clouds = [c for _, _, c in capture_scene(spec, pose, i, True)]
+            cache[(name, i)] = (spec, pose, perceive(clouds))
+        return cache[(name, i)]
+    return get
+
+
+@pytest.mark.parametrize("name,i", [_case(*c) for c in CASES])
+def test_pivot_axis_and_top_height(captured, name, i):
+    spec, pose, p = captured(name, i)
+    e = errors(p, spec, pose)
+    assert e["pivot_mm"] <= 4.0 and e["axis_deg"] <= 2.0 and abs(e["top_height_mm"]) <= 2.0, e
+    assert p.round_footprint == (name == "flashlight")
+    assert len(p.press_candidates) > 0 and all(c.a > 0 for c in p.press_candidates)
+    assert np.all(np.diff([c.a for c in p.press_candidates]) > 0)  # ordered by distance to the edge
+
+
+@pytest.mark.parametrize("name,i", [_case(*c) for c in CASES if c[0] != "heart"])
+def test_width(captured, name, i):
+    spec, pose, p = captured(name, i)
+    assert abs(errors(p, spec, pose)["width_mm"]) <= 3.0
+
+
+@pytest.mark.xfail(strict=True, reason="open (issue 4): the heart's far tip is a sharp corner the overhead "
+                   "camera loses ~2 px of on each side; width -5 to -7 mm")
+def test_heart_width(captured):
+    spec, pose, p = captured("heart", 0)
+    assert abs(errors(p, spec, pose)["width_mm"]) <= 3.0
+
+
+@pytest.mark.xfail(strict=True, reason="open (issue 4): at yaw +-30 deg the monitor's 0.55 m screen leaves "
+                   "the cameras' views (scenes/cameras.py covers it at yaw 0); pivot 26 mm off, not an error")
+def test_monitor_at_an_angle(captured):
+    from scenes.show import capture_scene
+    pose = random_poses("monitor", 5, 0)[0]
+    spec = load_spec("monitor")
+    p = perceive([c for _, _, c in capture_scene(spec, pose, 0, True)])
+    assert errors(p, spec, pose)["pivot_mm"] <= 4.0
+
+
+# ---- bad clouds (synthetic, no rendering) ---------------------------------------------------
+def _table(rng, n=30000):
+    xy = rng.uniform([0.22, -0.33], [0.83, 0.33], size=(n, 2))
+    return np.column_stack([xy, rng.normal(0, 0.001, n)])
+
+
+def _box_points(rng, lo, hi, n=8000):
+    """Points on the faces of an axis-aligned box (lo, hi corners) that cameras would see."""
+    p = rng.uniform(lo, hi, size=(n, 3))
+    face = rng.integers(0, 4, n)
+    p[face == 0, 2] = hi[2]  # top
+    p[face == 1, 0] = lo[0]  # the face towards the robot
+    p[face == 2, 1] = lo[1]
+    p[face == 3, 1] = hi[1]
+    return p
+
+
+def _clouds(points):
+    top = np.eye(4)
+    top[:3, :3] = np.diag([1.0, -1.0, -1.0])  # looking down
+    half = len(points) // 2
+    return [PointCloud(0.0, points[:half], np.eye(4), "low"), PointCloud(0.0, points[half:], top, "top")]
+
+
+def test_empty_and_all_nan_clouds_are_typed_errors():
+    with pytest.raises(EmptyCloudError, match="low"):
+        perceive([PointCloud(0.0, np.zeros((0, 3)), np.eye(4), "low")])
+    with pytest.raises(EmptyCloudError, match="every pixel NaN"):
+        perceive([PointCloud(0.0, np.full((1000, 3), np.nan), np.eye(4), "low")])
+    with pytest.raises(EmptyCloudError, match="no camera"):
+        perceive([])
+
+
+def test_an_empty_table_has_no_object():
+    rng = np.random.default_rng(0)
+    with pytest.raises(NoObjectError, match="nothing stands"):
+        perceive(_clouds(_table(rng)))
+
+
+def test_an_object_at_the_workspace_edge_is_partly_out_of_view():
+    rng = np.random.default_rng(1)
+    pts = np.vstack([_table(rng), _box_points(rng, np.array([0.40, 0.28, 0.0]), np.array([0.50, 0.38, 0.2]))])
+    with pytest.raises(PartlyOutOfViewError, match="edge of the cameras' workspace"):
+        perceive(_clouds(rng.permutation(pts)))
+
+
+def test_two_objects_touching_are_refused():
+    rng = np.random.default_rng(2)
+    a = _box_points(rng, np.array([0.40, -0.10, 0.0]), np.array([0.50, 0.0, 0.30]))
+    b = _box_points(rng, np.array([0.42, 0.0, 0.0]), np.array([0.52, 0.10, 0.20]))
+    with pytest.raises(ObjectsTouchingError, match="touches another"):
+        perceive(_clouds(rng.permutation(np.vstack([_table(rng), a, b]))))
