@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import open3d as o3d
+from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from fgtip.perception.cloud import voxel_grid
@@ -74,7 +75,6 @@ def check_single_object(points: np.ndarray, h: np.ndarray, s: PerceptionSettings
     for lv in np.unique(levels):
         mask = np.zeros_like(occupied)
         mask[occupied] = levels == lv
-        from scipy import ndimage
         lab, n = ndimage.label(mask)
         for k in range(1, n + 1):
             cells = np.argwhere(lab == k)
