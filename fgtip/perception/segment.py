@@ -37,6 +37,19 @@ def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings) 
     if best is None:
         raise NoObjectError(f"no cluster of >= {s.object_min_points} voxels above the table")
     cluster = seeds[labels == best]
+    # parts of one object the cameras see apart (a monitor's screen over its base, its thin neck
+    # hidden) join it: clusters standing over the same ground, seen from above
+    merged = {best}
+    for _ in range(3):
+        tree = cKDTree(cluster[:, :2])
+        for k in range(labels.max() + 1):
+            if k in merged:
+                continue
+            c = seeds[labels == k]
+            d, _ = tree.query(c[:, :2], distance_upper_bound=s.cluster_eps_m)
+            if np.isfinite(d).mean() > 0.1:
+                merged.add(k)
+                cluster = np.vstack([cluster, c])
     # grow down: the voxels clear of the table's noise within a neighbourhood of the cluster,
     # twice (the full-resolution points below them join within 1.5 voxels)
     clear = grid[grid_h > 2 * s.above_table_m]
