@@ -1,4 +1,4 @@
-"""python -m fgtip.perceive [--object NAME|PATH.urdf] [--pose X,Y,YAW] [--seed S] [--noise on|off] [--json]
+"""python -m fgtip.perceive [--object NAME|PATH.urdf] [--pose X,Y,YAW] [--seed S] [--noise on|off] [--json] [--rerun FILE.rrd]
 
 Perceive the object in front of the robot from the cell's two depth cameras - the sim cell's
 (hardware once its drivers exist) - and print a summary, or with --json the record of issue 4:
@@ -24,6 +24,7 @@ def parser():
     ap.add_argument("--seed", type=int, default=0, help="camera noise seed")
     ap.add_argument("--noise", choices=("on", "off"), default="on")
     ap.add_argument("--json", action="store_true", help="print the JSON record instead of the summary")
+    ap.add_argument("--rerun", metavar="FILE.rrd", help="also write the clouds, footprint, pivot and candidates to a rerun recording")
     return ap
 
 
@@ -47,7 +48,14 @@ def main(argv: list[str] | None = None) -> int:
         a = parser().parse_args(argv)
         pose = parse_pose(a.pose)
         spec = load_spec(a.object)
-        p = perceive([c for _, _, c in capture_scene(spec, pose, a.seed, a.noise == "on")])
+        clouds = [c for _, _, c in capture_scene(spec, pose, a.seed, a.noise == "on")]
+        p = perceive(clouds)
+        if a.rerun:
+            from fgtip.perception.record import save_perception
+            try:
+                save_perception(a.rerun, clouds, p)
+            except Exception as e:  # rerun's own errors carry no common base class
+                raise FgtipError(f"--rerun {a.rerun}: cannot write the recording ({e})") from None
     except FgtipError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2

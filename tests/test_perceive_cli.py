@@ -29,3 +29,16 @@ def test_bad_input_is_one_line_and_exit_2(args, message):
     assert "Traceback" not in p.stderr
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and message in lines[0], p.stderr
+
+
+def test_rerun_recording_is_written(tmp_path):
+    path = tmp_path / "perception.rrd"
+    p = run_cli("-m", "fgtip.perceive", "--object", "flashlight", "--rerun", str(path))
+    assert p.returncode == 0, p.stderr
+    assert "WARN" not in p.stderr
+    assert path.stat().st_size > 10_000  # clouds, object, footprint, pivot, candidates
+
+
+def test_rerun_to_an_unwritable_path_is_one_line():
+    p = run_cli("-m", "fgtip.perceive", "--rerun", "/nonexistent/dir/x.rrd")
+    assert p.returncode == 2 and "Traceback" not in p.stderr and "--rerun" in p.stderr

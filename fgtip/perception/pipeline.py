@@ -34,7 +34,7 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
     check_single_object(obj, obj[:, 2], s)
     t["segment"] = time.perf_counter()
 
-    top = top_face(obj, s)
+    top = top_face(obj[from_above] if from_above.sum() >= 100 else obj, s)  # seen square on, not edge-on
     towards = (table_T_base @ np.r_[robot_xy, 0.0, 1.0])[:2]
     # the overhead camera sees faces as areas with little lateral noise: their outline is the
     # footprint's for a prism; the low camera sees the walls just above the table (the band)

@@ -6,11 +6,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import open3d as o3d
 
 from drivers.interfaces import PointCloud
 from fgtip.perception.cloud import merged_in_workspace, overhead_camera
 from fgtip.perception.errors import PerceptionError
+from fgtip.perception.plane import ransac_plane, refit_face
 from fgtip.perception.result import Perception
 from fgtip.perception.segment import object_points
 from fgtip.perception.settings import PerceptionSettings
@@ -33,23 +33,11 @@ def tilt_from_clouds(clouds: list[PointCloud], rest: Perception, s: PerceptionSe
     up = rest.table_plane[:3]
     h = top @ up + rest.table_plane[3]
     top = top[h > 0.3 * rest.top_height]  # the upper part: the top face, not the base's walls
-    o3d.utility.random.seed(0)
     for _ in range(3):  # the largest plane, unless it is a wall: then the next one
         if len(top) < 30:
             break
-        pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(top))
-        _, inl = pc.segment_plane(0.5 * s.top_band_m, 3, 300)
-        q = top[inl]
-        n = np.linalg.svd(q - q.mean(axis=0), full_matrices=False)[2][2]
-        for _ in range(3):
-            # RANSAC's band is narrower than the depth noise and truncates it unevenly: least
-            # squares in a 3-sigma band about the current plane, on the face's inner part (walls
-            # meet it at its rim: 85 % of the points by distance from their centre)
-            c = q.mean(axis=0)
-            band = top[np.abs((top - c) @ n) < 0.009]
-            r = np.linalg.norm((band - c) - np.outer((band - c) @ n, n), axis=1)
-            q = band[r < np.percentile(r, 85)]
-            n = np.linalg.svd(q - q.mean(axis=0), full_matrices=False)[2][2]
+        inl = ransac_plane(top, 0.5 * s.top_band_m)
+        n, _, _ = refit_face(top, inl)
         n = n if n @ up > 0 else -n
         if math.acos(min(1.0, float(n @ up))) <= max_tilt_rad:
             x_O = rest.x_O

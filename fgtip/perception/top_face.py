@@ -1,12 +1,12 @@
-"""The top face: a plane through the highest points of the object (RANSAC, open3d)."""
+"""The top face: a plane through the highest points of the object (fgtip.perception.plane)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-import open3d as o3d
 
 from fgtip.perception.errors import PerceptionError
+from fgtip.perception.plane import ransac_plane, refit_face
 from fgtip.perception.settings import PerceptionSettings
 
 
@@ -25,12 +25,7 @@ def top_face(obj: np.ndarray, s: PerceptionSettings, seed: int = 0) -> TopFace:
     cand = obj[z > level - 2 * s.top_band_m]
     if len(cand) < 30:
         raise PerceptionError(f"the object's top face is not visible ({len(cand)} points near its top)")
-    o3d.utility.random.seed(seed)
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cand))
-    plane, idx = pc.segment_plane(0.5 * s.top_band_m, 3, 200)
-    q = cand[idx]
-    c = q.mean(axis=0)
-    n = np.linalg.svd(q - c, full_matrices=False)[2][2]  # least squares on the inliers
+    n, c, q = refit_face(cand, ransac_plane(cand, 0.5 * s.top_band_m, 200, seed))
     n = n if n[2] > 0 else -n
     return TopFace(height=float(c[2]), normal=n, points=q, centroid=c)
 

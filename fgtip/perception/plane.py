@@ -1,0 +1,30 @@
+"""A face's plane from noisy points: RANSAC (open3d) for which points, then least squares in a
+band about the plane wider than the depth noise. RANSAC keeps the points within a band narrower
+than the noise and truncates it unevenly, which leans the plane (1.5 deg on the heart's top)."""
+from __future__ import annotations
+
+import numpy as np
+import open3d as o3d
+
+
+def ransac_plane(points: np.ndarray, distance_m: float, iterations: int = 300, seed: int = 0) -> np.ndarray:
+    """Indices of RANSAC's inliers. points shape=(N, 3)."""
+    o3d.utility.random.seed(seed)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    return np.asarray(pc.segment_plane(distance_m, 3, iterations)[1])
+
+
+def refit_face(points: np.ndarray, inliers: np.ndarray, band_m: float = 0.009, inner: float = 0.85,
+               rounds: int = 3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(unit normal, centroid, the points used) of the face RANSAC found: least squares on the
+    points within band_m of the current plane, keeping the inner share of them by distance from
+    their centre (walls meet a face at its rim and lean it), rounds times."""
+    q = points[inliers]
+    n = np.linalg.svd(q - q.mean(axis=0), full_matrices=False)[2][2]
+    for _ in range(rounds):
+        c = q.mean(axis=0)
+        near = points[np.abs((points - c) @ n) < band_m]
+        r = np.linalg.norm((near - c) - np.outer((near - c) @ n, n), axis=1)
+        q = near[r < np.percentile(r, 100 * inner)]
+        n = np.linalg.svd(q - q.mean(axis=0), full_matrices=False)[2][2]
+    return n, q.mean(axis=0), q
