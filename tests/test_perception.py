@@ -10,7 +10,11 @@ from fgtip.perception.pipeline import perceive
 from scenes.objects import load_spec
 
 CI_POSES = 2  # per object; FGTIP_FULL=1 runs the bench's five
-CASES = [(name, i) for name in ("box", "flashlight", "heart") for i in range(5)]
+CASES = [(name, i) for name in ("box", "flashlight", "heart", "monitor") for i in range(5)]
+OPEN_WIDTH = {("heart", 0): "the heart's far tip is a sharp corner the overhead camera loses ~2 px of on "
+                            "each side; width -5 to -6 mm at every pose",
+              ("monitor", 1): "at this pose no face seen from above is the footprint's shape (the base hides "
+                              "under the screen); the width from the whole top view is 0.11 m too wide"}
 
 
 def _case(name, i):
@@ -43,27 +47,26 @@ def test_pivot_axis_and_top_height(captured, name, i):
     assert np.all(np.diff([c.a for c in p.press_candidates]) > 0)  # ordered by distance to the edge
 
 
-@pytest.mark.parametrize("name,i", [_case(*c) for c in CASES if c[0] != "heart"])
+@pytest.mark.parametrize("name,i", [_case(*c) for c in CASES if c[0] != "heart" and c not in OPEN_WIDTH])
 def test_width(captured, name, i):
     spec, pose, p = captured(name, i)
     assert abs(errors(p, spec, pose)["width_mm"]) <= 3.0
 
 
-@pytest.mark.xfail(strict=True, reason="open (issue 4): the heart's far tip is a sharp corner the overhead "
-                   "camera loses ~2 px of on each side; width -5 to -7 mm")
-def test_heart_width(captured):
-    spec, pose, p = captured("heart", 0)
+@pytest.mark.parametrize("name,i", [pytest.param(*c, marks=pytest.mark.xfail(strict=True, reason="open (issue 4): " + why))
+                                    for c, why in OPEN_WIDTH.items()])
+def test_open_widths(captured, name, i):
+    spec, pose, p = captured(name, i)
     assert abs(errors(p, spec, pose)["width_mm"]) <= 3.0
 
 
-@pytest.mark.xfail(strict=True, reason="open (issue 4): at yaw +-30 deg the monitor's 0.55 m screen leaves "
-                   "the cameras' views (scenes/cameras.py covers it at yaw 0); pivot 26 mm off, not an error")
-def test_monitor_at_an_angle(captured):
-    from scenes.show import capture_scene
-    pose = random_poses("monitor", 5, 0)[0]
-    spec = load_spec("monitor")
-    p = perceive([c for _, _, c in capture_scene(spec, pose, 0, True)])
-    assert errors(p, spec, pose)["pivot_mm"] <= 4.0
+def test_pivot_median_per_object_over_the_ci_poses(captured):
+    for name in ("box", "flashlight", "heart", "monitor"):
+        errs = []
+        for i in range(CI_POSES):
+            spec, pose, p = captured(name, i)
+            errs.append(errors(p, spec, pose)["pivot_mm"])
+        assert np.median(errs) <= 2.0, (name, errs)
 
 
 # ---- bad clouds (synthetic, no rendering) ---------------------------------------------------

@@ -35,14 +35,19 @@ def truth_pivot(spec, pose) -> tuple[np.ndarray, np.ndarray, bool]:
     return np.array([x, y, 0.0]) + spec.near_edge_x * x_P, np.cross([0, 0, 1.0], x_P), False
 
 
+def _finite_or_inf(x: float) -> float:
+    return x if np.isfinite(x) else float("inf")
+
+
 def errors(p, spec, pose) -> dict:
     point, axis, _ = truth_pivot(spec, pose)
     d = p.pivot_point - point
     perp = d - (d @ axis) * axis  # a pivot point anywhere along the true edge is right
-    return {"pivot_mm": 1e3 * float(np.linalg.norm(perp)),
-            "axis_deg": math.degrees(math.acos(min(1.0, abs(float(p.pivot_axis @ axis))))),
-            "top_height_mm": 1e3 * (p.top_height - spec.top_height),
-            "width_mm": 1e3 * (p.width - spec.width)}
+    e = {"pivot_mm": 1e3 * float(np.linalg.norm(perp)),
+         "axis_deg": math.degrees(math.acos(min(1.0, abs(float(p.pivot_axis @ axis))))),
+         "top_height_mm": 1e3 * (p.top_height - spec.top_height),
+         "width_mm": 1e3 * (p.width - spec.width)}
+    return {k: _finite_or_inf(v) for k, v in e.items()}  # a NaN must not hide in a max
 
 
 def run(n_poses: int = 5, seed: int = 0, repeats: int = 3) -> dict:

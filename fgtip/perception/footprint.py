@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fgtip.perception.boundary import contact_line, fit_circle, front_samples, merged_front, upper_hull_line
+from fgtip.perception.errors import PerceptionError
 from fgtip.perception.settings import PerceptionSettings
 
 
@@ -19,6 +20,42 @@ class Pivot2D:
     x_O: np.ndarray  # shape=(2,) unit, out of the footprint over the pivot
     round: bool  # a curved footprint: the point nearest the robot and the tangent there
     edge_length: float  # [m] of the straight edge seen (0 for a round footprint)
+
+
+def footprint_face(above_T: np.ndarray, walls_xy: np.ndarray, band_m: float, min_points: int = 200,
+                   min_share: float = 0.05) -> np.ndarray:
+    """xy of the lowest broad level face the overhead camera sees that the walls stand on: a
+    prism's top, or a monitor's base under its screen - the face whose outline is the
+    footprint's. Empty when none is (a monitor whose base is hidden under its screen: its
+    screen top overhangs the base's walls). above_T: the overhead camera's object points above
+    the band, in {T}, shape=(N, 3); walls_xy: the low camera's band points. Level faces show as
+    sharp peaks in the height histogram; walls seen obliquely spread over heights."""
+    z = above_T[:, 2]
+    if len(z) < min_points:
+        return above_T[:0, :2]
+    counts, edges = np.histogram(z, bins=np.arange(z.min(), z.max() + 0.01, 0.005))
+    need = max(min_points, min_share * len(z))
+    for i in range(len(counts)):  # from the bottom up
+        if counts[i] >= need and counts[i] >= counts[max(i - 1, 0)] and counts[i] >= counts[min(i + 1, len(counts) - 1)]:
+            face = above_T[np.abs(z - 0.5 * (edges[i] + edges[i + 1])) < band_m, :2]
+            if walls_stand_on(walls_xy, face):
+                return face
+    return above_T[:0, :2]
+
+
+def walls_stand_on(walls_xy: np.ndarray, face_xy: np.ndarray, margin_m: float = 0.010,
+                   max_outside: float = 0.2) -> bool:
+    """Whether the walls just above the table lie on or inside the face's convex outline (few
+    further than margin_m outside): a face that overhangs or sits inside the walls is not the
+    footprint's shape."""
+    if len(face_xy) < 10:
+        return False
+    if len(walls_xy) == 0:
+        return True
+    from scipy.spatial import ConvexHull
+    eq = ConvexHull(face_xy).equations  # rows (n, offset): n . p + offset <= 0 inside
+    outside = (walls_xy @ eq[:, :2].T + eq[:, 2]).max(axis=1)
+    return float((outside > margin_m).mean()) < max_outside
 
 
 def rot(x_O: np.ndarray) -> np.ndarray:
@@ -33,35 +70,50 @@ def band(obj_T: np.ndarray, top_height: float, s: PerceptionSettings) -> np.ndar
     return obj_T[(z > s.band_low_m) & (z < hi), :2]
 
 
-def pivot_towards(band_xy: np.ndarray, top_xy: np.ndarray, towards_xy: np.ndarray, s: PerceptionSettings) -> Pivot2D:
+def pivot_towards(band_xy: np.ndarray, top_xy: np.ndarray, towards_xy: np.ndarray, s: PerceptionSettings,
+                  edge_loss_m: float = 0.0) -> Pivot2D:
     """The pivot facing the point towards_xy (the robot base). band_xy: the walls just above the
-    table (the low camera); top_xy: the top face seen from above (the footprint too, for a
-    prism). Seen from the robot, the boundary's upper hull: its long edge whose normal is
+    table (the low camera); top_xy: the face seen from above whose outline is the footprint's
+    (footprint_face; may be empty). Seen from the robot, the boundary's upper hull: its long edge whose normal is
     nearest the robot is the pivot edge, refined on its own samples; without one, a round
     footprint: a circle through the front samples and its point nearest the robot."""
-    centre = np.median(top_xy, axis=0)
+    if len(top_xy) == 0 and len(band_xy) == 0:
+        raise PerceptionError("neither the walls near the table nor a footprint face are seen: no pivot")
+    centre = np.median(top_xy if len(top_xy) else band_xy, axis=0)
     d0 = towards_xy - centre
     d0 /= np.linalg.norm(d0)
-    v, u = _front(band_xy, top_xy, d0, s)
+    v, u = _front(band_xy, top_xy, d0, s, edge_loss_m)
     line = upper_hull_line(v, u, s.long_edge_m)
     if line is not None and abs(line[1]) < math.tan(math.radians(50)):
         b = line[1]  # the edge's normal, in the robot-direction frame
-        return _edge(band_xy, top_xy, rot(d0).T @ np.array([1.0, -b]) / math.hypot(1.0, b), s)
-    return _round(band_xy, top_xy, d0, s)
+        return _edge(band_xy, top_xy, rot(d0).T @ np.array([1.0, -b]) / math.hypot(1.0, b), s, edge_loss_m)
+    return _round(band_xy, top_xy, d0, s, edge_loss_m)
 
 
-def _front(band_xy, top_xy, x_O, s):
+def grown(v: np.ndarray, u: np.ndarray, edge_loss_m: float, k: int = 3) -> np.ndarray:
+    """Boundary samples of a face seen from above moved out by the edge_loss_m the camera drops
+    at a depth edge, along the boundary's normal (at fixed v: edge_loss / cos(slope), slopes
+    from +-k bins, capped at 63 deg where a side is seen end-on)."""
+    if len(u) < 2 * k + 1:
+        return u + edge_loss_m
+    slope = np.gradient(u, v)
+    slope[k:-k] = (u[2 * k:] - u[:-2 * k]) / (v[2 * k:] - v[:-2 * k])
+    return u + edge_loss_m * np.sqrt(1.0 + np.minimum(slope ** 2, 4.0))
+
+
+def _front(band_xy, top_xy, x_O, s, edge_loss_m: float = 0.0):
     """Boundary samples (v, u) towards x_O from the walls and the top face together."""
     R = rot(x_O)
     b, t = band_xy @ R.T, top_xy @ R.T
     walls = front_samples(b[:, 0], b[:, 1], s.bin_m)
-    areas = front_samples(t[:, 0], t[:, 1], s.bin_m, stat="area", min_points=2)
+    v, u = front_samples(t[:, 0], t[:, 1], s.bin_m, stat="area", min_points=2)
+    areas = (v, grown(v, u, edge_loss_m)) if edge_loss_m else (v, u)
     return merged_front(walls, areas, s.bin_m)
 
 
-def _edge(band_xy, top_xy, x_O: np.ndarray, s: PerceptionSettings) -> Pivot2D:
+def _edge(band_xy, top_xy, x_O: np.ndarray, s: PerceptionSettings, edge_loss_m: float = 0.0) -> Pivot2D:
     for _ in range(2):  # the refined line's normal becomes the frame of the next pass
-        v, u = _front(band_xy, top_xy, x_O, s)
+        v, u = _front(band_xy, top_xy, x_O, s, edge_loss_m)
         a, b, use = contact_line(v, u, s.contact_band_m)
         x_new = rot(x_O).T @ np.array([1.0, -b]) / math.hypot(1.0, b)
         v_mid = 0.5 * (v[use].min() + v[use].max())
@@ -71,8 +123,8 @@ def _edge(band_xy, top_xy, x_O: np.ndarray, s: PerceptionSettings) -> Pivot2D:
     return Pivot2D(point, x_O, False, length)
 
 
-def _round(band_xy, top_xy, d0: np.ndarray, s: PerceptionSettings) -> Pivot2D:
-    v, u = _front(band_xy, top_xy, d0, s)
+def _round(band_xy, top_xy, d0: np.ndarray, s: PerceptionSettings, edge_loss_m: float = 0.0) -> Pivot2D:
+    v, u = _front(band_xy, top_xy, d0, s, edge_loss_m)
     c, r = fit_circle(u, v)
     for _ in range(2):  # keep the samples on the circle (drop side-face or stray bins)
         keep = np.abs(np.hypot(u - c[0], v - c[1]) - r) < 3e-3
@@ -90,10 +142,9 @@ def back_support(top_xy: np.ndarray, pivot: Pivot2D, s: PerceptionSettings, edge
     uv = top_xy @ rot(pivot.x_O).T
     u0 = pivot.x_O @ pivot.point
     v, u = front_samples(-uv[:, 0], uv[:, 1], s.bin_m, stat="area", min_points=2)
+    u = grown(v, u, edge_loss_m)
     if len(u) >= 9:
-        k = 3  # the slope over +-3 bins; the outermost bins (a side seen end-on) are not the reach
-        slope = (u[2 * k:] - u[:-2 * k]) / (v[2 * k:] - v[:-2 * k])
-        u = u[k:-k] + edge_loss_m * np.sqrt(1.0 + np.minimum(slope ** 2, 4.0))  # past 63 deg: a side
+        u = u[3:-3]  # the outermost bins (a side seen end-on) are not the reach
     return float(u0 + u.max())
 
 

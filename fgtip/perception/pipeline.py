@@ -9,6 +9,7 @@ from scipy.spatial import ConvexHull
 
 from drivers.interfaces import PointCloud
 from fgtip.perception import footprint as fp
+from fgtip.perception.errors import PerceptionError
 from fgtip.perception.cloud import merged_in_workspace, overhead_camera
 from fgtip.perception.result import Perception, PressCandidate
 from fgtip.perception.segment import check_single_object, object_points
@@ -38,10 +39,15 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
     towards = (table_T_base @ np.r_[robot_xy, 0.0, 1.0])[:2]
     # the overhead camera sees faces as areas with little lateral noise: their outline is the
     # footprint's for a prism; the low camera sees the walls just above the table (the band)
-    upper = obj[from_above & (obj[:, 2] > s.band_high_m), :2]
-    pivot = fp.pivot_towards(fp.band(obj[~from_above], top.height, s), upper, towards, s)
+    walls = fp.band(obj[~from_above], top.height, s)
+    overhead = obj[from_above & (obj[:, 2] > s.band_high_m)]
+    face = fp.footprint_face(overhead, walls, s.top_band_m)
     # a depth edge costs the camera about one pixel of the face next to it (its hole mask)
-    width = fp.back_support(upper, pivot, s, edge_loss_m=fp.point_spacing(upper))
+    edge_loss = fp.point_spacing(face if len(face) else overhead[:, :2])
+    pivot = fp.pivot_towards(walls, face, towards, s, edge_loss)
+    width = fp.back_support(face if len(face) else overhead[:, :2], pivot, s, edge_loss)
+    if not (np.isfinite(pivot.point).all() and np.isfinite(pivot.x_O).all() and math.isfinite(width)):
+        raise PerceptionError("the footprint's boundary is too sparse to place the pivot edge (walls and top unseen)")
     t["geometry"] = time.perf_counter()
 
     R = base_T_table[:3, :3]
@@ -57,6 +63,9 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
     x_c_mean = float(x_O[:2] @ (pivot.point - com_T))
     sd_B = np.sqrt(np.diag(R[:2, :2] @ fp.rot(x_O[:2]).T @ np.diag(sd_uv ** 2) @ fp.rot(x_O[:2]) @ R[:2, :2].T))
     notes = []
+    if len(face) == 0:
+        notes.append("width from the whole top view: no face seen from above that the walls stand on "
+                     "(an overhang, a monitor's screen, widens it)")
     tilt = math.degrees(math.acos(min(1.0, top.normal[2])))
     if tilt > s.top_normal_tolerance_deg:
         notes.append(f"top face tilted {tilt:.1f} deg from the table normal: no press candidates")
