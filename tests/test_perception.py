@@ -12,9 +12,7 @@ from scenes.objects import load_spec
 CI_POSES = 2  # per object; FGTIP_FULL=1 runs the bench's five
 CASES = [(name, i) for name in ("box", "flashlight", "heart", "monitor") for i in range(5)]
 OPEN_WIDTH = {("heart", 0): "the heart's far tip is a sharp corner the overhead camera loses ~2 px of on "
-                            "each side; width -5 to -6 mm at every pose",
-              ("monitor", 1): "at this pose no face seen from above is the footprint's shape (the base hides "
-                              "under the screen); the width from the whole top view is 0.11 m too wide"}
+                            "each side; width -5 to -6 mm at every pose"}
 
 
 def _case(name, i):

@@ -24,35 +24,37 @@ def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings) 
     if len(seeds) < s.object_min_points:
         raise NoObjectError(f"nothing stands on the table in the workspace ({len(seeds)} voxels higher than "
                             f"{1e3 * s.seed_height_m:.0f} mm above it)")
+    # DBSCAN on a coarser grid than the geometry's: the clusters only need to be told apart
+    seeds = voxel_grid(seeds, s.cluster_voxel_m)
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(seeds))
     labels = np.asarray(pc.cluster_dbscan(s.cluster_eps_m, s.cluster_min_points))
-    best, best_d = None, np.inf
-    for k in range(labels.max() + 1):
-        c = seeds[labels == k]
-        if len(c) < s.object_min_points:
-            continue
-        d = float(np.linalg.norm(np.median(c[:, :2], axis=0)))  # horizontal distance to the base
-        if d < best_d:
-            best, best_d = k, d
-    if best is None:
-        raise NoObjectError(f"no cluster of >= {s.object_min_points} voxels above the table")
-    cluster = seeds[labels == best]
+    order = np.argsort(labels, kind="stable")
+    bounds = np.searchsorted(labels[order], np.arange(labels.max() + 2))
+    parts = [seeds[order[bounds[k]:bounds[k + 1]]] for k in range(labels.max() + 1)]
+    parts = [c for c in parts if len(c) >= s.cluster_min_points]
+    big = [c for c in parts if len(c) >= s.object_min_points_coarse]
+    if not big:
+        raise NoObjectError(f"no cluster of >= {s.object_min_points_coarse} voxels above the table")
+    best = min(range(len(big)), key=lambda k: float(np.linalg.norm(np.median(big[k][:, :2], axis=0))))
+    cluster = big[best]
     # parts of one object the cameras see apart (a monitor's screen over its base, its thin neck
     # hidden) join it: clusters standing over the same ground, seen from above
-    merged = {best}
+    rest = [c for c in parts if c is not cluster]
     for _ in range(3):
-        tree = cKDTree(cluster[:, :2])
-        for k in range(labels.max() + 1):
-            if k in merged:
-                continue
-            c = seeds[labels == k]
+        tree, joined = cKDTree(cluster[:, :2]), []
+        for c in rest:
             d, _ = tree.query(c[:, :2], distance_upper_bound=s.cluster_eps_m)
             if np.isfinite(d).mean() > 0.1:
-                merged.add(k)
-                cluster = np.vstack([cluster, c])
+                joined.append(c)
+        if not joined:
+            break
+        cluster = np.vstack([cluster, *joined])
+        rest = [c for c in rest if not any(c is j for j in joined)]
     # grow down: the voxels clear of the table's noise within a neighbourhood of the cluster,
     # twice (the full-resolution points below them join within 1.5 voxels)
     clear = grid[grid_h > 2 * s.above_table_m]
+    lo, hi = cluster.min(axis=0) - 3 * s.cluster_eps_m, cluster.max(axis=0) + 3 * s.cluster_eps_m
+    clear = clear[((clear >= lo) & (clear <= hi)).all(axis=1)]  # two growth steps cannot reach further
     for _ in range(2):
         dist, _ = cKDTree(cluster).query(clear, distance_upper_bound=s.cluster_eps_m)
         cluster = clear[np.isfinite(dist)]

@@ -16,9 +16,11 @@ class PerceptionSettings:
     table_sample: int = 40000  # points the plane is fitted on (a random subset: the plane has 3 numbers)
     above_table_m: float = 0.004  # points higher than this above the plane may belong to objects
     seed_height_m: float = 0.015  # objects are found from voxels this high (table noise stays below)
-    cluster_eps_m: float = 0.012  # DBSCAN neighbourhood on the voxel grid
-    cluster_min_points: int = 8
-    object_min_points: int = 60  # clusters smaller than this are noise
+    cluster_voxel_m: float = 0.008  # the (coarser) grid DBSCAN runs on
+    cluster_eps_m: float = 0.02  # DBSCAN neighbourhood on that grid
+    cluster_min_points: int = 4
+    object_min_points: int = 60  # seed voxels (4 mm) needed for an object at all
+    object_min_points_coarse: int = 15  # clusters on the DBSCAN grid smaller than this are noise
     band_low_m: float = 0.004  # the footprint band: this high above the table ...
     band_high_m: float = 0.025  # ... up to this (or half the object's height if lower)
     bin_m: float = 0.002  # boundary bins along the edge
