@@ -41,8 +41,15 @@ def test_pivot_axis_and_top_height(captured, name, i):
     e = errors(p, spec, pose)
     assert e["pivot_mm"] <= 4.0 and e["axis_deg"] <= 2.0 and abs(e["top_height_mm"]) <= 2.0, e
     assert p.round_footprint == (name == "flashlight")
-    assert len(p.press_candidates) > 0 and all(c.a > 0 for c in p.press_candidates)
-    assert np.all(np.diff([c.a for c in p.press_candidates]) > 0)  # ordered by distance to the edge
+    a = np.array([c.a for c in p.press_candidates])
+    assert len(a) > 0 and np.all(np.diff(a) > 0)  # ordered by distance to the edge
+    assert a[0] >= 0.010  # the fingertip (10 mm) does not hang over the edge
+    for c in p.press_candidates:  # on the top face, a from the pivot edge along -x_O
+        assert abs(c.h - spec.top_height) < 0.003 and abs(c.point[2] - c.h) < 1e-3  # h: above the fitted table
+        assert abs(-(c.point - p.pivot_point) @ p.x_O - c.a) < 1e-3
+    assert abs(errors(p, spec, pose)["x_c_prior_z"]) < 2.0  # the planar prior covers the truth
+    np.testing.assert_allclose(p.push_direction, -p.x_O, atol=2e-3)  # into the object, along the table (level to 1e-3)
+    assert 0.005 < p.push_point[2] < 0.03
 
 
 @pytest.mark.parametrize("name,i", [_case(*c) for c in CASES if c[0] != "heart" and c not in OPEN_WIDTH])

@@ -18,7 +18,7 @@ def merged_in_workspace(clouds: list[PointCloud], s: PerceptionSettings) -> tupl
     parts, cams = [], []
     for i, c in enumerate(clouds):
         p = np.asarray(c.points, float).reshape(-1, 3)
-        if len(p) == 0 or not np.isfinite(p[:: max(1, len(p) // 1000)]).any():
+        if len(p) == 0 or not (np.isfinite(p[:: max(1, len(p) // 1000)]).any() or np.isfinite(p).any()):
             raise EmptyCloudError(f"camera {c.serial or i}: no valid depth (empty cloud or every pixel NaN)")
         inside = (p[:, 0] >= lo[0]) & (p[:, 0] <= hi[0]) & (p[:, 1] >= lo[1]) & (p[:, 1] <= hi[1]) \
             & (p[:, 2] >= lo[2]) & (p[:, 2] <= hi[2])  # NaN compares false: dropped here too

@@ -52,8 +52,11 @@ def walls_stand_on(walls_xy: np.ndarray, face_xy: np.ndarray, margin_m: float = 
         return False
     if len(walls_xy) == 0:
         return True
-    from scipy.spatial import ConvexHull
-    eq = ConvexHull(face_xy).equations  # rows (n, offset): n . p + offset <= 0 inside
+    from scipy.spatial import ConvexHull, QhullError
+    try:
+        eq = ConvexHull(face_xy).equations  # rows (n, offset): n . p + offset <= 0 inside
+    except QhullError:  # all on a line: no face
+        return False
     outside = (walls_xy @ eq[:, :2].T + eq[:, 2]).max(axis=1)
     return float((outside > margin_m).mean()) < max_outside
 
@@ -63,11 +66,15 @@ def rot(x_O: np.ndarray) -> np.ndarray:
     return np.array([x_O, [-x_O[1], x_O[0]]])
 
 
+def band_top(top_height: float, s: PerceptionSettings) -> float:
+    """Upper bound of the footprint band [m]: band_high_m, or half a low object's height."""
+    return min(s.band_high_m, 0.5 * top_height)
+
+
 def band(obj_T: np.ndarray, top_height: float, s: PerceptionSettings) -> np.ndarray:
     """xy of the points in the footprint band (just above the table). shape=(N, 2)."""
-    hi = min(s.band_high_m, 0.5 * top_height)
     z = obj_T[:, 2]
-    return obj_T[(z > s.band_low_m) & (z < hi), :2]
+    return obj_T[(z > s.band_low_m) & (z < band_top(top_height, s)), :2]
 
 
 def pivot_towards(band_xy: np.ndarray, top_xy: np.ndarray, towards_xy: np.ndarray, s: PerceptionSettings,
@@ -114,7 +121,11 @@ def _front(band_xy, top_xy, x_O, s, edge_loss_m: float = 0.0):
 def _edge(band_xy, top_xy, x_O: np.ndarray, s: PerceptionSettings, edge_loss_m: float = 0.0) -> Pivot2D:
     for _ in range(2):  # the refined line's normal becomes the frame of the next pass
         v, u = _front(band_xy, top_xy, x_O, s, edge_loss_m)
+        if len(v) < 3:
+            raise PerceptionError(f"only {len(v)} boundary bins towards the robot: the pivot edge is not seen")
         a, b, use = contact_line(v, u, s.contact_band_m)
+        if not use.any():
+            use = np.ones_like(use)
         x_new = rot(x_O).T @ np.array([1.0, -b]) / math.hypot(1.0, b)
         v_mid = 0.5 * (v[use].min() + v[use].max())
         point = rot(x_O).T @ np.array([a + b * v_mid, v_mid])
@@ -125,9 +136,13 @@ def _edge(band_xy, top_xy, x_O: np.ndarray, s: PerceptionSettings, edge_loss_m: 
 
 def _round(band_xy, top_xy, d0: np.ndarray, s: PerceptionSettings, edge_loss_m: float = 0.0) -> Pivot2D:
     v, u = _front(band_xy, top_xy, d0, s, edge_loss_m)
+    if len(v) < 5:
+        raise PerceptionError(f"only {len(v)} boundary bins towards the robot: the footprint's front is not seen")
     c, r = fit_circle(u, v)
     for _ in range(2):  # keep the samples on the circle (drop side-face or stray bins)
         keep = np.abs(np.hypot(u - c[0], v - c[1]) - r) < 3e-3
+        if keep.sum() < 5:
+            raise PerceptionError("the footprint's front is neither straight nor round: no pivot")
         c, r = fit_circle(u[keep], v[keep])
     centre = rot(d0).T @ c
     return Pivot2D(centre + r * d0, d0, True, 0.0)
@@ -142,6 +157,8 @@ def back_support(top_xy: np.ndarray, pivot: Pivot2D, s: PerceptionSettings, edge
     uv = top_xy @ rot(pivot.x_O).T
     u0 = pivot.x_O @ pivot.point
     v, u = front_samples(-uv[:, 0], uv[:, 1], s.bin_m, stat="area", min_points=2)
+    if len(u) == 0:
+        raise PerceptionError("the object's far side is not seen from above: no width")
     u = grown(v, u, edge_loss_m)
     if len(u) >= 9:
         u = u[3:-3]  # the outermost bins (a side seen end-on) are not the reach

@@ -5,7 +5,7 @@ import math
 import time
 
 import numpy as np
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 
 from drivers.interfaces import PointCloud
 from fgtip.perception import footprint as fp
@@ -40,7 +40,9 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
     # the overhead camera sees faces as areas with little lateral noise: their outline is the
     # footprint's for a prism; the low camera sees the walls just above the table (the band)
     walls = fp.band(obj[~from_above], top.height, s)
-    overhead = obj[from_above & (obj[:, 2] > s.band_high_m)]
+    overhead = obj[from_above & (obj[:, 2] > fp.band_top(top.height, s))]
+    if len(overhead) < 10:
+        raise PerceptionError(f"the overhead camera sees {len(overhead)} points of the object: no top view")
     face = fp.footprint_face(overhead, walls, s.top_band_m)
     # a depth edge costs the camera about one pixel of the face next to it (its hole mask)
     edge_loss = fp.point_spacing(face if len(face) else overhead[:, :2])
@@ -57,8 +59,13 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
     pivot_T = np.r_[pivot.point, 0.0]
     candidates = _press_candidates(top, pivot_T, x_O, s)
     push_T = pivot_T + [0.0, 0.0, min(s.push_height_m, 0.4 * top.height)]
-    hull2 = ConvexHull(obj[:, :2])
-    outline = obj[hull2.vertices, :2]
+    # the CoM stands over the footprint: the footprint face's outline when one is seen (table
+    # noise and overhangs, a monitor's screen, widen the whole top view's)
+    support = face if len(face) >= 10 else obj[:, :2]
+    try:
+        outline = support[ConvexHull(support).vertices]
+    except QhullError:
+        raise PerceptionError("the object's outline seen from above is degenerate (all on a line)") from None
     com_T, sd_uv = _com_prior(outline, x_O[:2])
     x_c_mean = float(x_O[:2] @ (pivot.point - com_T))
     sd_B = np.sqrt(np.diag(R[:2, :2] @ fp.rot(x_O[:2]).T @ np.diag(sd_uv ** 2) @ fp.rot(x_O[:2]) @ R[:2, :2].T))

@@ -52,7 +52,7 @@ def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings) 
         rest = [c for c in rest if not any(c is j for j in joined)]
     # grow down: the voxels clear of the table's noise within a neighbourhood of the cluster,
     # twice (the full-resolution points below them join within 1.5 voxels)
-    clear = grid[grid_h > 2 * s.above_table_m]
+    clear = grid[grid_h > s.grow_height_m]
     lo, hi = cluster.min(axis=0) - 3 * s.cluster_eps_m, cluster.max(axis=0) + 3 * s.cluster_eps_m
     clear = clear[((clear >= lo) & (clear <= hi)).all(axis=1)]  # two growth steps cannot reach further
     for _ in range(2):
@@ -76,27 +76,32 @@ def check_in_view(cluster: np.ndarray, s: PerceptionSettings) -> None:
 
 def check_single_object(points: np.ndarray, h: np.ndarray, s: PerceptionSettings, cell_m: float = 0.005) -> None:
     """Two objects touching make one cluster. Seen from above, a single object here has one
-    broad top: two separate top plateaus at different levels, each at least min_extent wide in
-    both directions and min_height up, mean two objects (a monitor's screen top is too narrow
-    and its base too low to count; two touching objects of one height are not detected)."""
-    min_extent, min_height = 0.05, 0.05  # a top this broad and this high above the table
+    broad top: two broad plateaus whose heights are separated by a gap of levels_gap_m with no
+    top in between, each at least min_area and min_height up, mean two objects. Levels come from
+    gaps in the distribution of the cells' top heights, so a noisy or sloped top stays one (a
+    monitor's screen top is too small and its base too low to count; two touching objects of
+    one height are not detected)."""
+    min_area, min_height = 0.05 * 0.05, 0.05  # a top this broad and this high above the table
     ij = np.floor(points[:, :2] / cell_m).astype(int)
     ij -= ij.min(axis=0)
     top = np.full(ij.max(axis=0) + 1, -np.inf)
     np.maximum.at(top, (ij[:, 0], ij[:, 1]), h)
-    occupied = np.isfinite(top)
-    levels = np.round(top[occupied] / s.levels_gap_m)
+    occupied = np.isfinite(top) & (top >= min_height)
+    z = np.sort(top[occupied])
+    if len(z) == 0:
+        return
+    cuts = z[:-1][np.diff(z) > s.levels_gap_m]  # a level ends where the next top is a gap higher
+    level = np.searchsorted(cuts, top, side="left")
     plateaus = []
-    for lv in np.unique(levels):
-        mask = np.zeros_like(occupied)
-        mask[occupied] = levels == lv
+    for lv in range(len(cuts) + 1):
+        mask = occupied & (level == lv)
         lab, n = ndimage.label(mask)
-        for k in range(1, n + 1):
-            cells = np.argwhere(lab == k)
-            ext = (cells.max(axis=0) - cells.min(axis=0) + 1) * cell_m
-            if (ext >= min_extent).all() and lv * s.levels_gap_m >= min_height:
-                plateaus.append(lv)
-    if len(set(plateaus)) >= 2 and len(plateaus) >= 2:
+        if n == 0:
+            continue
+        areas = np.bincount(lab.ravel())[1:] * cell_m ** 2
+        if (areas >= min_area).any():
+            plateaus.append(float(np.median(top[mask])))
+    if len(plateaus) >= 2:
         raise ObjectsTouchingError(
             f"the object in front of the robot touches another: {len(plateaus)} separate top faces at "
-            f"{', '.join(f'{lv * s.levels_gap_m:.2f}' for lv in sorted(plateaus))} m in one cluster; separate them")
+            f"{', '.join(f'{z:.2f}' for z in sorted(plateaus))} m in one cluster; separate them")

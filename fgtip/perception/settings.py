@@ -16,6 +16,7 @@ class PerceptionSettings:
     table_sample: int = 40000  # points the plane is fitted on (a random subset: the plane has 3 numbers)
     above_table_m: float = 0.004  # points higher than this above the plane may belong to objects
     seed_height_m: float = 0.015  # objects are found from voxels this high (table noise stays below)
+    grow_height_m: float = 0.012  # and grown down through voxels this high (~2.5 sigma of the overhead noise)
     cluster_voxel_m: float = 0.008  # the (coarser) grid DBSCAN runs on
     cluster_eps_m: float = 0.02  # DBSCAN neighbourhood on that grid
     cluster_min_points: int = 4
