@@ -11,7 +11,7 @@ import sys
 
 from fgtip.errors import FgtipError
 from fgtip.perception.pipeline import perceive
-from scenes.show import PROG as _SHOW, UsageError, _Parser, capture_scene, parse_pose  # noqa: F401
+from scenes.show import _Parser, capture_scene, parse_pose
 from scenes.objects import PAPER, load_spec
 
 PROG = "fgtip.perceive"

@@ -35,7 +35,7 @@ class SimForceTorque(ForceTorqueSensor):
         reaction), plus drift and white noise; quantised and clipped like the DAQ output."""
         if not len(self._white):
             self._white = self.rng.normal(size=(500, 6)) * self._sd
-        w = -np.array(self.world.reaction_wrench_tuple()) + self._rate * self.world.time + self._white[0]
+        w = -self.world.reaction_wrench() + self._rate * self.world.time + self._white[0]
         self._white = self._white[1:]
         w = np.where(self._quantised, np.round(w / self._res_or_1) * self._res_or_1, w)
         if np.any(np.abs(w) >= self._lim):

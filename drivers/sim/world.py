@@ -84,10 +84,6 @@ class SimWorld:
         about its origin. shape=(6,)."""
         return np.array(pb.getJointState(self.robot, self.ft_joint, physicsClientId=self.client)[2])
 
-    def reaction_wrench_tuple(self) -> tuple:
-        """reaction_wrench() as pybullet gives it (no array): the 500 Hz sensor callback's path."""
-        return pb.getJointState(self.robot, self.ft_joint, physicsClientId=self.client)[2]
-
     def link_pose(self, link: int) -> np.ndarray:
         s = pb.getLinkState(self.robot, link, computeForwardKinematics=True, physicsClientId=self.client)
         T = np.eye(4)

@@ -73,8 +73,8 @@ def _elementary(axis: int, angle: float) -> np.ndarray:
 
 _AXIS_INDEX = tuple(int(np.argmax(j.axis)) for j in JOINTS)
 assert all(sorted(j.axis) == [0, 0, 1] for j in JOINTS)  # joint axes are base axes at q = 0
-_ORIGINS = tuple(np.asarray(j.origin, float) for j in JOINTS)
-JOINTS_ORIGIN_TUPLES = tuple(tuple(float(v) for v in j.origin) for j in JOINTS)
+JOINTS_ORIGIN_TUPLES = tuple(tuple(float(v) for v in j.origin) for j in JOINTS)  # plain floats: the servo path
+_ORIGINS = tuple(np.array(o) for o in JOINTS_ORIGIN_TUPLES)
 
 
 def joint_frames(q: np.ndarray) -> list[np.ndarray]:

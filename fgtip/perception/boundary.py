@@ -84,11 +84,3 @@ def contact_line(v: np.ndarray, u: np.ndarray, band_m: float) -> tuple[float, fl
             b, a = np.polyfit(v[use], u[use], 1)
         use = np.abs(u - (a + b * v)) < band_m
     return float(a), float(b), use
-
-
-def fit_circle(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
-    """Algebraic (Kasa) circle fit: (centre shape=(2,), radius)."""
-    A = np.column_stack([x, y, np.ones_like(x)])
-    sol = np.linalg.lstsq(A, x * x + y * y, rcond=None)[0]
-    c = sol[:2] / 2
-    return c, float(np.sqrt(sol[2] + c @ c))

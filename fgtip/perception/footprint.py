@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fgtip.perception.boundary import contact_line, fit_circle, front_samples, merged_front, upper_hull_line
+from fgtip.models.tilt import fit_circle
+from fgtip.perception.boundary import contact_line, front_samples, merged_front, upper_hull_line
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.settings import PerceptionSettings
 
@@ -19,7 +20,6 @@ class Pivot2D:
     point: np.ndarray  # shape=(2,) [m]
     x_O: np.ndarray  # shape=(2,) unit, out of the footprint over the pivot
     round: bool  # a curved footprint: the point nearest the robot and the tangent there
-    edge_length: float  # [m] of the straight edge seen (0 for a round footprint)
 
 
 def footprint_face(above_T: np.ndarray, walls_xy: np.ndarray, band_m: float, min_points: int = 200,
@@ -114,7 +114,7 @@ def _front(band_xy, top_xy, x_O, s, edge_loss_m: float = 0.0):
     b, t = band_xy @ R.T, top_xy @ R.T
     walls = front_samples(b[:, 0], b[:, 1], s.bin_m)
     v, u = front_samples(t[:, 0], t[:, 1], s.bin_m, stat="area", min_points=2)
-    areas = (v, grown(v, u, edge_loss_m)) if edge_loss_m else (v, u)
+    areas = (v, grown(v, u, edge_loss_m))
     return merged_front(walls, areas, s.bin_m)
 
 
@@ -129,23 +129,22 @@ def _edge(band_xy, top_xy, x_O: np.ndarray, s: PerceptionSettings, edge_loss_m: 
         x_new = rot(x_O).T @ np.array([1.0, -b]) / math.hypot(1.0, b)
         v_mid = 0.5 * (v[use].min() + v[use].max())
         point = rot(x_O).T @ np.array([a + b * v_mid, v_mid])
-        length = float(v[use].max() - v[use].min())
         x_O = x_new
-    return Pivot2D(point, x_O, False, length)
+    return Pivot2D(point, x_O, False)
 
 
 def _round(band_xy, top_xy, d0: np.ndarray, s: PerceptionSettings, edge_loss_m: float = 0.0) -> Pivot2D:
     v, u = _front(band_xy, top_xy, d0, s, edge_loss_m)
     if len(v) < 5:
         raise PerceptionError(f"only {len(v)} boundary bins towards the robot: the footprint's front is not seen")
-    c, r = fit_circle(u, v)
+    c, r = fit_circle(np.column_stack([u, v]))
     for _ in range(2):  # keep the samples on the circle (drop side-face or stray bins)
         keep = np.abs(np.hypot(u - c[0], v - c[1]) - r) < 3e-3
         if keep.sum() < 5:
             raise PerceptionError("the footprint's front is neither straight nor round: no pivot")
-        c, r = fit_circle(u[keep], v[keep])
+        c, r = fit_circle(np.column_stack([u[keep], v[keep]]))
     centre = rot(d0).T @ c
-    return Pivot2D(centre + r * d0, d0, True, 0.0)
+    return Pivot2D(centre + r * d0, d0, True)
 
 
 def back_support(top_xy: np.ndarray, pivot: Pivot2D, s: PerceptionSettings, edge_loss_m: float = 0.0) -> float:
