@@ -32,7 +32,7 @@ def summary(p) -> str:
     pt, ax = p.pivot_point, p.pivot_axis
     lines = [f"pivot      ({pt[0]:.4f}, {pt[1]:.4f}, {pt[2]:.4f}) m, axis ({ax[0]:.3f}, {ax[1]:.3f}, {ax[2]:.3f})"
              f"{'  (round footprint: the point nearest the robot)' if p.round_footprint else ''}",
-             f"width      {1e3 * p.width:.1f} mm along x_O",
+             f"width      {1e3 * p.width:.1f} mm along x_O" if p.width is not None else "width      not seen (see the notes)",
              f"top        {1e3 * p.top_height:.1f} mm above the table, {math.degrees(math.acos(min(1.0, p.top_normal[2]))):.1f} deg from level",
              f"push       at ({p.push_point[0]:.4f}, {p.push_point[1]:.4f}, {p.push_point[2]:.4f}) m towards "
              f"({p.push_direction[0]:.3f}, {p.push_direction[1]:.3f}, {p.push_direction[2]:.3f})",

@@ -95,22 +95,27 @@ def box() -> ObjectSpec:
     return ObjectSpec("box", urdf, {}, m, 0.050, 0.150, 0.156, h, a, a / 2)
 
 
-def heart_outline(scale: float, n: int = 96) -> np.ndarray:
-    """A heart (the classic parametric curve) with its lobes towards +x, its point towards -x;
-    counter-clockwise, centred on its bounding box."""
-    t = np.linspace(0, 2 * math.pi, n, endpoint=False)
-    x = 16 * np.sin(t) ** 3
-    y = 13 * np.cos(t) - 5 * np.cos(2 * t) - 2 * np.cos(3 * t) - np.cos(4 * t)
-    pts = np.column_stack([y, -x])  # lobes (+y of the curve) along +x
-    pts -= (pts.max(axis=0) + pts.min(axis=0)) / 2
-    pts *= scale / np.ptp(pts[:, 0])
-    area = 0.5 * np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
-    return pts if area > 0 else pts[::-1]
+def heart_outline(length: float, n_arc: int = 40) -> np.ndarray:
+    """A heart as drawn and printed: a square standing on a corner (the point) with a half
+    circle on each upper side (the lobes), length [m] from the point to the lobes' tops. Lobes
+    towards +x, point towards -x; counter-clockwise, centred on its bounding box. shape=(2 n_arc + 1, 2).
+    (The classic parametric curve 16 sin^3 t ... ends in a concave needle, 0.7 mm wide 2 mm from
+    its end: no print holds it and no depth camera resolves it.)"""
+    a = length / (0.75 * math.sqrt(2) + 0.5)  # the square's side
+    c = 0.75 * math.sqrt(2) * a  # lobe centres' x; their y = +-a / (2 sqrt 2), radius a / 2
+    d = a / (2 * math.sqrt(2))
+    lower = np.radians(np.linspace(225.0, 405.0, n_arc))  # around (c, -d), from the -y vertex to the top
+    upper = np.radians(np.linspace(-45.0, 135.0, n_arc))  # around (c, +d), from the top to the +y vertex
+    pts = np.vstack([[0.0, 0.0],
+                     np.column_stack([c + a / 2 * np.cos(lower), -d + a / 2 * np.sin(lower)]),
+                     np.column_stack([c + a / 2 * np.cos(upper[1:]), d + a / 2 * np.sin(upper[1:])])])
+    return pts - (pts.max(axis=0) + pts.min(axis=0)) / 2
 
 
 def heart() -> ObjectSpec:
     """3D-printed heart-shaped prism, 0.20 m tall, standing on its heart face, lobes to the robot:
-    it tips over the line across both lobes. m 0.239 kg; CoM 0.0458 m from that edge, 0.10 m up."""
+    it tips over the line across both lobes, 0.1146 m from its point. m 0.239 kg; CoM 0.0458 m
+    from that edge (a uniform print has 0.0464), 0.10 m up."""
     m, h = 0.239, 0.20
     outline = heart_outline(0.1146)
     near = float(outline[:, 0].max())

@@ -13,7 +13,9 @@ from scenes.objects import PAPER, load_spec
 
 # Poses of {P} inside both cameras' views (scenes/cameras.py): x, y [m], yaw [rad]
 RANGES = {"default": ((0.40, 0.55), (-0.12, 0.12), (-math.radians(30), math.radians(30))),
-          "monitor": ((0.47, 0.55), (-0.03, 0.03), (-math.radians(30), math.radians(30)))}
+          "monitor": ((0.47, 0.53), (-0.03, 0.03), (-math.radians(30), math.radians(30)))}
+# The monitor's base behind its screen is seen from the overhead camera up to x ~ 0.53 m; further
+# away the screen hides it and perception reports no width (tests/test_perception.py).
 
 
 def random_poses(name: str, n: int, seed: int) -> list[tuple[float, float, float]]:
@@ -46,10 +48,10 @@ def errors(p, spec, pose) -> dict:
     e = {"pivot_mm": 1e3 * float(np.linalg.norm(perp)),
          "axis_deg": math.degrees(math.acos(min(1.0, abs(float(p.pivot_axis @ axis))))),
          "top_height_mm": 1e3 * (p.top_height - spec.top_height),
-         "width_mm": 1e3 * (p.width - spec.width),
+         "width_mm": math.nan if p.width is None else 1e3 * (p.width - spec.width),
          # the planar CoM prior, as the distance from the pivot edge: its error in prior SDs
          "x_c_prior_z": (p.x_c_prior[0] - spec.x_c) / p.x_c_prior[1]}
-    return {k: _finite_or_inf(v) for k, v in e.items()}  # a NaN must not hide in a max
+    return {k: _finite_or_inf(v) for k, v in e.items()}  # a NaN must not hide in a max: unseen is inf
 
 
 def run(n_poses: int = 5, seed: int = 0, repeats: int = 3) -> dict:

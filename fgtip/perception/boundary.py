@@ -38,13 +38,15 @@ def front_samples(u: np.ndarray, v: np.ndarray, bin_m: float, window_m: float = 
 
 def merged_front(walls: tuple[np.ndarray, np.ndarray], areas: tuple[np.ndarray, np.ndarray],
                  bin_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per bin the larger of the two boundary estimates (a wall's and a top face's): the one
-    that reaches further is the footprint there. shape=(K,), (K,)."""
+    """The footprint face's boundary seen from above (areas), and the walls' in the bins it
+    leaves empty. The face is the footprint's outline (footprint.footprint_face checks that
+    the walls stand on it), seen square on with less noise than walls seen edge-on; taking the
+    further of two unbiased estimates per bin would bias the edge outwards. shape=(K,), (K,)."""
     best: dict[int, float] = {}
-    for v, u in (walls, areas):
+    for v, u in (walls, areas):  # areas last: they overwrite
         for vi, ui in zip(np.round(v / bin_m).astype(int), u):
-            best[vi] = max(best.get(vi, -np.inf), ui)
-    keys = np.array(sorted(best))
+            best[vi] = ui
+    keys = np.array(sorted(best), dtype=int)
     return keys * bin_m, np.array([best[k] for k in keys])
 
 

@@ -23,24 +23,27 @@ class Pivot2D:
 
 
 def footprint_face(above_T: np.ndarray, walls_xy: np.ndarray, band_m: float, min_points: int = 200,
-                   min_share: float = 0.05) -> np.ndarray:
-    """xy of the lowest broad level face the overhead camera sees that the walls stand on: a
-    prism's top, or a monitor's base under its screen - the face whose outline is the
-    footprint's. Empty when none is (a monitor whose base is hidden under its screen: its
-    screen top overhangs the base's walls). above_T: the overhead camera's object points above
-    the band, in {T}, shape=(N, 3); walls_xy: the low camera's band points. Level faces show as
-    sharp peaks in the height histogram; walls seen obliquely spread over heights."""
+                   min_share: float = 0.05) -> tuple[np.ndarray, float]:
+    """The lowest broad level face the overhead camera sees that the walls stand on - a prism's
+    top, or a monitor's base under its screen: the face whose outline is the footprint's - as
+    (xy shape=(N, 2), its height [m]). Empty (and NaN) when none is (a monitor's screen top
+    overhangs its base's walls). above_T: the overhead camera's object points above the band,
+    in {T}, shape=(N, 3); walls_xy: the low camera's band points. Level faces show as sharp
+    peaks in the height histogram (10 mm windows: the depth noise spreads a face over two 5 mm
+    bins); walls seen obliquely spread over heights."""
     z = above_T[:, 2]
     if len(z) < min_points:
-        return above_T[:0, :2]
+        return above_T[:0, :2], math.nan
     counts, edges = np.histogram(z, bins=np.arange(z.min(), z.max() + 0.01, 0.005))
+    window = counts + np.r_[counts[1:], 0]  # bins i and i + 1
     need = max(min_points, min_share * len(z))
-    for i in range(len(counts)):  # from the bottom up
-        if counts[i] >= need and counts[i] >= counts[max(i - 1, 0)] and counts[i] >= counts[min(i + 1, len(counts) - 1)]:
-            face = above_T[np.abs(z - 0.5 * (edges[i] + edges[i + 1])) < band_m, :2]
+    for i in range(len(window)):  # from the bottom up
+        if window[i] >= need and window[i] >= window[max(i - 1, 0)] and window[i] >= window[min(i + 1, len(window) - 1)]:
+            level = float(np.median(z[(z >= edges[i]) & (z < edges[min(i + 2, len(edges) - 1)])]))
+            face = above_T[np.abs(z - level) < band_m, :2]
             if walls_stand_on(walls_xy, face):
-                return face
-    return above_T[:0, :2]
+                return face, level
+    return above_T[:0, :2], math.nan
 
 
 def walls_stand_on(walls_xy: np.ndarray, face_xy: np.ndarray, margin_m: float = 0.010,
@@ -99,12 +102,15 @@ def pivot_towards(band_xy: np.ndarray, top_xy: np.ndarray, towards_xy: np.ndarra
 
 def grown(v: np.ndarray, u: np.ndarray, edge_loss_m: float, k: int = 3) -> np.ndarray:
     """Boundary samples of a face seen from above moved out by the edge_loss_m the camera drops
-    at a depth edge, along the boundary's normal (at fixed v: edge_loss / cos(slope), slopes
-    from +-k bins, capped at 63 deg where a side is seen end-on)."""
-    if len(u) < 2 * k + 1:
+    at a depth edge, along the boundary's normal: at fixed v, edge_loss / cos(slope). The slope
+    is the flatter of the two one-sided ones over k bins (a bin beside a corner belongs to the
+    edge, not to the side that turns away there), capped at 63 deg where a side is seen end-on."""
+    if len(u) < k + 1:
         return u + edge_loss_m
-    slope = np.gradient(u, v)
-    slope[k:-k] = (u[2 * k:] - u[:-2 * k]) / (v[2 * k:] - v[:-2 * k])
+    left, right = np.full(len(u), np.inf), np.full(len(u), np.inf)
+    left[k:] = (u[k:] - u[:-k]) / (v[k:] - v[:-k])
+    right[:-k] = (u[k:] - u[:-k]) / (v[k:] - v[:-k])
+    slope = np.minimum(np.abs(left), np.abs(right))
     return u + edge_loss_m * np.sqrt(1.0 + np.minimum(slope ** 2, 4.0))
 
 
@@ -147,12 +153,16 @@ def _round(band_xy, top_xy, d0: np.ndarray, s: PerceptionSettings, edge_loss_m: 
     return Pivot2D(centre + r * d0, d0, True)
 
 
-def back_support(top_xy: np.ndarray, pivot: Pivot2D, s: PerceptionSettings, edge_loss_m: float = 0.0) -> float:
-    """How far behind the pivot line the footprint reaches, along -x_O [m]: the width. The far
-    boundary of what the overhead camera sees (a top face's far edge, flat, round or a corner),
-    grown back by the edge_loss_m the camera drops at a depth edge, along the boundary's normal
-    (at fixed v that is edge_loss / cos(slope): a corner gets its lost tip back, a flat edge
-    edge_loss), then its furthest reach."""
+def back_support(top_xy: np.ndarray, pivot: Pivot2D, s: PerceptionSettings, edge_loss_m: float = 0.0,
+                 max_back_tilt_deg: float = 15.0) -> float:
+    """How far behind the pivot line the footprint reaches, along -x_O [m]: the width, from the
+    far boundary of what the overhead camera sees, grown back by the edge_loss_m the camera
+    drops at a depth edge along the boundary's normal (at fixed v: edge_loss / cos(slope)).
+    The far end is the support the object would tip over away from the robot: a straight edge
+    across x_O (its contact line, where the middle of it lies - a maximum would take the corner
+    that an axis error of a degree puts ~1 mm further out), else a corner between straight
+    sides (their intersection: a corner loses more than its sides, the pixels at its tip), else
+    a round end (the furthest reach)."""
     uv = top_xy @ rot(pivot.x_O).T
     u0 = pivot.x_O @ pivot.point
     v, u = front_samples(-uv[:, 0], uv[:, 1], s.bin_m, stat="area", min_points=2)
@@ -160,8 +170,44 @@ def back_support(top_xy: np.ndarray, pivot: Pivot2D, s: PerceptionSettings, edge
         raise PerceptionError("the object's far side is not seen from above: no width")
     u = grown(v, u, edge_loss_m)
     if len(u) >= 9:
-        u = u[3:-3]  # the outermost bins (a side seen end-on) are not the reach
-    return float(u0 + u.max())
+        v, u = v[3:-3], u[3:-3]  # the outermost bins (a side seen end-on) are not the reach
+    reach = float(u.max())
+    line = upper_hull_line(v, u, s.long_edge_m)
+    if line is not None and abs(line[1]) < math.tan(math.radians(max_back_tilt_deg)):
+        a, b, use = contact_line(v, u, s.contact_band_m)
+        v_mid = 0.5 * (v[use].min() + v[use].max()) if use.any() else float(np.median(v))
+        return float(u0 + a + b * v_mid)
+    apex = corner_apex(v, u)
+    if apex is not None and reach < apex <= reach + 3.0 * edge_loss_m:
+        reach = apex
+    return float(u0 + reach)
+
+
+def corner_apex(v: np.ndarray, u: np.ndarray, near_m: tuple[float, float] = (0.004, 0.014),
+                far_m: tuple[float, float] = (0.014, 0.028), max_turn_deg: float = 10.0,
+                min_slope: float = 0.2) -> float | None:
+    """u where the two sides of a pointed far end meet, from boundary samples (v, u) with the
+    far end at the largest u; None unless both sides are straight (lines fitted 4-14 mm and
+    14-28 mm behind the end turn by less than max_turn_deg: a round end of radius < 0.15 m turns
+    by more) and converge. shape of v, u: (K,)."""
+    i = int(np.argmax(u))
+    end = u[i]
+    lines = []
+    for side in (v < v[i], v > v[i]):
+        fits = []
+        for lo, hi in (near_m, far_m, (near_m[0], far_m[1])):
+            m = side & (u <= end - lo) & (u >= end - hi)
+            if m.sum() < 4:
+                return None
+            fits.append(np.polyfit(v[m], u[m], 1))  # (slope, intercept)
+        if abs(math.degrees(math.atan(fits[0][0]) - math.atan(fits[1][0]))) > max_turn_deg:
+            return None
+        lines.append(fits[2])
+    (b_lo, a_lo), (b_hi, a_hi) = lines
+    if not (b_lo > min_slope and b_hi < -min_slope):
+        return None
+    v_apex = (a_hi - a_lo) / (b_lo - b_hi)
+    return float(a_lo + b_lo * v_apex)
 
 
 def point_spacing(xy: np.ndarray, n: int = 4000) -> float:

@@ -17,7 +17,7 @@ def log_perception(rec: rr.RecordingStream, clouds: list[PointCloud], p: Percept
     rec.log(f"{root}/object", rr.Points3D(p.object_points, radii=0.0015, colors=(40, 120, 220)))
     outline = np.vstack([p.footprint_hull, p.footprint_hull[:1]])
     rec.log(f"{root}/footprint", rr.LineStrips3D([outline], colors=(250, 200, 0)))
-    half = 0.5 * max(0.05, p.width)
+    half = 0.5 * max(0.05, p.width or 0.0)
     edge = np.array([p.pivot_point - half * p.pivot_axis, p.pivot_point + half * p.pivot_axis])
     rec.log(f"{root}/pivot/edge", rr.LineStrips3D([edge], colors=(230, 40, 40), radii=0.002))
     rec.log(f"{root}/pivot/x_O", rr.Arrows3D(origins=[p.pivot_point], vectors=[0.05 * p.x_O], colors=(230, 40, 40)))

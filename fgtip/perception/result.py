@@ -18,7 +18,7 @@ class Perception:
     pivot_point: np.ndarray  # shape=(3,) on the table, {B} [m]
     pivot_axis: np.ndarray  # shape=(3,) y_O, unit; x_O = y_O x z points from the footprint over the edge
     round_footprint: bool
-    width: float  # footprint extent along x_O [m]
+    width: float | None  # footprint extent along x_O [m]; None when not seen (notes say why)
     top_height: float  # [m] above the table
     top_normal: np.ndarray  # shape=(3,) in {B}
     push_point: np.ndarray  # shape=(3,) low on the face over the pivot [m]
@@ -42,7 +42,7 @@ class Perception:
         def r(v):
             return [round(float(x), 6) for x in v]
         return {"pivot": {"point": r(self.pivot_point), "axis": r(self.pivot_axis)},
-                "width": round(self.width, 6), "top_height": round(self.top_height, 6),
+                "width": None if self.width is None else round(self.width, 6), "top_height": round(self.top_height, 6),
                 "push": {"point": r(self.push_point), "direction": r(self.push_direction)},
                 "press_candidates": [{"point": r(c.point), "h": round(c.h, 6), "a": round(c.a, 6)}
                                      for c in self.press_candidates],

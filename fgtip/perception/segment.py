@@ -38,13 +38,15 @@ def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings) 
     best = min(range(len(big)), key=lambda k: float(np.linalg.norm(np.median(big[k][:, :2], axis=0))))
     cluster = big[best]
     # parts of one object the cameras see apart (a monitor's screen over its base, its thin neck
-    # hidden) join it: clusters standing over the same ground, seen from above
+    # hidden) join it: clusters standing over the same ground, seen from above (a tenth of
+    # either within reach of the other: a thin screen lies wholly over a broad base)
     rest = [c for c in parts if c is not cluster]
     for _ in range(3):
         tree, joined = cKDTree(cluster[:, :2]), []
         for c in rest:
             d, _ = tree.query(c[:, :2], distance_upper_bound=s.cluster_eps_m)
-            if np.isfinite(d).mean() > 0.1:
+            d_back, _ = cKDTree(c[:, :2]).query(cluster[:, :2], distance_upper_bound=s.cluster_eps_m)
+            if np.isfinite(d).mean() > 0.1 or np.isfinite(d_back).mean() > 0.1:
                 joined.append(c)
         if not joined:
             break

@@ -25,6 +25,12 @@ class PerceptionSettings:
     band_low_m: float = 0.004  # the footprint band: this high above the table ...
     band_high_m: float = 0.025  # ... up to this (or half the object's height if lower)
     bin_m: float = 0.002  # boundary bins along the edge
+    # a depth edge costs the overhead camera this many pixels of the face next to it: the one
+    # its hole mask drops, and on average half a pixel to the next pixel centre (the sim's
+    # D435 model, measured on the box's top edges at yaws 0-45 deg; calibrate a real camera
+    # against a box of known size)
+    edge_loss_px: float = 1.5
+    hidden_share_max: float = 0.5  # a far end hidden from above at more of its bins gives no width
     long_edge_m: float = 0.03  # a hull edge this long can be a pivot edge; else a round footprint
     contact_band_m: float = 0.0015  # boundary bins this close to the support line define the edge
     top_band_m: float = 0.008  # top-face points: within this of the top level
