@@ -1,5 +1,5 @@
-"""Perception (issue 4, in progress): geometry from the sim cell's two noisy depth clouds against
-the scene's truth, and the typed errors on bad clouds."""
+"""Perception (issue 4): geometry from the sim cell's two noisy depth clouds against the scene's
+truth, what it says when the cameras cannot see a part, and the typed errors on bad clouds."""
 import numpy as np
 import pytest
 
@@ -11,8 +11,6 @@ from scenes.objects import load_spec
 
 CI_POSES = 2  # per object; FGTIP_FULL=1 runs the bench's five
 CASES = [(name, i) for name in ("box", "flashlight", "heart", "monitor") for i in range(5)]
-OPEN_WIDTH = {("heart", 0): "the heart's far tip is a sharp corner the overhead camera loses ~2 px of on "
-                            "each side; width -5 to -6 mm at every pose"}
 
 
 def _case(name, i):
@@ -52,17 +50,40 @@ def test_pivot_axis_and_top_height(captured, name, i):
     assert 0.005 < p.push_point[2] < 0.03
 
 
-@pytest.mark.parametrize("name,i", [_case(*c) for c in CASES if c[0] != "heart" and c not in OPEN_WIDTH])
+@pytest.mark.parametrize("name,i", [_case(*c) for c in CASES])
 def test_width(captured, name, i):
     spec, pose, p = captured(name, i)
     assert abs(errors(p, spec, pose)["width_mm"]) <= 3.0
 
 
-@pytest.mark.parametrize("name,i", [pytest.param(*c, marks=pytest.mark.xfail(strict=True, reason="open (issue 4): " + why))
-                                    for c, why in OPEN_WIDTH.items()])
-def test_open_widths(captured, name, i):
-    spec, pose, p = captured(name, i)
-    assert abs(errors(p, spec, pose)["width_mm"]) <= 3.0
+def _monitor_at(x, yaw_deg):
+    import math
+    from scenes.show import capture_scene
+    spec, pose = load_spec("monitor"), (x, 0.0, math.radians(yaw_deg))
+    return spec, pose, [c for _, _, c in capture_scene(spec, pose, 1, True)]
+
+
+def test_a_base_seen_apart_beyond_its_screens_shadow_is_one_object():
+    spec, pose, clouds = _monitor_at(0.50, 30)  # the base's back is a cluster of its own, 35 mm behind
+    p = perceive(clouds)
+    e = errors(p, spec, pose)
+    assert abs(e["width_mm"]) <= 3.0 and e["pivot_mm"] <= 2.0, e
+
+
+def test_a_far_side_hidden_behind_the_screen_gives_no_width():
+    spec, pose, clouds = _monitor_at(0.57, 0)
+    p = perceive(clouds)
+    assert p.width is None and any("far side is hidden" in n for n in p.notes), p.notes
+    assert p.to_json()["width"] is None
+    assert errors(p, spec, pose)["pivot_mm"] <= 2.0  # the front is still seen
+    assert abs(errors(p, spec, pose)["x_c_prior_z"]) < 2.0
+
+
+def test_a_pivot_edge_no_camera_sees_is_an_error_not_a_guess():
+    from fgtip.perception.errors import PerceptionError
+    _, _, clouds = _monitor_at(0.45, -30)  # front wall grazing to the low camera, hidden under the screen from above
+    with pytest.raises(PerceptionError, match="pivot edge is seen over only"):
+        perceive(clouds)
 
 
 def test_pivot_median_per_object_over_the_ci_poses(captured):

@@ -5,28 +5,34 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from fgtip.perception.boundary import front_samples
 
+class RayOcclusion:
+    """The overhead camera's rays through the object: a boundary point of a face hides more of
+    it when the ray to a point just beyond it, at the face's level, passes an object point on
+    its way up to the camera (a taller part in front). camera_T: the camera's centre in {T},
+    shape=(3,); obj_points_T: the object, shape=(M, 3) (a 4 mm voxel grid is enough);
+    top_height: the object's top [m], above which no ray can meet it."""
 
-def hidden_share(face_xy: np.ndarray, level: float, outward: np.ndarray, camera_T: np.ndarray,
-                 obj_T: np.ndarray, bin_m: float, beyond_m: float, end_m: float = 0.005,
-                 radius_m: float = 0.004, clear_m: float = 0.012, step_m: float = 0.004) -> float:
-    """Share of the boundary bins at the face's far end (within end_m of its furthest reach
-    along outward) where the camera's ray to a point beyond_m further out, at the face's level,
-    passes within radius_m of an object point on its way to the camera (starting clear_m from
-    that point): there the face may go on unseen. face_xy: the face's points in {T},
-    shape=(N, 2); level: its height [m]; outward: unit, shape=(2,); camera_T: the camera's
-    centre, shape=(3,); obj_T: every object point, shape=(M, 3)."""
-    across = np.array([-outward[1], outward[0]])
-    u, v = face_xy @ outward, face_xy @ across
-    vb, ub = front_samples(u, v, bin_m, stat="area", min_points=2)
-    end = ub >= ub.max() - end_m
-    beyond = (ub[end] + beyond_m)[:, None] * outward + vb[end][:, None] * across
-    q = np.column_stack([beyond, np.full(len(beyond), level)])
-    to_camera = camera_T - q
-    length = np.linalg.norm(to_camera, axis=1, keepdims=True)
-    s = np.arange(clear_m, float(length.min()), step_m)
-    samples = q[:, None, :] + (to_camera / length)[:, None, :] * s[None, :, None]
-    d, _ = cKDTree(obj_T).query(samples.reshape(-1, 3), distance_upper_bound=radius_m)
-    blocked = np.isfinite(d).reshape(len(q), len(s)).any(axis=1)
-    return float(blocked.mean())
+    def __init__(self, camera_T: np.ndarray, obj_points_T: np.ndarray, top_height: float,
+                 radius_m: float = 0.004, clear_m: float = 0.012, step_m: float = 0.004):
+        self.camera = np.asarray(camera_T, float)
+        self.tree = cKDTree(obj_points_T)
+        self.top, self.radius, self.clear, self.step = top_height, radius_m, clear_m, step_m
+
+    def hidden(self, xy: np.ndarray, outward: np.ndarray, level: float, beyond_m: float) -> np.ndarray:
+        """For boundary points xy (shape=(K, 2)) of a face at height level [m], facing outward
+        (shape=(2,)): whether the point beyond_m further out is hidden. shape=(K,) bool."""
+        if len(xy) == 0:
+            return np.zeros(0, bool)
+        q = np.column_stack([xy + beyond_m * np.asarray(outward), np.full(len(xy), level)])
+        ray = self.camera - q
+        ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+        if ray[:, 2].min() <= 0:
+            raise ValueError("the camera is not above the face")
+        rise = self.top + self.radius - level  # the rays leave the object's height after this
+        s = np.arange(self.clear, max(self.clear, float(rise / ray[:, 2].min())) + self.step, self.step)
+        pts = q[:, None, :] + ray[:, None, :] * s[None, :, None]
+        below = pts[..., 2] <= self.top + self.radius
+        d = np.full(below.shape, np.inf)
+        d[below], _ = self.tree.query(pts[below], distance_upper_bound=self.radius)
+        return np.isfinite(d).any(axis=1)

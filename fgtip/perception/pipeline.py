@@ -10,8 +10,9 @@ from scipy.spatial import ConvexHull, QhullError
 from drivers.interfaces import PointCloud
 from fgtip.perception import footprint as fp
 from fgtip.perception.errors import PerceptionError
-from fgtip.perception.occlusion import hidden_share
-from fgtip.perception.cloud import merged_in_workspace, overhead_camera
+from fgtip.perception.face import FaceSeen, footprint_face, point_spacing, rot
+from fgtip.perception.occlusion import RayOcclusion
+from fgtip.perception.cloud import merged_in_workspace, overhead_camera, voxel_grid
 from fgtip.perception.result import Perception, PressCandidate
 from fgtip.perception.segment import check_single_object, object_points
 from fgtip.perception.settings import PerceptionSettings
@@ -44,13 +45,15 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
     overhead = obj[from_above & (obj[:, 2] > fp.band_top(top.height, s))]
     if len(overhead) < 10:
         raise PerceptionError(f"the overhead camera sees {len(overhead)} points of the object: no top view")
-    face, face_height = fp.footprint_face(overhead, walls, s.top_band_m)
-    edge_loss = s.edge_loss_px * fp.point_spacing(face if len(face) else overhead[:, :2])
-    pivot = fp.pivot_towards(walls, face, towards, s, edge_loss)
+    face_xy, face_height = footprint_face(overhead, walls, s.top_band_m, s.base_plate_m)
+    edge_loss = s.edge_loss_px * point_spacing(face_xy if len(face_xy) else overhead[:, :2])
+    camera_T = table_T_base[:3, :3] @ clouds[overhead_camera(clouds)].base_T_camera[:3, 3] + table_T_base[:3, 3]
+    rays = RayOcclusion(camera_T, voxel_grid(obj, s.voxel_m), top.height)
+    face = FaceSeen(face_xy, edge_loss, lambda xy, out: rays.hidden(xy, out, face_height, 2 * edge_loss))
+    pivot = fp.pivot_towards(walls, face, towards, s)
     if not (np.isfinite(pivot.point).all() and np.isfinite(pivot.x_O).all()):
         raise PerceptionError("the footprint's boundary is too sparse to place the pivot edge (walls and top unseen)")
-    camera_T = table_T_base[:3, :3] @ clouds[overhead_camera(clouds)].base_T_camera[:3, 3] + table_T_base[:3, 3]
-    width, width_note = _width(face, face_height, pivot, camera_T, obj, s, edge_loss)
+    width, width_note = _width(face, pivot, s)
     t["geometry"] = time.perf_counter()
 
     R = base_T_table[:3, :3]
@@ -60,17 +63,16 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
     pivot_T = np.r_[pivot.point, 0.0]
     candidates = _press_candidates(top, pivot_T, x_O, s)
     push_T = pivot_T + [0.0, 0.0, min(s.push_height_m, 0.4 * top.height)]
-    # the CoM stands over the footprint: the footprint face's outline when one is seen (table
-    # noise and overhangs, a monitor's screen, widen the whole top view's)
-    # (a footprint face whose far side is hidden is only its front: then everything seen)
-    support = face if len(face) >= 10 and width is not None else obj[:, :2]
+    # the CoM stands over the footprint: the footprint face's outline and the walls' when a face
+    # is seen (table noise and overhangs, a monitor's screen, widen the whole top view's)
+    support = np.vstack([face.xy, walls]) if len(face.xy) >= 10 else obj[:, :2]
     try:
         outline = support[ConvexHull(support).vertices]
     except QhullError:
         raise PerceptionError("the object's outline seen from above is degenerate (all on a line)") from None
     com_T, sd_uv = _com_prior(outline, x_O[:2])
     x_c_mean = float(x_O[:2] @ (pivot.point - com_T))
-    sd_B = np.sqrt(np.diag(R[:2, :2] @ fp.rot(x_O[:2]).T @ np.diag(sd_uv ** 2) @ fp.rot(x_O[:2]) @ R[:2, :2].T))
+    sd_B = np.sqrt(np.diag(R[:2, :2] @ rot(x_O[:2]).T @ np.diag(sd_uv ** 2) @ rot(x_O[:2]) @ R[:2, :2].T))
     notes = [width_note] if width_note else []
     tilt = math.degrees(math.acos(min(1.0, top.normal[2])))
     if tilt > s.top_normal_tolerance_deg:
@@ -88,19 +90,18 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
         object_points=obj_B, timings_ms=timings, notes=tuple(notes))
 
 
-def _width(face: np.ndarray, level: float, pivot: fp.Pivot2D, camera_T: np.ndarray, obj_T: np.ndarray,
-           s: PerceptionSettings, edge_loss: float) -> tuple[float | None, str | None]:
+def _width(face: FaceSeen, pivot: fp.Pivot2D, s: PerceptionSettings) -> tuple[float | None, str | None]:
     """The footprint's width along x_O [m] and None, or None and why it is not known: no
     footprint face is seen from above, or its far side is hidden behind a taller part."""
-    if len(face) == 0:
+    if len(face.xy) == 0:
         return None, ("no width: no level face seen from above that the walls stand on (a top that "
                       "overhangs its base, or a base hidden under it)")
-    hidden = hidden_share(face, level, -pivot.x_O, camera_T, obj_T, s.bin_m, 2 * edge_loss)
-    if hidden > s.hidden_share_max:
+    width, hidden = fp.back_support(face, pivot, s)
+    if width is None:
         return None, (f"no width: the footprint's far side is hidden from the overhead camera at {hidden:.0%} "
                       "of its far end, behind a taller part; move the object nearer under that camera or turn it; "
                       "the x_c prior covers only what is seen")
-    return fp.back_support(face, pivot, s, edge_loss), None
+    return width, None
 
 
 def _press_candidates(top, pivot_T: np.ndarray, x_O: np.ndarray, s: PerceptionSettings) -> list[PressCandidate]:
@@ -136,5 +137,5 @@ def _com_prior(outline: np.ndarray, x_O: np.ndarray) -> tuple[np.ndarray, np.nda
     cross = x * np.roll(y, -1) - np.roll(x, -1) * y
     area = cross.sum() / 2
     c = np.array([((x + np.roll(x, -1)) * cross).sum(), ((y + np.roll(y, -1)) * cross).sum()]) / (6 * area)
-    uv = outline @ fp.rot(x_O).T
+    uv = outline @ rot(x_O).T
     return c, np.ptp(uv, axis=0) / math.sqrt(12)

@@ -17,7 +17,8 @@ def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings) 
     """Indices into points of the object nearest the robot (full resolution). points: every
     point in the workspace; plane: the table. Clusters are seeded well above the table, where
     depth noise cannot reach (seed_height_m), then grown down towards it."""
-    above = heights(points, plane) > s.above_table_m
+    h_all = heights(points, plane)
+    above = h_all > s.above_table_m
     grid = voxel_grid(points[above], s.voxel_m)
     grid_h = heights(grid, plane)
     seeds = grid[grid_h > s.seed_height_m]
@@ -38,16 +39,25 @@ def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings) 
     best = min(range(len(big)), key=lambda k: float(np.linalg.norm(np.median(big[k][:, :2], axis=0))))
     cluster = big[best]
     # parts of one object the cameras see apart (a monitor's screen over its base, its thin neck
-    # hidden) join it: clusters standing over the same ground, seen from above (a tenth of
-    # either within reach of the other: a thin screen lies wholly over a broad base)
+    # hidden) join it: clusters standing over the same ground, seen from above - a tenth of
+    # either within reach of the other (a thin screen lies wholly over a broad base), or a long
+    # strip of it (the back of a base, seen apart from its front beyond the screen's shadow),
+    # or one whose gap to it is ground no camera sees (the shadow under a screen)
+    seen = TableSeen(points[np.abs(h_all) < s.table_distance_m, :2], s.voxel_m)
     rest = [c for c in parts if c is not cluster]
     for _ in range(3):
         tree, joined = cKDTree(cluster[:, :2]), []
         for c in rest:
-            d, _ = tree.query(c[:, :2], distance_upper_bound=s.cluster_eps_m)
-            d_back, _ = cKDTree(c[:, :2]).query(cluster[:, :2], distance_upper_bound=s.cluster_eps_m)
-            if np.isfinite(d).mean() > 0.1 or np.isfinite(d_back).mean() > 0.1:
+            d, j = tree.query(c[:, :2], distance_upper_bound=s.join_gap_m)
+            near = d < s.cluster_eps_m
+            near_back = np.isfinite(cKDTree(c[:, :2]).query(cluster[:, :2], distance_upper_bound=s.cluster_eps_m)[0])
+            if max(near.mean(), near_back.mean()) > 0.1 or near.sum() >= s.join_strip_voxels:
                 joined.append(c)
+            elif np.isfinite(d).any():
+                k = np.argsort(d)[:16]
+                k = k[np.isfinite(d[k])]
+                if seen.hidden_between(c[k, :2], cluster[j[k], :2]) >= 0.75:
+                    joined.append(c)
         if not joined:
             break
         cluster = np.vstack([cluster, *joined])
@@ -107,3 +117,33 @@ def check_single_object(points: np.ndarray, h: np.ndarray, s: PerceptionSettings
         raise ObjectsTouchingError(
             f"the object in front of the robot touches another: {len(plateaus)} separate top faces at "
             f"{', '.join(f'{z:.2f}' for z in sorted(plateaus))} m in one cluster; separate them")
+
+
+class TableSeen:
+    """Where the cameras see the table, on a grid of cell_m: xy shape=(N, 2) of table points."""
+
+    def __init__(self, xy: np.ndarray, cell_m: float):
+        self.cell = cell_m
+        self.origin = xy.min(axis=0) if len(xy) else np.zeros(2)
+        ij = np.floor((xy - self.origin) / cell_m).astype(int)
+        self.seen = np.zeros(tuple(ij.max(axis=0) + 1) if len(ij) else (1, 1), bool)
+        self.seen[ij[:, 0], ij[:, 1]] = True
+
+    def hidden_between(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Share of the segments a[i]-b[i] (shape=(K, 2) each) along which the table is seen in at
+        most a tenth of the cells (a cell in from either end)."""
+        if len(a) == 0:
+            return 0.0
+        hidden = []
+        for p, q in zip(a, b):
+            n = int(np.linalg.norm(q - p) / (0.5 * self.cell))
+            if n < 5:
+                hidden.append(False)  # no room for unseen ground
+                continue
+            t = np.linspace(0.0, 1.0, n)[2:-2]
+            ij = np.floor((p + t[:, None] * (q - p) - self.origin) / self.cell).astype(int)
+            inside = (ij >= 0).all(axis=1) & (ij < self.seen.shape).all(axis=1)
+            seen = np.zeros(len(t), bool)
+            seen[inside] = self.seen[ij[inside, 0], ij[inside, 1]]
+            hidden.append(seen.mean() <= 0.1)
+        return float(np.mean(hidden))

@@ -20,6 +20,8 @@ class PerceptionSettings:
     cluster_voxel_m: float = 0.008  # the (coarser) grid DBSCAN runs on
     cluster_eps_m: float = 0.02  # DBSCAN neighbourhood on that grid
     cluster_min_points: int = 4
+    join_strip_voxels: int = 30  # a cluster with this many voxels within eps of the object is part of it
+    join_gap_m: float = 0.08  # and one this close to it across ground no camera sees
     object_min_points: int = 60  # seed voxels (4 mm) needed for an object at all
     object_min_points_coarse: int = 15  # clusters on the DBSCAN grid smaller than this are noise
     band_low_m: float = 0.004  # the footprint band: this high above the table ...
@@ -30,6 +32,7 @@ class PerceptionSettings:
     # D435 model, measured on the box's top edges at yaws 0-45 deg; calibrate a real camera
     # against a box of known size)
     edge_loss_px: float = 1.5
+    base_plate_m: float = 0.06  # a level face lower than this is a base plate even if seen in part
     hidden_share_max: float = 0.5  # a far end hidden from above at more of its bins gives no width
     long_edge_m: float = 0.03  # a hull edge this long can be a pivot edge; else a round footprint
     contact_band_m: float = 0.0015  # boundary bins this close to the support line define the edge

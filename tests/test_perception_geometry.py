@@ -1,0 +1,149 @@
+"""Perception's geometry functions on synthetic faces and boundaries: each at its intended case
+and at the case it must refuse."""
+import math
+
+import numpy as np
+import pytest
+
+from fgtip.perception.boundary import merged_front
+from fgtip.perception.face import FaceSeen, footprint_face, grown
+from fgtip.perception.footprint import Pivot2D, back_support, corner_apex
+from fgtip.perception.occlusion import RayOcclusion
+from fgtip.perception.segment import TableSeen
+from fgtip.perception.settings import PerceptionSettings
+
+S = PerceptionSettings()
+
+
+def _area(outline_inside, lo, hi, spacing=0.0013, seed=0):
+    """Face points on a pixel-like grid inside a shape (a predicate on xy)."""
+    x, y = np.meshgrid(np.arange(lo[0], hi[0], spacing), np.arange(lo[1], hi[1], spacing))
+    xy = np.column_stack([x.ravel(), y.ravel()])
+    xy += np.random.default_rng(seed).normal(0, 0.0002, xy.shape)
+    return xy[outline_inside(xy)]
+
+
+# ---- corner_apex ----------------------------------------------------------------------------
+def _v_samples(half_angle_deg, apex_u=0.1, lost=0.002, span=0.05):
+    v = np.arange(-span, span, 0.002) + 0.001
+    u = apex_u - np.abs(v) / math.tan(math.radians(half_angle_deg))
+    return v, np.minimum(u, apex_u - lost)  # the tip blunted as a camera sees it
+
+
+def test_corner_apex_recovers_a_blunted_90_degree_corner():
+    v, u = _v_samples(45)
+    assert corner_apex(v, u) == pytest.approx(0.1, abs=2e-4)
+
+
+def test_corner_apex_refuses_a_round_end_and_a_flat_one():
+    v = np.arange(-0.027, 0.027, 0.002) + 0.001
+    for r in (0.028, 0.08):
+        vv = v * r / 0.028
+        assert corner_apex(vv, np.sqrt(r ** 2 - vv ** 2)) is None
+    assert corner_apex(v, np.full_like(v, 0.1)) is None
+
+
+# ---- grown ----------------------------------------------------------------------------------
+def test_grown_moves_a_flat_edge_by_the_loss_and_a_45_degree_side_by_loss_over_cos():
+    v = np.arange(0.0, 0.04, 0.002)
+    np.testing.assert_allclose(grown(v, np.full_like(v, 0.05), 0.002) - 0.05, 0.002)
+    np.testing.assert_allclose(grown(v, 0.05 - v, 0.002) - (0.05 - v), 0.002 * math.sqrt(2))
+
+
+def test_grown_gives_the_bins_beside_a_corner_the_edge_s_growth():
+    v = np.arange(0.0, 0.04, 0.002)
+    u = np.where(v < 0.03, 0.05, 0.05 - 5 * (v - 0.03))  # an edge, then a side turning away
+    g = grown(v, u, 0.002) - u
+    assert np.allclose(g[v < 0.029], 0.002)  # not sqrt(5) x, from the slope across the corner
+
+
+# ---- merged_front ---------------------------------------------------------------------------
+def test_merged_front_keeps_the_face_where_seen_and_the_walls_elsewhere():
+    walls = (np.array([0.0, 0.002, 0.004]), np.array([0.011, 0.012, 0.013]))
+    face = (np.array([0.002, 0.004, 0.006]), np.array([0.010, 0.010, 0.010]))
+    v, u = merged_front(walls, face, 0.002)
+    np.testing.assert_allclose(v, [0.0, 0.002, 0.004, 0.006])
+    np.testing.assert_allclose(u, [0.011, 0.010, 0.010, 0.010])
+
+
+# ---- back_support ---------------------------------------------------------------------------
+def _pivot_at_x0():
+    return Pivot2D(np.array([0.0, 0.0]), np.array([1.0, 0.0]), False)  # x_O = +x, footprint at x < 0
+
+
+def test_width_of_a_square_face_tilted_by_a_degree_is_not_its_corner():
+    c, sn = math.cos(math.radians(1)), math.sin(math.radians(1))
+
+    def inside(xy):
+        q = xy @ np.array([[c, -sn], [sn, c]])  # rotate by -1 deg
+        return (q[:, 0] > -0.1) & (q[:, 0] < 0) & (np.abs(q[:, 1]) < 0.05)
+    face = FaceSeen(_area(inside, (-0.11, -0.06), (0.01, 0.06)), 0.00065)
+    width, hidden = back_support(face, _pivot_at_x0(), S)
+    assert hidden == 0.0
+    assert width == pytest.approx(0.1, abs=0.0005)  # the corner is 0.05 sin 1 deg = 0.9 mm further
+
+
+def test_width_to_a_pointed_far_end_is_its_tip():
+    def inside(xy):  # a square on its corner: tip at x = -0.1, sides at 45 deg
+        return (np.abs(xy[:, 1]) < xy[:, 0] + 0.1) & (np.abs(xy[:, 1]) < 0.04)
+    face = FaceSeen(_area(inside, (-0.11, -0.05), (0.0, 0.05)), 0.00065)  # the grid's mean loss at an edge
+    width, _ = back_support(face, _pivot_at_x0(), S)
+    assert width == pytest.approx(0.1, abs=0.001)
+    assert back_support(FaceSeen(face.xy, 0.0), _pivot_at_x0(), S)[0] < 0.0985  # unextended, without a loss
+
+
+def test_a_far_end_hidden_from_the_camera_gives_no_width():
+    face = FaceSeen(_area(lambda xy: (xy[:, 0] > -0.1) & (np.abs(xy[:, 1]) < 0.05), (-0.11, -0.06), (0.0, 0.06)),
+                    0.0, lambda xy, out: np.ones(len(xy), bool))
+    width, hidden = back_support(face, _pivot_at_x0(), S)
+    assert width is None and hidden == 1.0
+
+
+# ---- RayOcclusion ---------------------------------------------------------------------------
+def _screen(x0=0.0, x1=0.02, z0=0.2, z1=0.5):
+    y, z = np.meshgrid(np.arange(-0.2, 0.2, 0.004), np.arange(z0, z1, 0.004))
+    pts = [np.column_stack([np.full(y.size, x), y.ravel(), z.ravel()]) for x in (x0, x1)]
+    return np.vstack(pts)
+
+
+def test_a_ray_through_a_screen_hides_the_face_beyond():
+    rays = RayOcclusion(np.array([-0.1, 0.0, 0.9]), _screen(), 0.5)
+    behind = np.array([[0.1, 0.0], [0.1, 0.05]])  # the base's edge behind the screen
+    assert rays.hidden(behind, np.array([1.0, 0.0]), 0.03, 0.003).all()
+
+
+def test_a_clear_ray_does_not():
+    rays = RayOcclusion(np.array([0.3, 0.0, 0.9]), _screen(), 0.5)  # the camera behind: nothing in between
+    assert not rays.hidden(np.array([[0.1, 0.0]]), np.array([1.0, 0.0]), 0.03, 0.003).any()
+    # nor does the face's own top, just inside its edge, on the way up
+    face = np.column_stack([np.random.default_rng(0).uniform(-0.1, 0.0, (2000, 2)), np.full(2000, 0.3)])
+    rays = RayOcclusion(np.array([-0.1, 0.0, 0.9]), face, 0.3)
+    assert not rays.hidden(np.array([[0.0, -0.05]]), np.array([1.0, 0.0]), 0.3, 0.003).any()
+
+
+# ---- TableSeen ------------------------------------------------------------------------------
+def test_ground_between_two_parts_is_hidden_only_where_no_table_is_seen():
+    xy = np.random.default_rng(0).uniform([-0.2, -0.2], [0.2, 0.2], (40000, 2))
+    table = xy[~((xy[:, 0] > -0.02) & (xy[:, 0] < 0.02))]  # a 40 mm shadow across x = 0
+    seen = TableSeen(table, 0.004)
+    a = np.column_stack([np.full(8, -0.025), np.linspace(-0.1, 0.1, 8)])
+    assert seen.hidden_between(a, a + [0.05, 0.0]) == 1.0  # across the shadow
+    assert seen.hidden_between(a - [0.1, 0.0], a - [0.05, 0.0]) == 0.0  # across seen table
+
+
+# ---- footprint_face -------------------------------------------------------------------------
+def _level(xy, z, n_noise=0.0015, seed=0):
+    return np.column_stack([xy, z + np.random.default_rng(seed).normal(0, n_noise, len(xy))])
+
+
+def test_a_low_base_plate_seen_in_part_is_the_footprint_face():
+    plate = _area(lambda xy: (xy[:, 0] < -0.05) & (xy[:, 0] > -0.2), (-0.2, -0.12), (0.0, 0.12))  # its back only
+    screen = _area(lambda xy: np.ones(len(xy), bool), (-0.11, -0.27), (-0.07, 0.27), 0.002)
+    above = np.vstack([_level(plate, 0.03), _level(screen, 0.53, seed=1)])
+    walls = np.column_stack([np.full(200, 0.0), np.linspace(-0.12, 0.12, 200)])  # the front wall, outside it
+    face, level = footprint_face(above, walls, S.top_band_m, S.base_plate_m)
+    assert len(face) > 0.9 * len(plate) and level == pytest.approx(0.03, abs=0.002)
+    # the same face 0.1 m up (a shelf, not a plate) that the walls do not stand on is refused
+    face, level = footprint_face(np.vstack([_level(plate, 0.13), _level(screen, 0.53, seed=1)]), walls,
+                                 S.top_band_m, S.base_plate_m)
+    assert len(face) == 0 and math.isnan(level)
