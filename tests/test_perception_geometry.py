@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from fgtip.perception.boundary import merged_front
 from fgtip.perception.face import FaceSeen, footprint_face, grown
@@ -147,3 +148,43 @@ def test_a_low_base_plate_seen_in_part_is_the_footprint_face():
     face, level = footprint_face(np.vstack([_level(plate, 0.13), _level(screen, 0.53, seed=1)]), walls,
                                  S.top_band_m, S.base_plate_m)
     assert len(face) == 0 and math.isnan(level)
+
+
+# ---- self filter and registration -----------------------------------------------------------
+def test_outside_capsules_cuts_a_segment_s_neighbourhood_only():
+    from fgtip.perception.self_filter import outside_capsules
+    pts = np.array([[0.0, 0.0, 0.5], [0.049, 0.0, 0.2], [0.051, 0.0, 0.2], [0.0, 0.0, 1.049], [0.0, 0.0, 1.06]])
+    keep = outside_capsules(pts, [(np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]), 0.05)])
+    np.testing.assert_array_equal(keep, [False, False, True, False, True])
+
+
+def test_body_capsules_follow_the_chain_to_the_tool_point():
+    from fgtip.models.irb120 import body_capsules, tool_pose
+    from scenes.cameras import PARK
+    T_tip = np.eye(4)
+    T_tip[0, 3] = 0.133
+    caps = body_capsules(PARK, T_tip)
+    for (_, b, _), (a, _, _) in zip(caps, caps[1:]):
+        np.testing.assert_allclose(a, b)  # one chain, no gaps
+    np.testing.assert_allclose(caps[0][0], 0.0)
+    np.testing.assert_allclose(caps[-1][1], tool_pose(PARK, T_tip)[:3, 3])
+
+
+def test_registration_recovers_a_turn_from_a_guess_3_deg_off():
+    from fgtip.perception.register import registered
+    rng = np.random.default_rng(0)
+    # a box's visible faces: top and two sides, 2 mm noise
+    p = rng.uniform([-0.05, -0.05, 0.0], [0.05, 0.05, 0.3], (20000, 3))
+    face = rng.integers(0, 3, len(p))
+    p[face == 0, 2], p[face == 1, 0], p[face == 2, 1] = 0.3, -0.05, -0.05
+    R = Rotation.from_rotvec([0.0, math.radians(12.0), 0.0]).as_matrix()
+    pivot = np.array([-0.05, 0.0, 0.0])
+    now = (p - pivot) @ R.T + pivot + rng.normal(0, 0.002, p.shape)
+    guess = np.eye(4)
+    guess[:3, :3] = Rotation.from_rotvec([0.0, math.radians(15.0), 0.0]).as_matrix()
+    guess[:3, 3] = pivot - guess[:3, :3] @ pivot
+    m = registered(p, now, guess)
+    assert m.fitness > 0.9
+    angle = math.degrees(Rotation.from_matrix(m.now_T_rest[:3, :3]).magnitude())
+    assert angle == pytest.approx(12.0, abs=0.2)
+    np.testing.assert_allclose(m.now_T_rest[:3, :3] @ pivot + m.now_T_rest[:3, 3], pivot, atol=1e-3)

@@ -90,6 +90,27 @@ def joint_frames(q: np.ndarray) -> list[np.ndarray]:
     return out
 
 
+# The arm's volume as capsules (segment between two joint origins, radius [m]): the sim URDF's
+# shapes plus ~2 cm, enough to cut the arm out of a camera cloud. (base->j2, j2->j3, j3->j4,
+# j4->j5, j5->flange)
+LINK_RADII = (0.11, 0.085, 0.085, 0.065, 0.055)
+
+
+def body_capsules(q: np.ndarray, flange_T_tip: np.ndarray, sensor_length: float = 0.04,
+                  sensor_radius: float = 0.05, finger_radius: float = 0.018) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """(start, end, radius) in {B} of capsules around the arm and its tool at joint angles q: the
+    links, then the F/T sensor (sensor_length along the tool from the flange) and the finger on
+    to the tip centre. The tip's own ball is the finger capsule's end."""
+    frames = joint_frames(q)
+    pts = [np.zeros(3), frames[1][:3, 3], frames[2][:3, 3], frames[3][:3, 3], frames[4][:3, 3], frames[5][:3, 3]]
+    out = [(a, b, r) for a, b, r in zip(pts, pts[1:], LINK_RADII)]
+    flange = frames[5]
+    tip = (flange @ flange_T_tip)[:3, 3]
+    axis = (tip - flange[:3, 3]) / np.linalg.norm(tip - flange[:3, 3])
+    sensor_end = flange[:3, 3] + sensor_length * axis
+    return out + [(flange[:3, 3], sensor_end, sensor_radius), (sensor_end, tip, finger_radius)]
+
+
 def flange_pose(q: np.ndarray) -> np.ndarray:
     """base_T_flange (4x4): the joint-6 frame."""
     return joint_frames(q)[-1]

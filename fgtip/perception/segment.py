@@ -13,10 +13,15 @@ from fgtip.perception.settings import PerceptionSettings
 from fgtip.perception.table import heights
 
 
-def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings) -> np.ndarray:
-    """Indices into points of the object nearest the robot (full resolution). points: every
-    point in the workspace; plane: the table. Clusters are seeded well above the table, where
-    depth noise cannot reach (seed_height_m), then grown down towards it."""
+def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings, check_view: bool = True,
+                  expected: np.ndarray | None = None) -> np.ndarray:
+    """Indices into points of the object (full resolution). points: every point in the
+    workspace; plane: the table. Clusters are seeded well above the table, where depth noise
+    cannot reach (seed_height_m), then grown down towards it. The object is the cluster nearest
+    the robot base with the parts of it the cameras see apart - or, given expected (shape=(K,
+    3), where the object should be now: its rest cloud moved by a guess of its motion), every
+    cluster that lies there (an arm in front splits a tipping object's view). check_view:
+    refuse an object that reaches the workspace's side (PartlyOutOfViewError)."""
     h_all = heights(points, plane)
     above = h_all > s.above_table_m
     grid = voxel_grid(points[above], s.voxel_m)
@@ -33,17 +38,47 @@ def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings) 
     bounds = np.searchsorted(labels[order], np.arange(labels.max() + 2))
     parts = [seeds[order[bounds[k]:bounds[k + 1]]] for k in range(labels.max() + 1)]
     parts = [c for c in parts if len(c) >= s.cluster_min_points]
+    if expected is not None:
+        cluster = _parts_where_expected(parts, expected, s)
+    else:
+        cluster = _nearest_with_its_parts(parts, points[np.abs(h_all) < s.table_distance_m, :2], s)
+    # grow down: the voxels clear of the table's noise within a neighbourhood of the cluster,
+    # twice (the full-resolution points below them join within 1.5 voxels)
+    clear = grid[grid_h > s.grow_height_m]
+    lo, hi = cluster.min(axis=0) - 3 * s.cluster_eps_m, cluster.max(axis=0) + 3 * s.cluster_eps_m
+    clear = clear[((clear >= lo) & (clear <= hi)).all(axis=1)]  # two growth steps cannot reach further
+    for _ in range(2):
+        dist, _ = cKDTree(cluster).query(clear, distance_upper_bound=s.cluster_eps_m)
+        cluster = clear[np.isfinite(dist)]
+    if check_view:
+        check_in_view(cluster, s)
+    lo, hi = cluster.min(axis=0) - s.voxel_m, cluster.max(axis=0) + s.voxel_m
+    idx = np.flatnonzero(above & ((points >= lo) & (points <= hi)).all(axis=1))
+    dist, _ = cKDTree(cluster).query(points[idx], distance_upper_bound=s.voxel_m * 1.5)
+    return idx[np.isfinite(dist)]
+
+
+def _parts_where_expected(parts: list[np.ndarray], expected: np.ndarray, s: PerceptionSettings) -> np.ndarray:
+    """Every cluster with a tenth of its voxels within expected_m of the expected cloud."""
+    tree = cKDTree(expected)
+    there = [c for c in parts if np.isfinite(tree.query(c, distance_upper_bound=s.expected_m)[0]).mean() >= 0.1]
+    if not there:
+        raise NoObjectError(f"nothing above the table within {1e3 * s.expected_m:.0f} mm of where the object should be")
+    return np.vstack(there)
+
+
+def _nearest_with_its_parts(parts: list[np.ndarray], table_xy: np.ndarray, s: PerceptionSettings) -> np.ndarray:
+    """The cluster nearest the robot base (at the origin), with the parts of it the cameras see
+    apart (a monitor's screen over its base, its thin neck hidden): clusters standing over the
+    same ground, seen from above - a tenth of either within reach of the other (a thin screen
+    lies wholly over a broad base), or a long strip of it (the back of a base, seen apart from
+    its front beyond the screen's shadow), or one whose gap to it is ground no camera sees (the
+    shadow under a screen). table_xy: where the table is seen, shape=(N, 2)."""
     big = [c for c in parts if len(c) >= s.object_min_points_coarse]
     if not big:
         raise NoObjectError(f"no cluster of >= {s.object_min_points_coarse} voxels above the table")
-    best = min(range(len(big)), key=lambda k: float(np.linalg.norm(np.median(big[k][:, :2], axis=0))))
-    cluster = big[best]
-    # parts of one object the cameras see apart (a monitor's screen over its base, its thin neck
-    # hidden) join it: clusters standing over the same ground, seen from above - a tenth of
-    # either within reach of the other (a thin screen lies wholly over a broad base), or a long
-    # strip of it (the back of a base, seen apart from its front beyond the screen's shadow),
-    # or one whose gap to it is ground no camera sees (the shadow under a screen)
-    seen = TableSeen(points[np.abs(h_all) < s.table_distance_m, :2], s.voxel_m)
+    cluster = min(big, key=lambda c: float(np.linalg.norm(np.median(c[:, :2], axis=0))))
+    seen = TableSeen(table_xy, s.voxel_m)
     rest = [c for c in parts if c is not cluster]
     for _ in range(3):
         tree, joined = cKDTree(cluster[:, :2]), []
@@ -62,19 +97,7 @@ def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings) 
             break
         cluster = np.vstack([cluster, *joined])
         rest = [c for c in rest if not any(c is j for j in joined)]
-    # grow down: the voxels clear of the table's noise within a neighbourhood of the cluster,
-    # twice (the full-resolution points below them join within 1.5 voxels)
-    clear = grid[grid_h > s.grow_height_m]
-    lo, hi = cluster.min(axis=0) - 3 * s.cluster_eps_m, cluster.max(axis=0) + 3 * s.cluster_eps_m
-    clear = clear[((clear >= lo) & (clear <= hi)).all(axis=1)]  # two growth steps cannot reach further
-    for _ in range(2):
-        dist, _ = cKDTree(cluster).query(clear, distance_upper_bound=s.cluster_eps_m)
-        cluster = clear[np.isfinite(dist)]
-    check_in_view(cluster, s)
-    lo, hi = cluster.min(axis=0) - s.voxel_m, cluster.max(axis=0) + s.voxel_m
-    idx = np.flatnonzero(above & ((points >= lo) & (points <= hi)).all(axis=1))
-    dist, _ = cKDTree(cluster).query(points[idx], distance_upper_bound=s.voxel_m * 1.5)
-    return idx[np.isfinite(dist)]
+    return cluster
 
 
 def check_in_view(cluster: np.ndarray, s: PerceptionSettings) -> None:

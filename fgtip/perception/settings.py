@@ -22,6 +22,7 @@ class PerceptionSettings:
     cluster_min_points: int = 4
     join_strip_voxels: int = 30  # a cluster with this many voxels within eps of the object is part of it
     join_gap_m: float = 0.08  # and one this close to it across ground no camera sees
+    expected_m: float = 0.03  # while it tips: clusters this close to where the object should be are it
     object_min_points: int = 60  # seed voxels (4 mm) needed for an object at all
     object_min_points_coarse: int = 15  # clusters on the DBSCAN grid smaller than this are noise
     band_low_m: float = 0.004  # the footprint band: this high above the table ...
