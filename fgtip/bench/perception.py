@@ -54,6 +54,53 @@ def errors(p, spec, pose) -> dict:
     return {k: _finite_or_inf(v) for k, v in e.items()}  # a NaN must not hide in a max: unseen is inf
 
 
+TILTS_DEG = (0, 5, 10, 15, 20)
+TILT_POSES = 3  # per object
+ARM_OBJECTS = ("box", "flashlight", "heart")  # a vertical finger cannot reach the monitor's top
+
+
+def tilt_errors(name: str, i: int, arm: bool, guess_off_deg: float = 3.0) -> dict:
+    """Vision tilt and pivot shift minus the truth at TILTS_DEG for pose i of random_poses(name,
+    TILT_POSES, 0), camera seed 3 + i; with arm, the finger on the first press point and the
+    registration started guess_off_deg from the truth (the arm's tilt after a slip)."""
+    from fgtip.perception.tilt import tilt_from_clouds
+    from scenes.tipped import TippedScene
+    spec = load_spec(name)
+    pose = random_poses(name, TILT_POSES, 0)[i]
+    point, axis, _ = truth_pivot(spec, pose)  # a round base tips about its rim point nearest the robot
+    scene = TippedScene(spec, pose, point, axis, seed=3 + i)
+    tilt, shift, ms = [], [], []
+    try:
+        rest = perceive(scene.clouds())
+        for deg in TILTS_DEG:
+            scene.tip(deg, rest.press_candidates[0].point if arm else None)
+            clouds = scene.clouds()
+            t0 = time.perf_counter()
+            t = tilt_from_clouds(clouds, rest, robot=scene.robot_capsules() if arm else (),
+                                 guess_tilt_rad=math.radians(deg + guess_off_deg) if arm else None)
+            ms.append(1e3 * (time.perf_counter() - t0))
+            tilt.append(math.degrees(t.tilt_rad) - deg)
+            shift.append(1e3 * t.pivot_shift_m)
+    finally:
+        scene.close()
+    return {"object": name, "pose": list(pose), "arm": arm, "tilt_deg": tilt, "shift_mm": shift, "ms": ms}
+
+
+def run_tilt() -> dict:
+    rows = [tilt_errors(name, i, arm) for name in sorted(PAPER) for arm in (False, True)
+            if not arm or name in ARM_OBJECTS for i in range(TILT_POSES)]
+    by = {}
+    for name in sorted(PAPER):
+        for arm in (False, True):
+            r = [x for x in rows if x["object"] == name and x["arm"] == arm]
+            if r:
+                by[f"{name}{' +arm' if arm else ''}"] = {
+                    "tilt_deg_max_abs": max(abs(e) for x in r for e in x["tilt_deg"]),
+                    "shift_mm_max_abs": max(abs(e) for x in r for e in x["shift_mm"]),
+                    "ms_median": statistics.median(m for x in r for m in x["ms"])}
+    return {"cases": rows, "objects": by, "tilts_deg": list(TILTS_DEG)}
+
+
 def run(n_poses: int = 5, seed: int = 0, repeats: int = 3) -> dict:
     from scenes.show import capture_scene
     rows, times = [], []
@@ -76,7 +123,7 @@ def run(n_poses: int = 5, seed: int = 0, repeats: int = 3) -> dict:
                     "width_mm_max_abs": max(abs(x["width_mm"]) for x in r),
                     "x_c_prior_z_max_abs": max(abs(x["x_c_prior_z"]) for x in r)}
     return {"poses": rows, "objects": by, "pipeline_ms_median": statistics.median(times),
-            "pipeline_ms_max": max(times), "clouds": "two 848x480 (sim-low, sim-top)"}
+            "pipeline_ms_max": max(times), "clouds": "two 848x480 (sim-low, sim-top)", "tilt": run_tilt()}
 
 
 def report(r: dict) -> str:
@@ -88,4 +135,11 @@ def report(r: dict) -> str:
                      f"{o['top_height_mm_max_abs']:>8.2f} {o['width_mm_max_abs']:>10.2f} {o['x_c_prior_z_max_abs']:>10.2f}")
     lines.append(f"pipeline on two 848x480 clouds: {r['pipeline_ms_median']:.0f} ms median, "
                  f"{r['pipeline_ms_max']:.0f} ms max (limit 150 ms median)")
+    t = r["tilt"]
+    lines += ["", f"vision tilt while tipping {t['tilts_deg']} deg, {TILT_POSES} poses each (+arm: the finger on the "
+              "top, registration started 3 deg off)",
+              f"{'object':<16} {'tilt max':>9} {'pivot shift max':>16} {'time med':>9}",
+              f"{'(limits)':<16} {'<1 deg':>9} {'(still: ~0)':>16} {'':>9}"]
+    for name, o in t["objects"].items():
+        lines.append(f"{name:<16} {o['tilt_deg_max_abs']:>8.2f}  {o['shift_mm_max_abs']:>13.1f} mm {o['ms_median']:>6.0f} ms")
     return "\n".join(lines)
