@@ -50,6 +50,10 @@ class PointCloud:
     points: np.ndarray  # shape=(N, 3) [m], finite
     base_T_camera: np.ndarray  # shape=(4, 4)
     serial: str = ""
+    # the depth image's pinhole model (fx, fy, cx, cy) [px] and (width, height) [px], optical axis
+    # along the camera frame's z: perception tells an object cut by the image border with them
+    intrinsics: tuple[float, float, float, float] | None = None
+    image_size: tuple[int, int] | None = None
 
 
 class ForceTorqueSensor(abc.ABC):

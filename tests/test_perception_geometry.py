@@ -188,3 +188,22 @@ def test_registration_recovers_a_turn_from_a_guess_3_deg_off():
     angle = math.degrees(Rotation.from_matrix(m.now_T_rest[:3, :3]).magnitude())
     assert angle == pytest.approx(12.0, abs=0.2)
     np.testing.assert_allclose(m.now_T_rest[:3, :3] @ pivot + m.now_T_rest[:3, 3], pivot, atol=1e-3)
+
+
+# ---- image borders --------------------------------------------------------------------------
+def test_an_object_at_a_camera_s_image_border_is_partly_out_of_view():
+    from drivers.interfaces import PointCloud
+    from fgtip.perception.cloud import check_in_images
+    from fgtip.perception.errors import PartlyOutOfViewError
+    down = np.eye(4)
+    down[:3, :3], down[:3, 3] = np.diag([1.0, -1.0, -1.0]), [0.0, 0.0, 1.0]  # 1 m above, looking down
+    cam = PointCloud(0.0, np.zeros((0, 3)), down, "top", intrinsics=(400.0, 400.0, 424.0, 239.0), image_size=(848, 480))
+    centre = np.random.default_rng(0).uniform([-0.05, -0.05, 0.0], [0.05, 0.05, 0.2], (500, 3))
+    check_in_images(centre, np.zeros(len(centre), int), [cam])  # in the middle of the image
+    # an object reaching from the middle to the last pixel columns (u 844-847 at 1 m: x 1.050-1.057 m)
+    rim = np.column_stack([np.random.default_rng(1).uniform(1.050, 1.0575, 100), np.zeros(100), np.zeros(100)])
+    at_edge = np.vstack([centre, rim])
+    with pytest.raises(PartlyOutOfViewError, match="runs off camera top's image"):
+        check_in_images(at_edge, np.zeros(len(at_edge), int), [cam])
+    blind = PointCloud(0.0, np.zeros((0, 3)), down, "old")  # no intrinsics: not checked
+    check_in_images(at_edge, np.zeros(len(at_edge), int), [blind])

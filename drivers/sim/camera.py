@@ -186,7 +186,7 @@ class SimDepthCamera(DepthCamera):
     def cloud(self, frame: Frame) -> PointCloud:
         """The frame's finite depth as a PointCloud in {B}."""
         return PointCloud(t=frame.t, points=self.unproject(frame.depth), base_T_camera=self.base_T_camera.copy(),
-                          serial=self.serial)
+                          serial=self.serial, intrinsics=self.intrinsics, image_size=(self.model.width, self.model.height))
 
     def capture(self) -> PointCloud:
         return self.cloud(self.render())

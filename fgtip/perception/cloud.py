@@ -5,7 +5,7 @@ import numpy as np
 import open3d as o3d
 
 from drivers.interfaces import PointCloud
-from fgtip.perception.errors import EmptyCloudError
+from fgtip.perception.errors import EmptyCloudError, PartlyOutOfViewError
 from fgtip.perception.settings import PerceptionSettings
 
 
@@ -39,3 +39,26 @@ def voxel_grid(points: np.ndarray, voxel_m: float) -> np.ndarray:
     """One point per occupied voxel (the mean of its points). shape=(M, 3)."""
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     return np.asarray(pc.voxel_down_sample(voxel_m).points)
+
+
+def check_in_images(points_B: np.ndarray, camera: np.ndarray, clouds: list[PointCloud], border_px: float = 3.0,
+                    min_points: int = 20) -> None:
+    """An object whose points from a camera reach that camera's image border (within border_px)
+    goes on beyond it: PartlyOutOfViewError, naming the camera. points_B: the object's points,
+    shape=(N, 3); camera: each one's index into clouds, shape=(N,). Clouds without intrinsics
+    are not checked."""
+    for k, c in enumerate(clouds):
+        if c.intrinsics is None or c.image_size is None:
+            continue
+        p = points_B[camera == k]
+        if len(p) == 0:
+            continue
+        camera_T_base = np.linalg.inv(c.base_T_camera)
+        q = p @ camera_T_base[:3, :3].T + camera_T_base[:3, 3]
+        fx, fy, cx, cy = c.intrinsics
+        u, v = fx * q[:, 0] / q[:, 2] + cx, fy * q[:, 1] / q[:, 2] + cy
+        w, h = c.image_size
+        edge = (u < border_px) | (u > w - 1 - border_px) | (v < border_px) | (v > h - 1 - border_px)
+        if edge.sum() >= min_points:
+            raise PartlyOutOfViewError(f"the object in front of the robot runs off camera {c.serial or k}'s image "
+                                       f"({int(edge.sum())} of its points at the border): move it into view")

@@ -12,7 +12,7 @@ from fgtip.perception import footprint as fp
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.face import FaceSeen, footprint_face, point_spacing, rot
 from fgtip.perception.occlusion import RayOcclusion
-from fgtip.perception.cloud import merged_in_workspace, overhead_camera, voxel_grid
+from fgtip.perception.cloud import check_in_images, merged_in_workspace, overhead_camera, voxel_grid
 from fgtip.perception.result import Perception, PressCandidate
 from fgtip.perception.segment import check_single_object, object_points
 from fgtip.perception.settings import PerceptionSettings
@@ -30,6 +30,7 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
     plane = table_plane(pts[sample], s)
     t["table"] = time.perf_counter()
     idx = object_points(pts, plane, s)
+    check_in_images(pts[idx], cam[idx], clouds)
     obj_B, from_above = pts[idx], cam[idx] == overhead_camera(clouds)
     base_T_table = table_frame(plane)
     table_T_base = np.linalg.inv(base_T_table)
