@@ -9,8 +9,8 @@ from fgtip.perception.errors import EmptyCloudError, NoObjectError, ObjectsTouch
 from fgtip.perception.pipeline import perceive
 from scenes.objects import load_spec
 
-CI_POSES = 2  # per object; FGTIP_FULL=1 runs the bench's five
-CASES = [(name, i) for name in ("box", "flashlight", "heart", "monitor") for i in range(5)]
+CI_POSES = 2  # per object; FGTIP_FULL=1 runs ten (the bench's five and five more)
+CASES = [(name, i) for name in ("box", "flashlight", "heart", "monitor") for i in range(10)]
 
 
 def _case(name, i):
@@ -25,7 +25,7 @@ def captured():
 
     def get(name, i):
         if (name, i) not in cache:
-            pose = random_poses(name, 5, 0)[i]
+            pose = random_poses(name, 10, 0)[i]
             spec = load_spec(name)
             clouds = [c for _, _, c in capture_scene(spec, pose, i, True)]
             cache[(name, i)] = (spec, pose, perceive(clouds))
@@ -79,10 +79,9 @@ def test_a_far_side_hidden_behind_the_screen_gives_no_width():
     assert abs(errors(p, spec, pose)["x_c_prior_z"]) < 2.0
 
 
-def test_a_pivot_edge_no_camera_sees_is_an_error_not_a_guess():
-    from fgtip.perception.errors import PerceptionError
-    _, _, clouds = _monitor_at(0.45, -30)  # front wall grazing to the low camera, hidden under the screen from above
-    with pytest.raises(PerceptionError, match="pivot edge is seen over only"):
+def test_a_screen_running_off_the_overhead_image_is_partly_out_of_view():
+    _, _, clouds = _monitor_at(0.45, -30)  # its wing passes the image's near edge at 0.5 m up
+    with pytest.raises(PartlyOutOfViewError, match="runs off camera sim-top's image"):
         perceive(clouds)
 
 

@@ -100,6 +100,17 @@ def test_a_far_end_hidden_from_the_camera_gives_no_width():
     assert width is None and hidden == 1.0
 
 
+# ---- pivot_towards -------------------------------------------------------------------------
+def test_a_pivot_edge_seen_over_a_few_millimetres_is_an_error_not_a_guess():
+    from fgtip.perception.errors import PerceptionError
+    from fgtip.perception.footprint import pivot_towards
+    rng = np.random.default_rng(0)
+    front = np.column_stack([rng.normal(0.0, 3e-4, 60), rng.uniform(0.0, 0.006, 60)])  # 6 mm of the front wall
+    side = np.column_stack([rng.uniform(-0.2, 0.0, 400), rng.normal(0.1, 3e-4, 400)])  # a side wall, edge-on
+    with pytest.raises(PerceptionError, match="pivot edge is seen over only"):
+        pivot_towards(np.vstack([front, side]), FaceSeen(np.zeros((0, 2))), np.array([1.0, 0.05]), S)
+
+
 # ---- RayOcclusion ---------------------------------------------------------------------------
 def _screen(x0=0.0, x1=0.02, z0=0.2, z1=0.5):
     y, z = np.meshgrid(np.arange(-0.2, 0.2, 0.004), np.arange(z0, z1, 0.004))

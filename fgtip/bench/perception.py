@@ -13,9 +13,10 @@ from scenes.objects import PAPER, load_spec
 
 # Poses of {P} inside both cameras' views (scenes/cameras.py): x, y [m], yaw [rad]
 RANGES = {"default": ((0.40, 0.55), (-0.12, 0.12), (-math.radians(30), math.radians(30))),
-          "monitor": ((0.47, 0.53), (-0.03, 0.03), (-math.radians(30), math.radians(30)))}
+          "monitor": ((0.48, 0.53), (-0.03, 0.03), (-math.radians(30), math.radians(30)))}
 # The monitor's base behind its screen is seen from the overhead camera up to x ~ 0.53 m; further
-# away the screen hides it and perception reports no width (tests/test_perception.py).
+# away the screen hides it and perception reports no width; nearer than ~0.47 m its screen's
+# wing runs off the overhead image at yaw -30 deg (tests/test_perception.py).
 
 
 def random_poses(name: str, n: int, seed: int) -> list[tuple[float, float, float]]:
