@@ -50,6 +50,7 @@ def errors(p, spec, pose) -> dict:
          "axis_deg": math.degrees(math.acos(min(1.0, abs(float(p.pivot_axis @ axis))))),
          "top_height_mm": 1e3 * (p.top_height - spec.top_height),
          "width_mm": math.nan if p.width is None else 1e3 * (p.width - spec.width),
+         "width_z": math.nan if p.width is None else (p.width - spec.width) / p.width_sd,
          # the planar CoM prior, as the distance from the pivot edge: its error in prior SDs
          "x_c_prior_z": (p.x_c_prior[0] - spec.x_c) / p.x_c_prior[1]}
     return {k: _finite_or_inf(v) for k, v in e.items()}  # a NaN must not hide in a max: unseen is inf
@@ -122,6 +123,7 @@ def run(n_poses: int = 5, seed: int = 0, repeats: int = 3) -> dict:
                     "axis_deg_max": max(x["axis_deg"] for x in r),
                     "top_height_mm_max_abs": max(abs(x["top_height_mm"]) for x in r),
                     "width_mm_max_abs": max(abs(x["width_mm"]) for x in r),
+                    "width_z_max_abs": max(abs(x["width_z"]) for x in r),
                     "x_c_prior_z_max_abs": max(abs(x["x_c_prior_z"]) for x in r)}
     return {"poses": rows, "objects": by, "pipeline_ms_median": statistics.median(times),
             "pipeline_ms_max": max(times), "clouds": "two 848x480 (sim-low, sim-top)", "tilt": run_tilt()}
@@ -129,11 +131,12 @@ def run(n_poses: int = 5, seed: int = 0, repeats: int = 3) -> dict:
 
 def report(r: dict) -> str:
     lines = ["perception in the sim cell, depth noise on, seeded random poses (yaw +-30 deg)",
-             f"{'object':<11} {'pivot med':>10} {'pivot max':>10} {'axis max':>9} {'top max':>8} {'width max':>10} {'x_c prior':>10}",
-             f"{'(limits)':<11} {'<=2 mm':>10} {'<=4 mm':>10} {'<=2 deg':>9} {'<=2 mm':>8} {'<=3 mm':>10} {'|err|/SD':>10}"]
+             f"{'object':<11} {'pivot med':>10} {'pivot max':>10} {'axis max':>9} {'top max':>8} {'width max':>10} {'width':>9} {'x_c prior':>10}",
+             f"{'(limits)':<11} {'<=2 mm':>10} {'<=4 mm':>10} {'<=2 deg':>9} {'<=2 mm':>8} {'<=3 mm':>10} {'|err|/SD':>9} {'|err|/SD':>10}"]
     for name, o in r["objects"].items():
         lines.append(f"{name:<11} {o['pivot_mm_median']:>9.2f}  {o['pivot_mm_max']:>9.2f}  {o['axis_deg_max']:>8.2f} "
-                     f"{o['top_height_mm_max_abs']:>8.2f} {o['width_mm_max_abs']:>10.2f} {o['x_c_prior_z_max_abs']:>10.2f}")
+                     f"{o['top_height_mm_max_abs']:>8.2f} {o['width_mm_max_abs']:>10.2f} {o['width_z_max_abs']:>9.2f} "
+                     f"{o['x_c_prior_z_max_abs']:>10.2f}")
     lines.append(f"pipeline on two 848x480 clouds: {r['pipeline_ms_median']:.0f} ms median, "
                  f"{r['pipeline_ms_max']:.0f} ms max (limit 150 ms median)")
     t = r["tilt"]

@@ -84,6 +84,7 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
     timings["total"] = 1e3 * (t["end"] - t["start"])
     return Perception(
         pivot_point=to_B(pivot_T), pivot_axis=R @ y_O, round_footprint=pivot.round, width=width,
+        width_sd=None if width is None else face.edge_loss_m / s.edge_loss_px,
         top_height=top.height, top_normal=R @ top.normal, push_point=to_B(push_T), push_direction=-(R @ x_O),
         press_candidates=tuple(PressCandidate(to_B(c.point), c.h, c.a) for c in candidates) if tilt <= s.top_normal_tolerance_deg else (),
         com_xy_mean=to_B(np.r_[com_T, 0.0])[:2], com_xy_sd=sd_B, x_c_prior=(x_c_mean, float(sd_uv[0])),

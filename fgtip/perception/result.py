@@ -29,6 +29,9 @@ class Perception:
     x_c_prior: tuple[float, float]  # (mean, sd) [m]: the planar prior as the distance from the pivot edge
     table_plane: np.ndarray  # shape=(4,) a x + b y + c z + d = 0 in {B}
     footprint_hull: np.ndarray  # shape=(K, 3) the top view's convex outline on the table, {B}
+    # the width's SD [m]: one pixel of the overhead camera at the face, the growth for its edge
+    # loss being the correction with the least certain size
+    width_sd: float | None = None
     object_points: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 3)))
     timings_ms: dict = field(default_factory=dict)
     notes: tuple[str, ...] = ()
@@ -42,7 +45,8 @@ class Perception:
         def r(v):
             return [round(float(x), 6) for x in v]
         return {"pivot": {"point": r(self.pivot_point), "axis": r(self.pivot_axis)},
-                "width": None if self.width is None else round(self.width, 6), "top_height": round(self.top_height, 6),
+                "width": None if self.width is None else round(self.width, 6),
+                "width_sd": None if self.width_sd is None else round(self.width_sd, 6), "top_height": round(self.top_height, 6),
                 "push": {"point": r(self.push_point), "direction": r(self.push_direction)},
                 "press_candidates": [{"point": r(c.point), "h": round(c.h, 6), "a": round(c.a, 6)}
                                      for c in self.press_candidates],
