@@ -98,7 +98,7 @@ def box() -> ObjectSpec:
 def heart_outline(length: float, n_arc: int = 40) -> np.ndarray:
     """A heart as drawn and printed: a square standing on a corner (the point) with a half
     circle on each upper side (the lobes), length [m] from the point to the lobes' tops. Lobes
-    towards +x, point towards -x; counter-clockwise, centred on its bounding box. shape=(2 n_arc + 1, 2).
+    towards +x, point towards -x; counter-clockwise, centred on its bounding box. shape=(2 n_arc, 2).
     (The classic parametric curve 16 sin^3 t ... ends in a concave needle, 0.7 mm wide 2 mm from
     its end: no print holds it and no depth camera resolves it.)"""
     a = length / (0.75 * math.sqrt(2) + 0.5)  # the square's side

@@ -22,15 +22,15 @@ class TippedScene:
     edge, or for a round base its rim point nearest the robot) and, with press_point, brings the
     finger (pointing down) onto that point of the top, turned with it."""
 
-    def __init__(self, spec: ObjectSpec, pose: tuple[float, float, float], pivot_point: np.ndarray,
-                 pivot_axis: np.ndarray, seed: int = 0):
+    def __init__(self, spec: ObjectSpec, pose: tuple[float, float, float], pivot_point: np.ndarray | None = None,
+                 pivot_axis: np.ndarray | None = None, seed: int = 0):
         from scenes.cell import place
         self.world = SimWorld()
         self.robot = SimRobot(self.world, q0=PARK)
         self.obj = place(self.world, spec, *pose)
         self.world.step(300)
         self.cameras = cell_cameras(self.world, seed=seed)
-        self.pivot_point, self.pivot_axis = np.asarray(pivot_point, float), np.asarray(pivot_axis, float)
+        self.pivot_point, self.pivot_axis = pivot_point, pivot_axis  # needed by tip()
         self._T0 = self.obj.base_T_object.copy()
         self._com_P = np.array(pb.getDynamicsInfo(self.obj.body, -1, physicsClientId=self.world.client)[3])
         self.q = PARK.copy()
@@ -41,7 +41,9 @@ class TippedScene:
     def tip(self, deg: float, press_point: np.ndarray | None = None) -> None:
         """Turn the object by deg about the pivot; press_point (on the top at rest, {B}): the
         finger's ball on it, turned with the object (raises the IK's errors if out of reach)."""
-        R_turn = Rotation.from_rotvec(self.pivot_axis * math.radians(deg)).as_matrix()
+        if self.pivot_point is None or self.pivot_axis is None:
+            raise ValueError("TippedScene.tip needs the pivot point and axis")
+        R_turn = Rotation.from_rotvec(np.asarray(self.pivot_axis) * math.radians(deg)).as_matrix()
         R = R_turn @ self._T0[:3, :3]
         origin = self.pivot_point + R_turn @ (self._T0[:3, 3] - self.pivot_point)
         pb.resetBasePositionAndOrientation(self.obj.body, origin + R @ self._com_P, Rotation.from_matrix(R).as_quat(),

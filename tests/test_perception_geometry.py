@@ -60,11 +60,19 @@ def test_grown_gives_the_bins_beside_a_corner_the_edge_s_growth():
 
 # ---- merged_front ---------------------------------------------------------------------------
 def test_merged_front_keeps_the_face_where_seen_and_the_walls_elsewhere():
-    walls = (np.array([0.0, 0.002, 0.004]), np.array([0.011, 0.012, 0.013]))
-    face = (np.array([0.002, 0.004, 0.006]), np.array([0.010, 0.010, 0.010]))
+    from fgtip.perception.boundary import front_samples
+    rng = np.random.default_rng(0)
+    walls = front_samples(rng.normal(0.012, 1e-4, 3000), rng.uniform(0.0, 0.006, 3000), 0.002)  # 3 bins
+    face = front_samples(rng.uniform(-0.05, 0.010, 9000), rng.uniform(0.002, 0.010, 9000), 0.002, stat="area",
+                         min_points=2)  # 4 bins
     v, u = merged_front(walls, face, 0.002)
-    np.testing.assert_allclose(v, [0.0, 0.002, 0.004, 0.006])
-    np.testing.assert_allclose(u, [0.011, 0.010, 0.010, 0.010])
+    np.testing.assert_allclose(v, [0.001, 0.003, 0.005, 0.007, 0.009])  # every bin, at its centre
+    assert u[0] == pytest.approx(0.012, abs=5e-4) and np.all(u[1:] <= 0.010)
+
+
+def test_grown_on_a_short_flat_boundary_is_the_flat_growth():
+    v = np.arange(4) * 0.002 + 0.001
+    np.testing.assert_allclose(grown(v, np.zeros(4), 0.001), 0.001)
 
 
 # ---- back_support ---------------------------------------------------------------------------
@@ -218,3 +226,10 @@ def test_an_object_at_a_camera_s_image_border_is_partly_out_of_view():
         check_in_images(at_edge, np.zeros(len(at_edge), int), [cam])
     blind = PointCloud(0.0, np.zeros((0, 3)), down, "old")  # no intrinsics: not checked
     check_in_images(at_edge, np.zeros(len(at_edge), int), [blind])
+
+
+def test_a_camera_not_above_the_face_is_a_typed_error():
+    from fgtip.perception.errors import PerceptionError
+    rays = RayOcclusion(np.array([0.0, 0.0, 0.1]), _screen(), 0.5)  # below the face at 0.15 m
+    with pytest.raises(PerceptionError, match="not above the footprint face"):
+        rays.hidden(np.array([[0.1, 0.0]]), np.array([1.0, 0.0]), 0.15, 0.003)

@@ -36,7 +36,7 @@ def test_vision_tilt_with_the_arm_pressing_on_the_top(name, i):
 
 def test_a_sliding_object_moves_the_vision_pivot():
     spec = load_spec("box")
-    scene = TippedScene(spec, (0.45, 0.0, 0.0), np.zeros(3), np.array([0.0, 1.0, 0.0]), seed=4)
+    scene = TippedScene(spec, (0.45, 0.0, 0.0), seed=4)  # not tipped: slid
     try:
         rest = perceive(scene.clouds())
         pos, q = pb.getBasePositionAndOrientation(scene.obj.body, physicsClientId=scene.world.client)

@@ -1,4 +1,4 @@
-"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception] [--json FILE] [--repeats N] [--seeds N]
+"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner] [--json FILE] [--repeats N] [--seeds N]
 
 Benchmarks print figures (and write JSON); they are not timed tests."""
 from __future__ import annotations
@@ -10,7 +10,7 @@ import sys
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m fgtip.bench")
-    ap.add_argument("which", nargs="?", default="estimator", choices=["estimator", "coverage", "accuracy", "sim", "perception"])
+    ap.add_argument("which", nargs="?", default="estimator", choices=["estimator", "coverage", "accuracy", "sim", "perception", "planner"])
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--seeds", type=int, default=200, help="coverage: seeded trials per object")
@@ -23,6 +23,10 @@ def main(argv=None) -> int:
         from fgtip.bench import perception
         r = perception.run()
         print(perception.report(r))
+    elif a.which == "planner":
+        from fgtip.bench import planner
+        r = planner.run()
+        print(planner.report(r))
     elif a.which == "sim":
         from fgtip.bench import sim
         r = sim.run()

@@ -44,10 +44,10 @@ def merged_front(walls: tuple[np.ndarray, np.ndarray], areas: tuple[np.ndarray, 
     further of two unbiased estimates per bin would bias the edge outwards. shape=(K,), (K,)."""
     best: dict[int, float] = {}
     for v, u in (walls, areas):  # areas last: they overwrite
-        for vi, ui in zip(np.round(v / bin_m).astype(int), u):
+        for vi, ui in zip(np.floor(np.asarray(v) / bin_m).astype(int), u):  # v: bin centres (k + 0.5) bin_m
             best[vi] = ui
     keys = np.array(sorted(best), dtype=int)
-    return keys * bin_m, np.array([best[k] for k in keys])
+    return (keys + 0.5) * bin_m, np.array([best[k] for k in keys])
 
 
 def upper_hull(v: np.ndarray, u: np.ndarray) -> list[tuple[float, float]]:

@@ -88,7 +88,7 @@ def grown(v: np.ndarray, u: np.ndarray, edge_loss_m: float, k: int = 3) -> np.nd
     at a depth edge, along the boundary's normal: at fixed v, edge_loss / cos(slope). The slope
     is the flatter of the two one-sided ones over k bins (a bin beside a corner belongs to the
     edge, not to the side that turns away there), capped at 63 deg where a side is seen end-on."""
-    if len(u) < k + 1:
+    if len(u) < 2 * k:  # too short for one-sided slopes at every bin: a flat edge's growth
         return u + edge_loss_m
     left, right = np.full(len(u), np.inf), np.full(len(u), np.inf)
     left[k:] = (u[k:] - u[:-k]) / (v[k:] - v[:-k])

@@ -46,11 +46,15 @@ def pivot_towards(band_xy: np.ndarray, face: FaceSeen, towards_xy: np.ndarray, s
     d0 = towards_xy - centre
     d0 /= np.linalg.norm(d0)
     v, u = _front(band_xy, face, d0, s)
-    line = upper_hull_line(v, u, s.long_edge_m)
+    # an edge is long against long_edge_m, or against a narrow object's whole front (a plank's
+    # end); a circle's hull edges are a bin or two
+    line = upper_hull_line(v, u, min(s.long_edge_m, 0.6 * float(np.ptp(v))) if len(v) else s.long_edge_m)
     if line is not None and abs(line[1]) < math.tan(math.radians(50)):
         b = line[1]  # the edge's normal, in the robot-direction frame
         return _edge(band_xy, face, rot(d0).T @ np.array([1.0, -b]) / math.hypot(1.0, b), s)
-    return _round(band_xy, face, d0, s)
+    # no long edge: round - unless the circle through the front is far wider than the front (a
+    # short straight face, a plank's end): then that face is the edge
+    return _round(band_xy, face, d0, s) or _edge(band_xy, face, d0, s)
 
 
 def _front(band_xy: np.ndarray, face: FaceSeen, x_O: np.ndarray, s: PerceptionSettings):
@@ -79,7 +83,10 @@ def _edge(band_xy: np.ndarray, face: FaceSeen, x_O: np.ndarray, s: PerceptionSet
     return Pivot2D(point, x_O, False)
 
 
-def _round(band_xy: np.ndarray, face: FaceSeen, d0: np.ndarray, s: PerceptionSettings) -> Pivot2D:
+def _round(band_xy: np.ndarray, face: FaceSeen, d0: np.ndarray, s: PerceptionSettings,
+           max_radius_per_span: float = 1.5) -> Pivot2D | None:
+    """The circle through the front samples and its point nearest the robot; None when the
+    circle's radius exceeds max_radius_per_span x the samples' extent (a straight front)."""
     v, u = _front(band_xy, face, d0, s)
     if len(v) < 5:
         raise PerceptionError(f"only {len(v)} boundary bins towards the robot: the footprint's front is not seen")
@@ -89,6 +96,8 @@ def _round(band_xy: np.ndarray, face: FaceSeen, d0: np.ndarray, s: PerceptionSet
         if keep.sum() < 5:
             raise PerceptionError("the footprint's front is neither straight nor round: no pivot")
         c, r = fit_circle(np.column_stack([u[keep], v[keep]]))
+    if not np.isfinite(r) or r > max_radius_per_span * np.ptp(v[keep]):
+        return None
     centre = rot(d0).T @ c
     return Pivot2D(centre + r * d0, d0, True)
 

@@ -132,9 +132,9 @@ def _press_candidates(top, pivot_T: np.ndarray, x_O: np.ndarray, s: PerceptionSe
 
 
 def _com_prior(outline: np.ndarray, x_O: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Centroid of the top view's convex outline, and an SD per axis (x_O, y_O) of a CoM anywhere
-    in it with equal chance: vision sees the shape, not the density, and a standing object's CoM
-    lies over its footprint. extent / sqrt(12) each way."""
+    """Centroid of the footprint's convex outline (the face's and the walls'), and an SD per axis
+    (x_O, y_O) of a CoM anywhere in it with equal chance: vision sees the shape, not the density,
+    and a standing object's CoM lies over its footprint. extent / sqrt(12) each way."""
     x, y = outline[:, 0], outline[:, 1]
     cross = x * np.roll(y, -1) - np.roll(x, -1) * y
     area = cross.sum() / 2

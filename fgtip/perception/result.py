@@ -28,7 +28,7 @@ class Perception:
     com_xy_sd: np.ndarray  # shape=(2,) [m] along x_B, y_B
     x_c_prior: tuple[float, float]  # (mean, sd) [m]: the planar prior as the distance from the pivot edge
     table_plane: np.ndarray  # shape=(4,) a x + b y + c z + d = 0 in {B}
-    footprint_hull: np.ndarray  # shape=(K, 3) the top view's convex outline on the table, {B}
+    footprint_hull: np.ndarray  # shape=(K, 3) the footprint's convex outline (face and walls) on the table, {B}
     # the width's SD [m]: one pixel of the overhead camera at the face, the growth for its edge
     # loss being the correction with the least certain size
     width_sd: float | None = None

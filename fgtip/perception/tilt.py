@@ -1,5 +1,6 @@
 """The object's tilt and pivot from a cloud while it tips, for the slip check: the object's
-whole cloud at rest registered onto the current one (ICP), started from the top face's plane;
+whole cloud at rest registered onto the current one (ICP), started from the arm's tilt when
+given, else from the top face's plane;
 the tilt is the rotation about the rest pivot's axis, the pivot shift how far the rest pivot
 moved along x_O. A finger that slips shows as a vision tilt that disagrees with the arc's; a
 table slide as a pivot that moves."""

@@ -1,0 +1,130 @@
+"""Planner benchmark: sampled objects, the belief a session has after Mode 1, and the analytic
+outcome model - the planner's retry schedule against the paper's rule (5 N, x1.25, pressed at
+the first candidate) in the same run."""
+from __future__ import annotations
+
+import math
+import statistics
+
+import numpy as np
+
+from planner import press_model as pm
+from planner.belief import after_push
+from planner.press_planner import PlannerSettings, PressPlanner, paper_rule_forces
+from planner.retry import RetrySchedule, Stop
+
+DENSITY_PRIOR = (50.0, 5000.0)  # [kg/m^3] what the session assumes from vision's volume
+FORCE_SD_N = 0.05  # peak pull force noise of an attempt
+SLIP_SD = 0.02  # relative SD of Mode 1's slip force
+
+
+def sample_objects(n: int, seed: int = 0) -> list[dict]:
+    """Objects in the issue's ranges: m 0.1-6 kg, mu_t 0.1-0.8, x_c 0.02-0.12 m, h 0.1-0.55 m,
+    mu_f 0.4-1.2; a square footprint W with x_c in its middle 40 %; density 100-3000 kg/m^3."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        x_c = rng.uniform(0.02, 0.12)
+        W = x_c / rng.uniform(0.3, 0.7)
+        h = rng.uniform(0.10, 0.55)
+        rho = math.exp(rng.uniform(math.log(100), math.log(3000)))
+        m = rho * W * W * h
+        if not 0.1 <= m <= 6.0:
+            continue
+        out.append({"m": m, "mu_t": rng.uniform(0.1, 0.8), "x_c": x_c, "h": h, "mu_f": rng.uniform(0.4, 1.2), "W": W})
+    return out
+
+
+def candidates(o: dict, first_m: float = 0.014, spacing_m: float = 0.005, n: int = 16) -> list[tuple[float, float]]:
+    """Press points on the top as perception spaces them: from a fingertip and an inset in."""
+    a = first_m + spacing_m * np.arange(n)
+    return [(o["h"], float(x)) for x in a[a <= o["W"] - first_m]]
+
+
+def session_belief(o: dict, seed: int):
+    """What the session knows after Mode 1: the slip force (2 % noise), the x_c prior from the
+    footprint (centroid, W / sqrt 12), m from vision's volume x DENSITY_PRIOR."""
+    rng = np.random.default_rng(seed)
+    slip = o["mu_t"] * o["m"] * pm.G * (1 + SLIP_SD * rng.standard_normal())
+    V = o["W"] ** 2 * o["h"]
+    return after_push(slip, SLIP_SD * slip, (o["W"] / 2, o["W"] / math.sqrt(12)),
+                      (DENSITY_PRIOR[0] * V, DENSITY_PRIOR[1] * V), seed=seed, mu_f_range=(0.3, 1.3))
+
+
+def _attempt(o, h, a, F, rng):
+    result, peak = pm.outcome(o["m"], o["x_c"], o["mu_t"], o["mu_f"], h, a, F)
+    return result, peak + FORCE_SD_N * rng.standard_normal()
+
+
+def run_planner(o: dict, planner: PressPlanner, seed: int) -> dict:
+    rng = np.random.default_rng(seed + 1)
+    sched = RetrySchedule(planner, session_belief(o, seed), candidates(o), force_sd_N=FORCE_SD_N)
+    forces, solve_ms = [], []
+    while True:
+        step = sched.next()
+        if isinstance(step, Stop):
+            break
+        solve_ms.append(step.solve_ms)
+        result, peak = _attempt(o, step.h, step.a, step.press_N, rng)
+        forces.append(step.press_N)
+        sched.record(step, result, peak, seed=seed)
+    return {"attempts": len(forces), "tipped": step.reason == "tipped", "forces": forces, "solve_ms": solve_ms,
+            "stop": step.reason, "reasons": list(step.reasons)}
+
+
+def run_paper_rule(o: dict, F_max: float, seed: int, max_attempts: int = 20) -> dict:
+    rng = np.random.default_rng(seed + 1)
+    h, a = candidates(o)[0]
+    forces = []
+    for F in paper_rule_forces():
+        forces.append(F)
+        result, _ = _attempt(o, h, a, F, rng)
+        if result == "tipped" or len(forces) >= max_attempts:
+            break
+    return {"attempts": len(forces), "tipped": result == "tipped", "forces": forces,
+            "violations": sum(f > F_max for f in forces)}
+
+
+def run(n: int = 200, seed: int = 0) -> dict:
+    settings = PlannerSettings()
+    planner = PressPlanner(settings)
+    rows = []
+    for i, o in enumerate(sample_objects(n, seed)):
+        tippable = min(pm.min_press_to_tip(o["m"], o["x_c"], o["mu_t"], o["mu_f"], h, a)
+                       for h, a in candidates(o)) <= settings.press_max_N
+        rows.append({"object": o, "tippable": tippable, "planner": run_planner(o, planner, seed + 17 * i),
+                     "paper": run_paper_rule(o, settings.press_max_N, seed + 17 * i)})
+    ok = [r for r in rows if r["tippable"]]
+
+    def mean(key, method, rs):
+        return statistics.fmean(r[method][key] for r in rs) if rs else math.nan
+    return {
+        "objects": len(rows), "tippable": len(ok),
+        "planner_mean_attempts": mean("attempts", "planner", ok),
+        "paper_rule_mean_attempts": mean("attempts", "paper", ok),
+        "planner_tipped": sum(r["planner"]["tipped"] for r in ok), "paper_rule_tipped": sum(r["paper"]["tipped"] for r in ok),
+        "planner_mean_force_N": statistics.fmean(f for r in ok for f in r["planner"]["forces"]),
+        "paper_rule_mean_force_N": statistics.fmean(f for r in ok for f in r["paper"]["forces"]),
+        "planner_max_force_N": max(f for r in rows for f in r["planner"]["forces"] or [0.0]),
+        "paper_rule_max_force_N": max(f for r in rows for f in r["paper"]["forces"]),
+        "force_limit_violations": sum(f > settings.press_max_N + 1e-9 for r in rows for f in r["planner"]["forces"]),
+        "paper_rule_force_limit_violations": sum(r["paper"]["violations"] for r in rows),
+        "untippable_stopped_with_reason": sum(not r["planner"]["tipped"] and bool(r["planner"]["reasons"])
+                                              for r in rows if not r["tippable"]),
+        "untippable": len(rows) - len(ok),
+        "solve_ms_median": statistics.median(t for r in rows for t in r["planner"]["solve_ms"]),
+        "F_max_N": settings.press_max_N, "epsilon": settings.epsilon, "rows": rows}
+
+
+def report(r: dict) -> str:
+    return "\n".join([
+        f"press planning on {r['objects']} sampled objects ({r['tippable']} tippable within F_max {r['F_max_N']:.0f} N), "
+        f"analytic outcome model, epsilon {r['epsilon']}",
+        f"{'':<22} {'planner':>10} {'paper rule':>11}",
+        f"{'mean attempts':<22} {r['planner_mean_attempts']:>10.2f} {r['paper_rule_mean_attempts']:>11.2f}",
+        f"{'tipped':<22} {r['planner_tipped']:>10d} {r['paper_rule_tipped']:>11d}",
+        f"{'mean press force [N]':<22} {r['planner_mean_force_N']:>10.1f} {r['paper_rule_mean_force_N']:>11.1f}",
+        f"{'max press force [N]':<22} {r['planner_max_force_N']:>10.1f} {r['paper_rule_max_force_N']:>11.1f}",
+        f"{'forces above F_max':<22} {r['force_limit_violations']:>10d} {r['paper_rule_force_limit_violations']:>11d}",
+        f"untippable objects stopped with a reason: {r['untippable_stopped_with_reason']} of {r['untippable']}",
+        f"solve time per plan: {r['solve_ms_median']:.1f} ms median (limit 20 ms)"])
