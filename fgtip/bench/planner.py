@@ -99,7 +99,9 @@ def run(n: int = 200, seed: int = 0) -> dict:
     def mean(key, method, rs):
         return statistics.fmean(r[method][key] for r in rs) if rs else math.nan
     return {
-        "objects": len(rows), "tippable": len(ok),
+        "n_objects": len(rows), "tippable": len(ok),
+        "planner_mean_total_force_N": statistics.fmean(sum(r["planner"]["forces"]) for r in ok),
+        "paper_rule_mean_total_force_N": statistics.fmean(sum(r["paper"]["forces"]) for r in ok),
         "planner_mean_attempts": mean("attempts", "planner", ok),
         "paper_rule_mean_attempts": mean("attempts", "paper", ok),
         "planner_tipped": sum(r["planner"]["tipped"] for r in ok), "paper_rule_tipped": sum(r["paper"]["tipped"] for r in ok),
@@ -113,18 +115,19 @@ def run(n: int = 200, seed: int = 0) -> dict:
                                               for r in rows if not r["tippable"]),
         "untippable": len(rows) - len(ok),
         "solve_ms_median": statistics.median(t for r in rows for t in r["planner"]["solve_ms"]),
-        "F_max_N": settings.press_max_N, "epsilon": settings.epsilon, "rows": rows}
+        "F_max_N": settings.press_max_N, "epsilon": settings.epsilon, "objects": rows}
 
 
 def report(r: dict) -> str:
     return "\n".join([
-        f"press planning on {r['objects']} sampled objects ({r['tippable']} tippable within F_max {r['F_max_N']:.0f} N), "
+        f"press planning on {r['n_objects']} sampled objects ({r['tippable']} tippable within F_max {r['F_max_N']:.0f} N), "
         f"analytic outcome model, epsilon {r['epsilon']}",
         f"{'':<22} {'planner':>10} {'paper rule':>11}",
         f"{'mean attempts':<22} {r['planner_mean_attempts']:>10.2f} {r['paper_rule_mean_attempts']:>11.2f}",
         f"{'tipped':<22} {r['planner_tipped']:>10d} {r['paper_rule_tipped']:>11d}",
-        f"{'mean press force [N]':<22} {r['planner_mean_force_N']:>10.1f} {r['paper_rule_mean_force_N']:>11.1f}",
+        f"{'mean press [N]':<22} {r['planner_mean_force_N']:>10.1f} {r['paper_rule_mean_force_N']:>11.1f}",
         f"{'max press force [N]':<22} {r['planner_max_force_N']:>10.1f} {r['paper_rule_max_force_N']:>11.1f}",
+        f"{'press per object [N]':<22} {r['planner_mean_total_force_N']:>10.1f} {r['paper_rule_mean_total_force_N']:>11.1f}",
         f"{'forces above F_max':<22} {r['force_limit_violations']:>10d} {r['paper_rule_force_limit_violations']:>11d}",
         f"untippable objects stopped with a reason: {r['untippable_stopped_with_reason']} of {r['untippable']}",
         f"solve time per plan: {r['solve_ms_median']:.1f} ms median (limit 20 ms)"])

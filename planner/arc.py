@@ -1,0 +1,132 @@
+"""Press-and-pull trajectories (DESIGN.md "Arc"): the fingertip's ball centre on a circle about the
+pivot axis at 5 mm/s with the finger's orientation fixed in the world, the eta stop rule, the
+return along the same arc and the retract; every waypoint checked against the IRB120's inverse
+kinematics, joint limits and rated joint speeds before the first move."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fgtip.errors import FgtipError
+from fgtip.models import irb120 as K
+from fgtip.models.so3 import rot_about_unit_axis
+
+
+class ArcError(FgtipError):
+    """A planned motion the arm cannot follow: which waypoint, and why."""
+
+
+@dataclass(frozen=True)
+class ArcSettings:
+    speed_m_s: float = 0.005  # along the arc
+    check_step_deg: float = 1.0  # IK-checked waypoints this far apart (the servo interpolates)
+    theta_max_deg: float = 30.0  # the planned arc's end: the eta rule stops it sooner (short of theta*)
+    approach_m: float = 0.03  # the press starts this far above the contact
+    retract_m: float = 0.03  # and the finger leaves this far up after the return
+    speed_margin: float = 0.5  # joint speeds within this share of the rated ones
+
+
+@dataclass(frozen=True)
+class ArcPlan:
+    pivot_point: np.ndarray  # shape=(3,) {B} [m]
+    axis: np.ndarray  # shape=(3,) y_O: positive turns tip the object over the edge
+    thetas: np.ndarray  # shape=(K,) [rad], from 0
+    poses: np.ndarray  # shape=(K, 4, 4) base_T_tool (the ball centre) at thetas
+    q: np.ndarray  # shape=(K, 6) the joint angles there
+    times_s: np.ndarray  # shape=(K,) from the arc's start at speed_m_s
+    radius_m: float  # ball centre to the axis
+    approach: np.ndarray  # shape=(4, 4) above the contact
+    retract: np.ndarray  # shape=(4, 4) above the contact, after the return
+
+    def pose_at(self, theta: float) -> np.ndarray:
+        """base_T_tool on the arc at theta [rad] (between the checked waypoints too)."""
+        return _on_arc(self.pivot_point, self.axis, self.poses[0], theta)
+
+    def return_path(self, theta_reached: float) -> np.ndarray:
+        """The checked waypoints from theta_reached back to 0, the same arc reversed. shape=(J, 4, 4)."""
+        back = self.thetas[self.thetas < theta_reached][::-1]
+        return np.array([self.pose_at(theta_reached)] + [self.pose_at(t) for t in back])
+
+
+def _on_arc(pivot: np.ndarray, axis: np.ndarray, start: np.ndarray, theta: float) -> np.ndarray:
+    """The start pose's position turned by theta about the axis through pivot; orientation kept."""
+    T = start.copy()
+    T[:3, 3] = pivot + rot_about_unit_axis(axis, theta) @ (start[:3, 3] - pivot)
+    return T
+
+
+def press_orientations(x_O: np.ndarray, tilts_deg=(0.0, 30.0, 45.0, 60.0)) -> list[np.ndarray]:
+    """Finger orientations for the press, base_R_tool with the tool's x (the finger) pointing down,
+    then tilted by tilts_deg in the tipping plane so that the wrist stays on the robot's side
+    (x_O points at the robot): what brings a tall object's top within reach."""
+    x_O = np.asarray(x_O, float)
+    x_O = np.array([x_O[0], x_O[1], 0.0]) / math.hypot(x_O[0], x_O[1])
+    y_O = np.cross([0.0, 0.0, 1.0], x_O)
+    out = []
+    for tilt in tilts_deg:
+        t = math.radians(tilt)
+        finger = np.array([0.0, 0.0, -1.0]) * math.cos(t) - x_O * math.sin(t)  # leaning away from the robot
+        z_tool = np.cross(finger, y_O)
+        out.append(np.column_stack([finger, y_O, z_tool]))
+    return out
+
+
+def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, flange_T_tool: np.ndarray,
+             q_seed: np.ndarray, orientations: list[np.ndarray], s: ArcSettings = ArcSettings(),
+             theta_max_rad: float | None = None) -> ArcPlan:
+    """The arc for a ball centre at contact [m] ({B}) about the pivot axis, with the first of the
+    orientations (base_R_tool) whose every waypoint - approach, arc, retract - the arm reaches
+    within its limits at safe joint speeds. ArcError naming the waypoint when none does."""
+    pivot_point, axis, contact = (np.asarray(v, float) for v in (pivot_point, axis, contact))
+    axis = axis / np.linalg.norm(axis)
+    rel = contact - pivot_point
+    radius = float(np.linalg.norm(rel - (rel @ axis) * axis))
+    if radius < 1e-3:
+        raise ArcError("the contact lies on the pivot axis: no arc")
+    theta_max = math.radians(s.theta_max_deg) if theta_max_rad is None else theta_max_rad
+    step = math.radians(s.check_step_deg)
+    thetas = np.r_[np.arange(0.0, theta_max, step), theta_max]
+    dt = radius * np.diff(thetas) / s.speed_m_s
+    failures = []
+    for R in orientations:
+        start = np.eye(4)
+        start[:3, :3], start[:3, 3] = R, contact
+        up = np.eye(4)
+        up[:3, :3], up[:3, 3] = R, contact + [0.0, 0.0, s.approach_m]
+        try:
+            q_up = K.inverse(up, flange_T_tool, q_seed)
+            poses = np.array([_on_arc(pivot_point, axis, start, t) for t in thetas])
+            qs = [K.inverse(poses[0], flange_T_tool, q_up)]
+            for i, T in enumerate(poses[1:], start=1):
+                q = K.inverse(T, flange_T_tool, qs[-1])
+                rate = np.abs(q - qs[-1]) / dt[i - 1]
+                if np.any(rate > s.speed_margin * K.MAX_SPEED):
+                    j = int(np.argmax(rate / K.MAX_SPEED))
+                    raise ArcError(f"joint {j + 1} would turn at {math.degrees(rate[j]):.0f} deg/s at "
+                                   f"{math.degrees(thetas[i]):.0f} deg of the arc (a wrist flip)")
+                qs.append(q)
+        except (K.IKError, ArcError) as e:
+            failures.append(f"finger tilted {_tilt_deg(R):.0f} deg: {e}")
+            continue
+        return ArcPlan(pivot_point, axis, thetas, poses, np.array(qs), np.r_[0.0, np.cumsum(dt)], radius, up, up.copy())
+    raise ArcError("no finger orientation reaches the whole arc: " + "; ".join(failures))
+
+
+def _tilt_deg(R: np.ndarray) -> float:
+    return math.degrees(math.acos(max(-1.0, min(1.0, -R[2, 0]))))
+
+
+class EtaStop:
+    """The arc's stop rule: once the pull force along x_O has peaked, stop when it falls to eta
+    of its peak (the object is past most of its resistance, short of theta*)."""
+
+    def __init__(self, eta: float = 0.1, min_peak_N: float = 0.2):
+        self.eta, self.min_peak = eta, min_peak_N
+        self.peak = 0.0
+
+    def update(self, pull_N: float) -> bool:
+        """True when the arc should stop."""
+        self.peak = max(self.peak, pull_N)
+        return self.peak >= self.min_peak and pull_N <= self.eta * self.peak

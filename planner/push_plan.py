@@ -1,0 +1,74 @@
+"""The Mode 1 push plan: low on the near face, into the object along -x_O at 5 mm/s, the finger
+45 deg down; it stops at a force above which the object would rather tip away (about its far
+edge) than slide - then the session reports mu_t as a lower bound."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fgtip.models import irb120 as K
+from planner.arc import ArcError
+from planner.press_model import G
+
+
+@dataclass(frozen=True)
+class PushSettings:
+    speed_m_s: float = 0.005
+    travel_m: float = 0.015  # the slip onset comes within millimetres; more would move the object far
+    standoff_m: float = 0.03  # the approach starts this far back
+    push_max_N: float = 45.0  # arm and SI-65-5 (65 N in x, y) limit on the push
+    epsilon: float = 0.05  # the stop force is this lower quantile of the tip-away force
+    finger_down_deg: float = 45.0
+
+
+@dataclass(frozen=True)
+class PushPlan:
+    contact: np.ndarray  # shape=(3,) the ball centre touching the face, {B} [m]
+    direction: np.ndarray  # shape=(3,) horizontal, into the object
+    base_R_tool: np.ndarray  # shape=(3, 3) the finger along its x, 45 deg down towards the object
+    start: np.ndarray  # shape=(4, 4) standoff pose
+    end: np.ndarray  # shape=(4, 4) after travel_m
+    speed_m_s: float
+    stop_force_N: float  # push force at which it stops: tipping away is then likelier than a slide
+    q_start: np.ndarray  # shape=(6,)
+    q_end: np.ndarray  # shape=(6,)
+
+
+def tip_away_force(m, lever_m, push_height_m, g: float = G):
+    """Horizontal push [N] at push_height_m that tips the object about its far edge, lever_m
+    (W - x_c) behind the CoM."""
+    return m * g * lever_m / push_height_m
+
+
+def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: float, m_range: tuple[float, float],
+              lever_m: tuple[float, float], flange_T_tool: np.ndarray, q_seed: np.ndarray,
+              s: PushSettings = PushSettings(), seed: int = 0) -> PushPlan:
+    """push_point, push_direction: perception's (on the face, low; horizontal into the object).
+    m_range [kg]: the mass prior (vision's volume x a density range); lever_m: (mean, sd) of the
+    far edge's distance from the CoM, W - x_c [m]. The stop force is the epsilon quantile of the
+    tip-away force over that prior (log-uniform m), capped at push_max_N."""
+    d = np.asarray(push_direction, float)
+    d = np.array([d[0], d[1], 0.0]) / math.hypot(d[0], d[1])
+    contact = np.asarray(push_point, float) - (tip_radius_m + 0.001) * d
+    h = float(push_point[2])
+    rng = np.random.default_rng(seed)
+    m = np.exp(rng.uniform(math.log(m_range[0]), math.log(m_range[1]), 20000))
+    lever = np.maximum(rng.normal(lever_m[0], lever_m[1], m.size), 0.005)
+    stop = min(s.push_max_N, float(np.quantile(tip_away_force(m, lever, h), s.epsilon)))
+    down = math.radians(s.finger_down_deg)
+    finger = d * math.cos(down) - np.array([0.0, 0.0, math.sin(down)])
+    y = np.cross([0.0, 0.0, 1.0], d)
+    R = np.column_stack([finger, y, np.cross(finger, y)])
+    poses = []
+    for p in (contact - s.standoff_m * d, contact + s.travel_m * d):
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, p
+        poses.append(T)
+    try:
+        q0 = K.inverse(poses[0], flange_T_tool, q_seed)
+        q1 = K.inverse(poses[1], flange_T_tool, q0)
+    except K.IKError as e:
+        raise ArcError(f"the push cannot be reached: {e}") from None
+    return PushPlan(contact, d, R, poses[0], poses[1], s.speed_m_s, stop, q0, q1)

@@ -1,0 +1,163 @@
+"""The planner (issue 5): the onset algebra against hand-worked cases, the belief and its update,
+the chance-constrained press plan's coverage by Monte Carlo, infeasible cases and their reasons,
+the retry schedule, the push plan and the arc trajectories."""
+import math
+
+import numpy as np
+import pytest
+
+from planner import press_model as pm
+from planner.belief import Belief, after_attempt, after_push
+from planner.press_planner import PlannerSettings, PressPlanner, paper_rule_forces
+from planner.retry import RetrySchedule, Stop
+
+G = 9.81
+# (m, x_c, mu_t, h) of the paper's objects (DESIGN.md Table 2); the press 14 mm in, mu_f 0.9
+PAPER = {"box": (0.676, 0.050, 0.156, 0.300), "heart": (0.239, 0.0458, 0.256, 0.200),
+         "flashlight": (0.387, 0.028, 0.240, 0.190), "monitor": (5.040, 0.060, 0.643, 0.530)}
+A, MU_F = 0.014, 0.9
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return PressPlanner()
+
+
+# ---- the onset algebra ----------------------------------------------------------------------
+def test_box_by_hand():
+    # m g x_c / h = 0.676 * 9.81 * 0.05 / 0.3 = 1.10526 N; mu_t m g = 1.03452 N
+    assert pm.tip_force(0.676, 0.05, 0.3, A, 0.0) == pytest.approx(1.10526, abs=1e-5)
+    assert pm.tip_force(0.676, 0.05, 0.3, A, 5.0) == pytest.approx(1.10526 + 5 * 0.014 / 0.3, abs=1e-5)
+    alpha, beta = pm.slide_margin(0.676, 0.05, 0.156, 0.3, A)
+    assert alpha == pytest.approx(1.03452 - 1.10526, abs=1e-5) and beta == pytest.approx(0.156 - 0.014 / 0.3)
+    # unpressed, a pull would slide it (x_c > mu_t h: 0.05 > 0.0468); 0.65 N of press prevents that
+    assert pm.slide_force(0.676, 0.156, 0.0) < pm.tip_force(0.676, 0.05, 0.3, A, 0.0)
+    assert -alpha / beta == pytest.approx(0.07074 / 0.10933, abs=1e-3)  # 0.647 N
+    # but a finger pressing that lightly slips first (mu_f F_p = 0.27 N at 0.3 N)
+    assert pm.outcome(0.676, 0.05, 0.156, MU_F, 0.3, A, 0.3) == ("finger_slipped", pytest.approx(0.27))
+    # the finger holds from F_p = 1.10526 / (0.9 - 0.014 / 0.3) = 1.2952 N
+    assert pm.min_press_to_tip(0.676, 0.05, 0.156, MU_F, 0.3, A) == pytest.approx(1.2952, abs=1e-3)
+
+
+@pytest.mark.parametrize("name", list(PAPER))
+def test_paper_objects_tip_first_exactly_from_the_least_press(name):
+    m, x_c, mu_t, h = PAPER[name]
+    F = pm.min_press_to_tip(m, x_c, mu_t, MU_F, h, A)
+    need_finger = m * G * x_c / (MU_F * h - A)  # hand-worked: mu_f F = (m g x_c + F a) / h
+    need_slide = max(0.0, (m * G * x_c / h - mu_t * m * G) / (mu_t - A / h))
+    assert F == pytest.approx(max(need_finger, need_slide), rel=1e-9)
+    assert pm.outcome(m, x_c, mu_t, MU_F, h, A, 1.01 * F)[0] == "tipped"
+    assert pm.outcome(m, x_c, mu_t, MU_F, h, A, 0.99 * F)[0] != "tipped"
+    assert pm.press_needed(np.array([m]), x_c, mu_t, MU_F, h, A, 1e3)[0] == pytest.approx(F)
+
+
+def test_a_far_press_on_a_low_top_can_never_stop_the_slide():
+    # x_c > mu_t h and a > mu_t h: alpha < 0 and beta < 0 - no press helps
+    assert pm.min_press_to_tip(1.0, 0.08, 0.2, MU_F, 0.2, 0.05) == math.inf
+    assert pm.press_needed(np.array([1.0]), 0.08, 0.2, MU_F, 0.2, 0.05, 1e3)[0] == math.inf
+
+
+def test_the_pull_limit_counts_in_the_press_needed():
+    m, x_c, mu_t, h = PAPER["monitor"]
+    F = pm.min_press_to_tip(m, x_c, mu_t, MU_F, h, A)
+    pull = pm.tip_force(m, x_c, h, A, F)
+    assert np.isfinite(pm.press_needed(np.array([m]), x_c, mu_t, MU_F, h, A, pull + 0.01)[0])
+    assert pm.press_needed(np.array([m]), x_c, mu_t, MU_F, h, A, pull - 0.01)[0] == math.inf
+
+
+# ---- the belief -----------------------------------------------------------------------------
+def test_the_belief_after_the_push_keeps_mu_t_m_and_the_priors():
+    b = after_push(1.03, 0.02, (0.05, 0.015), (0.1, 10.0), n=4000, seed=1)
+    prod = b.mu_t * b.m * G
+    assert np.mean(prod) == pytest.approx(1.03, abs=0.003) and np.std(prod) == pytest.approx(0.02, abs=0.003)
+    assert b.mu_t.min() >= 0.05 and b.mu_t.max() <= 1.2 and (b.x_c > 0).all()
+    assert 0.4 <= b.mu_f.min() and b.mu_f.max() <= 1.2
+
+
+def test_a_slide_measures_mu_t_and_with_it_m():
+    m, x_c, mu_t, h = 1.0, 0.05, 0.1, 0.3  # slides at 2 N of press: mu_t (m g + F_p) = 1.18 < 1.73 N to tip
+    b = after_push(mu_t * m * G, 0.02, (0.05, 0.015), (0.1, 10.0), n=4000, seed=2)
+    F = 2.0
+    result, peak = pm.outcome(m, x_c, mu_t, MU_F, h, A, F)
+    assert result == "table_slid" and peak == pytest.approx(0.1 * (9.81 + 2.0))
+    after = after_attempt(b, result, F, peak, h, A, force_sd_N=0.01, jitter=0.002)
+    assert b.sd()[2] > 0.1 and after.sd()[2] < 0.5 * b.sd()[2]  # mu_t narrowed
+    assert abs(after.mean()[0] - m) < 3 * after.sd()[0] + 0.02
+
+
+def test_an_outcome_no_sample_explains_is_an_error():
+    b = Belief(np.array([[1.0, 0.05, 0.5, 0.9]]), np.array([1.0]))
+    with pytest.raises(ValueError, match="excluded the truth"):
+        after_attempt(b, "finger_slipped", 10.0, 9.0, 0.3, A, 0.05)  # it would tip at 1.6 N
+
+
+# ---- the chance-constrained plan ------------------------------------------------------------
+def _narrow_belief(m, x_c, mu_t, mu_f, rel=0.05, n=4000, seed=0):
+    """A belief after Mode 2 data: each parameter known to about rel."""
+    rng = np.random.default_rng(seed)
+    s = np.column_stack([v * np.exp(rel * rng.standard_normal(n)) for v in (m, x_c, mu_t, mu_f)])
+    return Belief(s, np.full(n, 1.0 / n))
+
+
+@pytest.mark.parametrize("name", list(PAPER))
+def test_a_plan_that_meets_the_target_tips_with_that_chance(planner, name):
+    m, x_c, mu_t, h = PAPER[name]
+    b = _narrow_belief(m, x_c, mu_t, MU_F, rel=0.15, seed=3)
+    cands = [(h, A + 0.005 * i) for i in range(8)]
+    plan = planner.plan(b, cands)
+    assert plan.feasible and plan.meets_target, plan
+    assert plan.solver_status == "Solve_Succeeded"
+    assert planner.s.press_min_N <= plan.press_N <= planner.s.press_max_N
+    assert plan.press_N * plan.a <= planner.s.moment_max_Nm + 1e-9
+    # Monte Carlo: objects drawn from the same belief (fresh draws), the analytic outcome
+    truths = _narrow_belief(m, x_c, mu_t, MU_F, rel=0.15, n=3000, seed=4).samples
+    tipped = [pm.outcome(*t, plan.h, plan.a, plan.press_N)[0] == "tipped" and
+              pm.tip_force(t[0], t[1], plan.h, plan.a, plan.press_N) <= planner.s.pull_max_N for t in truths]
+    assert np.mean(tipped) >= 1 - planner.s.epsilon - 0.01, np.mean(tipped)
+
+
+def test_the_plan_uses_less_press_when_the_object_is_better_known(planner):
+    m, x_c, mu_t, h = PAPER["monitor"]
+    cands = [(h, A)]
+    loose = planner.plan(_narrow_belief(m, x_c, mu_t, MU_F, rel=0.2, seed=5), cands)
+    tight = planner.plan(_narrow_belief(m, x_c, mu_t, MU_F, rel=0.03, seed=5), cands)
+    need = pm.min_press_to_tip(m, x_c, mu_t, MU_F, h, A)
+    assert need < tight.press_N < loose.press_N
+
+
+def test_no_press_can_stop_a_slide_the_reason_says_so(planner):
+    # a low, wide object on a slippery table: x_c 0.1 > mu_t h = 0.02, every press point a > mu_t h
+    b = _narrow_belief(1.0, 0.10, 0.1, MU_F, rel=0.05, seed=6)
+    plan = planner.plan(b, [(0.2, 0.03 + 0.01 * i) for i in range(4)])
+    assert not plan.feasible and not plan.meets_target
+    assert plan.reasons and plan.reasons[0].startswith("table_slide") and "nearer the edge" in plan.reasons[0]
+
+
+def test_a_force_limit_too_low_for_the_finger_the_reason_says_so():
+    low = PressPlanner(PlannerSettings(press_max_N=3.0))
+    m, x_c, mu_t, h = PAPER["monitor"]  # needs ~6.4 N for mu_f 0.9
+    plan = low.plan(_narrow_belief(m, x_c, mu_t, MU_F, rel=0.03, seed=7), [(h, A)])
+    assert not plan.feasible and plan.reasons[0].startswith("finger_slip") and "F_max 3 N" in plan.reasons[0]
+    assert low.plan(_narrow_belief(m, x_c, mu_t, MU_F, rel=0.03, seed=7), []).reasons[0].startswith("no press candidates")
+
+
+# ---- the retry schedule ---------------------------------------------------------------------
+def test_retries_learn_from_a_failure_and_stop_when_tipped(planner):
+    m, x_c, mu_t, h = PAPER["heart"]
+    mu_f = 0.45  # a slippery finger the prior does not expect
+    b = after_push(mu_t * m * G, 0.01, (0.05, 0.02), (0.05, 3.0), n=4000, seed=8)
+    sched = RetrySchedule(planner, b, [(h, A + 0.005 * i) for i in range(6)], force_sd_N=0.05)
+    results = []
+    while not isinstance(step := sched.next(), Stop):
+        result, peak = pm.outcome(m, x_c, mu_t, mu_f, step.h, step.a, step.press_N)
+        results.append((result, round(step.press_N, 2)))
+        sched.record(step, result, peak)
+    assert step.reason == "tipped" and len(results) <= 3, results
+    assert all(f <= planner.s.press_max_N for _, f in results)
+    with pytest.raises(ValueError, match="result must be one of"):
+        sched.record(sched.history[-1][0], "fell over", 1.0)
+
+
+def test_the_paper_rule_is_5_N_times_1_25():
+    g = paper_rule_forces()
+    assert [round(next(g), 4) for _ in range(4)] == [5.0, 6.25, 7.8125, 9.7656]

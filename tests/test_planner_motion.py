@@ -1,0 +1,88 @@
+"""The planner's motions (issue 5): the press-and-pull arc on its circle with the finger fixed in the
+world and every waypoint inside the IRB120's limits, the eta stop rule, and the Mode 1 push plan."""
+import math
+
+import numpy as np
+import pytest
+
+from drivers.sim.irb120_urdf import ToolGeometry
+from fgtip.models.irb120 import LOWER, MAX_SPEED, UPPER, tool_pose
+from planner.arc import ArcError, EtaStop, plan_arc, press_orientations
+from planner.push_plan import plan_push, tip_away_force
+from scenes.cameras import PARK
+
+T_TIP = ToolGeometry().flange_T_tip()
+X_O = np.array([-1.0, 0.0, 0.0])  # towards the robot from an object at +x
+AXIS = np.cross([0.0, 0.0, 1.0], X_O)
+
+
+def _box_arc(**kw):
+    pivot = np.array([0.40, 0.0, 0.0])
+    contact = pivot + [0.014, 0.0, 0.31]  # the ball centre 14 mm in, on a 0.30 m top
+    return pivot, contact, plan_arc(pivot, AXIS, contact, T_TIP, PARK, press_orientations(X_O), **kw)
+
+
+def test_arc_waypoints_lie_on_the_circle_with_the_finger_fixed():
+    pivot, contact, arc = _box_arc()
+    r = np.linalg.norm(arc.poses[:, :3, 3] - pivot, axis=1)
+    np.testing.assert_allclose(r, np.linalg.norm(contact - pivot), atol=1e-12)
+    np.testing.assert_allclose(arc.poses[:, :3, 3] @ AXIS, contact @ AXIS, atol=1e-12)  # in the tipping plane
+    for T in arc.poses:
+        np.testing.assert_allclose(T[:3, :3], arc.poses[0][:3, :3], atol=1e-12)
+    # positive turns tip over the edge: the finger moves towards the robot and down
+    assert arc.poses[-1][0, 3] < contact[0] and arc.poses[-1][2, 3] < contact[2]
+    assert math.degrees(arc.thetas[-1]) == pytest.approx(30.0)
+    # 5 mm/s along the arc
+    assert arc.times_s[-1] == pytest.approx(arc.radius_m * arc.thetas[-1] / 0.005)
+
+
+def test_arc_joint_angles_reach_each_waypoint_inside_the_limits():
+    _, _, arc = _box_arc()
+    for q, T in zip(arc.q, arc.poses):
+        assert np.all(q > LOWER) and np.all(q < UPPER)
+        np.testing.assert_allclose(tool_pose(q, T_TIP), T, atol=1e-6)
+    rates = np.abs(np.diff(arc.q, axis=0)) / np.diff(arc.times_s)[:, None]
+    assert np.all(rates < 0.5 * MAX_SPEED)
+
+
+def test_the_return_runs_the_same_arc_backwards():
+    _, _, arc = _box_arc()
+    back = arc.return_path(math.radians(12.5))
+    np.testing.assert_allclose(back[0], arc.pose_at(math.radians(12.5)))
+    np.testing.assert_allclose(back[-1], arc.poses[0], atol=1e-12)
+    assert all(np.linalg.norm(back[i + 1][:3, 3] - back[i][:3, 3]) < 0.01 for i in range(len(back) - 1))
+
+
+def test_a_tall_object_far_away_needs_the_tilted_finger():
+    pivot = np.array([0.45, 0.0, 0.0])
+    contact = pivot + [0.014, 0.0, 0.54]  # the monitor's top
+    arc = plan_arc(pivot, AXIS, contact, T_TIP, PARK, press_orientations(X_O), theta_max_rad=math.radians(15))
+    assert arc.poses[0][2, 0] > -0.99  # not straight down
+
+
+def test_an_arc_out_of_reach_is_an_error_that_says_where():
+    pivot = np.array([0.75, 0.0, 0.0])
+    with pytest.raises(ArcError, match="no finger orientation reaches the whole arc.*beyond the arm"):
+        plan_arc(pivot, AXIS, pivot + [0.014, 0.0, 0.31], T_TIP, PARK, press_orientations(X_O))
+
+
+def test_eta_stop_waits_for_the_peak_then_for_a_tenth_of_it():
+    stop = EtaStop(0.1)
+    forces = [0.0, 0.5, 1.0, 1.2, 1.1, 0.6, 0.2, 0.13, 0.11]
+    assert [stop.update(f) for f in forces] == [False] * 8 + [True]
+    assert not EtaStop(0.1).update(0.0)  # no peak yet: not a stop
+
+
+def test_push_plan_stops_below_the_tip_away_force_with_its_chance():
+    m_range, lever = (0.15, 15.0), (0.05, 0.015)
+    p = plan_push([0.40, 0.0, 0.013], [1.0, 0.0, 0.0], 0.010, m_range, lever, T_TIP, PARK)
+    rng = np.random.default_rng(9)
+    m = np.exp(rng.uniform(math.log(m_range[0]), math.log(m_range[1]), 20000))
+    tips = tip_away_force(m, np.maximum(rng.normal(*lever, m.size), 0.005), 0.013)
+    assert np.mean(tips < p.stop_force_N) == pytest.approx(0.05, abs=0.01)  # its epsilon
+    np.testing.assert_allclose(p.direction, [1.0, 0.0, 0.0])
+    np.testing.assert_allclose(p.base_R_tool[:, 0], [math.sqrt(0.5), 0.0, -math.sqrt(0.5)])  # 45 deg down
+    assert p.contact[0] == pytest.approx(0.389)  # the ball's surface at the face
+    np.testing.assert_allclose(tool_pose(p.q_end, T_TIP)[:3, 3], p.contact + 0.015 * p.direction, atol=1e-6)
+    heavy = plan_push([0.40, 0.0, 0.013], [1.0, 0.0, 0.0], 0.010, (1.3, 130.0), (0.14, 0.02), T_TIP, PARK)
+    assert heavy.stop_force_N == 45.0  # the arm's push limit
