@@ -72,13 +72,14 @@ def after_push(slip_force_N: float, slip_force_sd_N: float, x_c: tuple[float, fl
 
 
 def after_attempt(b: Belief, result: str, F_p: float, peak_N: float, h: float, a: float, force_sd_N: float,
-                  seed: int = 0, jitter: float = 0.02) -> Belief:
-    """Condition on an attempt at press F_p [N] on (h, a) whose pull met result first at peak_N
-    [N] (measured with SD force_sd_N): the samples that predict that mode first, weighted by how
-    well they predict the force; then resampled, with a little jitter against collapse."""
-    F_tip = pm.tip_force(b.m, b.x_c, h, a, F_p, b.g)
-    F_slide = pm.slide_force(b.m, b.mu_t, F_p, b.g)
-    F_slip = pm.finger_slip_force(b.mu_f, F_p)
+                  seed: int = 0, jitter: float = 0.003, psi: float = 0.0) -> Belief:
+    """Condition on an attempt at press F_p [N] on (h, a), pulling at psi [rad] up from x_O, whose
+    pull met result first at peak_N [N] (measured with SD force_sd_N): the samples that predict
+    that mode first, weighted by how well they predict the force; then resampled, with a little
+    relative jitter against collapse (small: Mode 1 ties mu_t m to 2 %)."""
+    F_tip = pm.tip_force(b.m, b.x_c, h, a, F_p, b.g, psi)
+    F_slide = pm.slide_force(b.m, b.mu_t, F_p, b.g, psi)
+    F_slip = pm.finger_slip_force(b.mu_f, F_p, psi)
     predicted = {"tipped": F_tip, "table_slid": F_slide, "finger_slipped": F_slip}[result]
     first = predicted <= np.minimum(np.minimum(F_tip, F_slide), F_slip) + 1e-12
     w = b.weights * first * np.exp(-0.5 * ((predicted - peak_N) / force_sd_N) ** 2)

@@ -1,21 +1,24 @@
-"""The press planner: which press point and press force make the object tip before it slides and
-before the finger slips, with probability >= 1 - epsilon under the belief, within the force,
-moment and pull limits (DESIGN.md "Press-and-pull feasibility").
+"""The press planner: which press point, press force and pull direction make the object tip
+before it slides and before the finger slips, with probability >= 1 - epsilon under the belief,
+within the force, moment and pull limits (DESIGN.md "Press-and-pull feasibility";
+planner.press_model has the onset with the pull tilted up by psi).
 
-Each condition is a margin alpha + beta F_p [N] whose coefficients are random under the belief
-(planner.press_model). Its chance constraint is the second-moment one,
+Multiplied out by their (positive) denominators, the three conditions - no table slide, no
+finger slip, the pull within its limit - are margins linear in a few products of the unknowns,
+phi = (1, mu_t m, mu_t, m x_c, mu_t m x_c, mu_f, mu_f m x_c), with coefficients c(F_p, psi; h, a).
+Each gets the second-moment chance constraint
 
-    E[margin](F) - kappa sqrt(Var[margin](F)) >= margin_min,
+    c . E[phi] - kappa sqrt(c' Cov[phi] c) >= 0,
 
-with the moments taken over the belief's samples. One CasADi (ipopt) problem over every
-candidate at once - a force F_k and a reached kappa t_k each, t_k capped at the target - is built
-once as a parametric nlpsol and called per plan: it maximises each candidate's t_k and, once at
-the target, lowers its force. A candidate meets the target where t_k reaches it; the least force
-among those is the plan. When none does (before Mode 2 the belief can be broad: Mode 1 measures
-mu_t m, not m), the candidate with the highest t_k is the best effort, said so with the reasons.
-The check step counts, over the same samples, how often the chosen plan tips first; where the
-normal approximation falls short of 1 - epsilon (a skewed belief) the target is raised for that
-candidate and the problem solved again."""
+with E and Cov over the belief's samples. One CasADi (ipopt) problem over every candidate at
+once - a press F_k, a pull angle psi_k and the kappa t_k it reaches, t_k capped at the target - is
+built once as a parametric nlpsol and called per plan: it maximises each candidate's t_k and,
+once at the target, lowers its load. A candidate meets the target where t_k reaches it; the
+least load among those is the plan. The check step then sets the press at each such point and
+pull angle to what the belief's samples need with 1 - epsilon (exact under the belief, where the
+second-moment bound is conservative or, for a skewed belief, short). When no point meets the
+target (before Mode 2 the belief can be broad: Mode 1 measures mu_t m, not m), the best effort
+is the press with the least expected force, said so with the reasons."""
 from __future__ import annotations
 
 import math
@@ -41,8 +44,10 @@ class PlannerSettings:
     pull_max_N: float = 40.0  # the pull the arm and the F/T sensor allow
     margins_N: tuple[float, float, float] = (0.2, 0.2, 0.0)  # required margins (slide, finger, pull)
     max_candidates: int = 16  # the problem's size (more candidates: the nearest to the edge)
-    kappa_step: float = 0.5  # raised by this when the sampled check falls short
-    max_resolves: int = 4
+    # The pull's direction: the arc's tangent at the press point, tilted up from x_O by atan(a/h)
+    # (the finger follows the circle about the pivot while the admittance holds the press along
+    # z); a controller that can tilt its pull lets it turn this far either way of the tangent.
+    pull_turn_deg: float = 0.0
     p_try_min: float = 0.05  # a best effort below this chance of tipping is not tried
     # where 1 - epsilon is out of reach (a broad belief before Mode 2), the least expected force
     # with at least this chance of tipping first: a failure measures the mode that failed
@@ -58,12 +63,12 @@ class PressPlan:
     h: float | None  # [m]
     a: float | None  # [m]
     press_N: float | None
+    pull_angle_rad: float  # the pull's tilt up from x_O (negative: down, into the table)
     p_tip: float  # sampled probability that the pull tips the object first, within the pull limit
     p_fail: dict  # per condition: sampled probability that it is violated
     solver_status: str
     reasons: tuple[str, ...] = ()  # when infeasible: what fails and what would help
     solve_ms: float = 0.0
-    resolves: int = 0
 
 
 class PressPlanner:
@@ -72,47 +77,58 @@ class PressPlanner:
     def __init__(self, settings: PlannerSettings = PlannerSettings()):
         self.s = settings
         K = settings.max_candidates
-        F = ca.MX.sym("F", K)
-        t = ca.MX.sym("t", K)  # the kappa each candidate reaches
-        moments = ca.MX.sym("moments", K, 15)  # per condition: E alpha, E beta, V alpha, C(alpha, beta), V beta
+        F, psi, t = ca.MX.sym("F", K), ca.MX.sym("psi", K), ca.MX.sym("t", K)
+        h, a = ca.MX.sym("h", K), ca.MX.sym("a", K)
+        mean_phi, cov_phi = ca.MX.sym("mean_phi", 7), ca.MX.sym("cov_phi", 7, 7)
         margin = ca.MX.sym("margin", 3)
         g = []
-        for j in range(3):
-            ea, eb, va, cab, vb = (moments[:, 5 * j + i] for i in range(5))
-            mean = ea + eb * F
-            var = va + 2 * cab * F + vb * F ** 2
-            g.append(mean - margin[j] - t * ca.sqrt(var + 1e-9))
-        x = ca.vertcat(F, t)
-        p = ca.vertcat(ca.vec(moments), margin)
-        # at the target the force goes down: a z-score gains ~0.1 per N, far above this price
-        objective = ca.sum1(-t + 1e-3 * F / settings.press_max_N)
+        for k in range(K):
+            for c in self.features(F[k], psi[k], h[k], a[k], margin, settings.pull_max_N):
+                g.append(ca.dot(c, mean_phi) - t[k] * ca.sqrt(ca.dot(c, ca.mtimes(cov_phi, c)) + 1e-12))
+        # the press and a pull tilted down load the top: their sum (at the mean pull) within F_max
+        mean_tip = (pm.G * mean_phi[3] + a * F) / (h * ca.cos(psi) + a * ca.sin(psi))
+        load = F - ca.sin(psi) * mean_tip  # the normal force on the top face at onset
+        g.append(load)
+        x = ca.vertcat(F, psi, t)
+        p = ca.vertcat(h, a, mean_phi, ca.vec(cov_phi), margin)
+        # at the target the load goes down: a z-score gains ~0.1 per N, far above this price
+        objective = ca.sum1(-t + 1e-3 * (load + F) / settings.press_max_N)
         nlp = {"x": x, "p": p, "f": objective, "g": ca.vertcat(*g)}
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 200,
+        opts = {"expand": True, "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 200,
                 "ipopt.tol": 1e-8}
         self._solver = ca.nlpsol("press_plan", "ipopt", nlp, opts)
         self._K = K
 
-    # ---- build the parameters ----------------------------------------------------------------
-    def _coefficients(self, b: Belief, h: float, a: float) -> list[tuple[np.ndarray, np.ndarray]]:
-        return [pm.slide_margin(b.m, b.x_c, b.mu_t, h, a, b.g), pm.finger_margin(b.m, b.x_c, b.mu_f, h, a, b.g),
-                pm.pull_margin(b.m, b.x_c, h, a, self.s.pull_max_N, b.g)]
+    @staticmethod
+    def features(F, psi, h, a, margin, pull_max: float, g: float = pm.G) -> list:
+        """The three margins' coefficients over phi = (1, mu_t m, mu_t, m x_c, mu_t m x_c, mu_f,
+        mu_f m x_c): no table slide, no finger slip, pull within pull_max, each with its
+        required margin [N] (casadi or numpy scalars)."""
+        cos, sin = (ca.cos, ca.sin) if isinstance(psi, (ca.MX, ca.SX)) else (np.cos, np.sin)
+        c, s = cos(psi), sin(psi)
+        L = h * c + a * s
+        slide = [-a * F * c - margin[0] * L * c, g * L, F * L - a * F * s - margin[0] * L * s, -g * c, -g * s, 0, 0]
+        finger = [-a * F * c - margin[1] * L * c, 0, 0, -g * c, 0, F * L - a * F * s - margin[1] * L * s, -g * s]
+        pull = [(pull_max - margin[2]) * L - a * F, 0, 0, -g, 0, 0, 0]
+        if isinstance(psi, (ca.MX, ca.SX)):
+            return [ca.vertcat(*v) for v in (slide, finger, pull)]
+        return [np.array(v, float) for v in (slide, finger, pull)]
 
-    def _moments(self, b: Belief, h: float, a: float) -> np.ndarray:
-        w = b.weights
-        out = []
-        for alpha, beta in self._coefficients(b, h, a):
-            beta = np.broadcast_to(beta, alpha.shape)
-            ea, eb = w @ alpha, w @ beta
-            da, db = alpha - ea, beta - eb
-            out += [ea, eb, w @ da ** 2, w @ (da * db), w @ db ** 2]
-        return np.array(out)
+    # ---- the belief's side ---------------------------------------------------------------------
+    @staticmethod
+    def phi(b: Belief) -> np.ndarray:
+        """phi per sample. shape=(N, 7)."""
+        mx = b.m * b.x_c
+        return np.column_stack([np.ones(len(b.m)), b.mu_t * b.m, b.mu_t, mx, b.mu_t * mx, b.mu_f, b.mu_f * mx])
 
-    def probabilities(self, b: Belief, h: float, a: float, F_p: float) -> tuple[float, dict]:
+    def probabilities(self, b: Belief, h: float, a: float, F_p: float, psi: float = 0.0) -> tuple[float, dict]:
         """(P(tips first within the pull limit), per condition P(violated)) over the samples."""
-        ok = []
-        fail = {}
-        for name, (alpha, beta), m_min in zip(CONDITIONS, self._coefficients(b, h, a), (0.0, 0.0, 0.0)):
-            good = alpha + beta * F_p >= m_min
+        s = self.s
+        margins = (pm.slide_margin(b.m, b.x_c, b.mu_t, h, a, b.g, psi), pm.finger_margin(b.m, b.x_c, b.mu_f, h, a, b.g, psi),
+                   pm.pull_margin(b.m, b.x_c, h, a, s.pull_max_N, b.g, psi))
+        ok, fail = [], {}
+        for name, (alpha, beta) in zip(CONDITIONS, margins):
+            good = alpha + beta * F_p >= 0.0
             ok.append(good)
             fail[name] = float(b.weights @ ~good)
         return float(b.weights @ np.logical_and.reduce(ok)), fail
@@ -124,43 +140,56 @@ class PressPlanner:
         s, K = self.s, self._K
         cand = list(candidates)[:K]
         if not cand:
-            return PressPlan(False, False, None, None, None, None, 0.0, {}, "not solved",
+            return PressPlan(False, False, None, None, None, None, 0.0, 0.0, {}, "not solved",
                              ("no press candidates: the top face is not level or too small for the fingertip",))
-        moments = np.zeros((K, 15))
-        moments[:, [0, 5, 10]] = 1e3  # padding rows: trivially satisfied
-        upper = np.full(K, s.press_min_N)
-        for k, (h, a) in enumerate(cand):
-            moments[k] = self._moments(belief, h, a)
-            upper[k] = max(s.press_min_N, min(s.press_max_N, s.moment_max_Nm / a if a > 0 else s.press_max_N))
+        hs = np.full(K, cand[0][0])
+        as_ = np.full(K, cand[0][1])
+        hs[:len(cand)], as_[:len(cand)] = zip(*cand)  # padding rows repeat the first candidate
+        upper = np.array([max(s.press_min_N, min(s.press_max_N, s.moment_max_Nm / a if a > 0 else s.press_max_N))
+                          for a in as_])
+        phi = self.phi(belief)
+        mean_phi = belief.weights @ phi
+        d = phi - mean_phi
+        cov_phi = (d * belief.weights[:, None]).T @ d
+        p = np.r_[hs, as_, mean_phi, cov_phi.T.ravel(), s.margins_N]
         target = np.full(K, kappa_for(s.epsilon))
-        p = np.r_[moments.T.ravel(), s.margins_N]
-        status, resolves, best = "", 0, 0
-        for resolves in range(s.max_resolves + 1):
-            r = self._solver(x0=np.r_[upper, np.zeros(K)], p=p, lbx=np.r_[np.full(K, s.press_min_N), np.full(K, -50.0)],
-                             ubx=np.r_[upper, target], lbg=0.0, ubg=np.inf)
-            status = self._solver.stats()["return_status"]
-            x = np.asarray(r["x"]).ravel()
-            F, t = x[:K], x[K:]
-            meets = [k for k in range(len(cand)) if t[k] >= target[k] - 1e-6]
-            best = min(meets, key=lambda k: F[k]) if meets else max(range(len(cand)), key=lambda k: t[k])
-            p_tip, _ = self.probabilities(belief, *cand[best], F[best])
-            if not meets or p_tip >= 1 - s.epsilon:
-                break
-            target[best] += s.kappa_step  # the normal approximation was short here: tighten and resolve
+        tangent = np.arctan2(as_, hs)
+        turn = math.radians(s.pull_turn_deg)
+        lbx = np.r_[np.full(K, s.press_min_N), tangent - turn, np.full(K, -50.0)]
+        lbg = np.r_[np.zeros(3 * K), np.full(K, -np.inf)]
+        ubg = np.r_[np.full(3 * K, np.inf), upper]
+        r = self._solver(x0=np.r_[upper, tangent, np.zeros(K)], p=p, lbx=lbx,
+                         ubx=np.r_[upper, tangent + turn, target], lbg=lbg, ubg=ubg)
+        status = self._solver.stats()["return_status"]
         solved = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-        h, a = cand[best]
-        force = float(F[best])
-        if not meets:  # 1 - epsilon out of reach: the press with the least expected force
+        x = np.asarray(r["x"]).ravel()
+        F, psi, t = x[:K], x[K:2 * K], x[2 * K:]
+        # check: at each point and pull angle the problem chose, the press the belief's samples
+        # need with 1 - epsilon (exact under the belief; the second-moment bound is conservative
+        # or, for a skewed belief, short); the least load among those within the limits
+        best, force, angle, least = None, math.nan, 0.0, math.inf
+        for k in range(len(cand)):
+            if t[k] < target[k] - 1e-6:
+                continue
+            need = pm.press_needed(belief.m, belief.x_c, belief.mu_t, belief.mu_f, hs[k], as_[k], s.pull_max_N,
+                                   s.margins_N[:2], belief.g, psi[k])
+            F_q = max(s.press_min_N, _weighted_quantile(need, belief.weights, 1 - s.epsilon))
+            load = F_q - math.sin(psi[k]) * float(belief.weights @ pm.tip_force(
+                belief.m, belief.x_c, hs[k], as_[k], F_q, belief.g, psi[k]))
+            if F_q <= upper[k] and load <= upper[k] and load < least:
+                best, force, angle, least = k, F_q, float(psi[k]), load
+        if best is None:  # 1 - epsilon out of reach: the press with the least expected force, along the tangent
             best, force = self._best_effort(belief, cand, upper)
-            h, a = cand[best]
+            angle = float(tangent[best])
+        h, a = cand[best]
         ms = 1e3 * (time.perf_counter() - t0)
-        p_tip, p_fail = self.probabilities(belief, h, a, force)
+        p_tip, p_fail = self.probabilities(belief, h, a, force, angle)
         meets_target = solved and p_tip >= 1 - s.epsilon
         reasons = () if meets_target else self._why_not(belief, cand, upper)
         if not solved:
             reasons = (f"the solver stopped with {status}",) + reasons
-        return PressPlan(solved and p_tip >= s.p_try_min, meets_target, best, h, a, force, p_tip, p_fail,
-                         status, reasons, ms, resolves)
+        return PressPlan(solved and p_tip >= s.p_try_min, meets_target, best, h, a, force, angle, p_tip, p_fail,
+                         status, reasons, ms)
 
     def _best_effort(self, b: Belief, cand: list[tuple[float, float]], upper: np.ndarray) -> tuple[int, float]:
         """Where no press tips with 1 - epsilon (a broad belief before Mode 2: Mode 1 measures
@@ -173,7 +202,8 @@ class PressPlanner:
         s = self.s
         curves = []
         for k, (h, a) in enumerate(cand):
-            need = pm.press_needed(b.m, b.x_c, b.mu_t, b.mu_f, h, a, s.pull_max_N, s.margins_N[:2], b.g)
+            need = pm.press_needed(b.m, b.x_c, b.mu_t, b.mu_f, h, a, s.pull_max_N, s.margins_N[:2], b.g,
+                                   math.atan2(a, h))  # the pull along the arc's tangent
             order = np.argsort(need)
             F, w = need[order], b.weights[order]
             P = np.cumsum(w)  # the chance of tipping with a press of F[i]
@@ -200,7 +230,7 @@ class PressPlanner:
         would help."""
         worst = {}
         for k, (h, a) in enumerate(cand):
-            _, fail = self.probabilities(b, h, a, upper[k])
+            _, fail = self.probabilities(b, h, a, upper[k], math.atan2(a, h))
             name = max(fail, key=fail.get)
             worst.setdefault(name, []).append((k, fail[name]))
         help_ = {
@@ -218,6 +248,13 @@ class PressPlanner:
             out.append(f"{name}: violated with probability up to {p:.0%} at {len(ks)} of {len(cand)} press points; "
                        + help_[name])
         return tuple(out)
+
+
+def _weighted_quantile(x: np.ndarray, w: np.ndarray, q: float) -> float:
+    """The q quantile of samples x with weights w (inf where the mass beyond is inf)."""
+    order = np.argsort(x)
+    c = np.cumsum(w[order])
+    return float(x[order][min(int(np.searchsorted(c, q * c[-1])), len(x) - 1)])
 
 
 def paper_rule_forces(start_N: float = 5.0, factor: float = 1.25):

@@ -48,4 +48,4 @@ class RetrySchedule:
         self.history.append((plan, result, peak_N))
         if result != "tipped":
             self.belief = after_attempt(self.belief, result, plan.press_N, peak_N, plan.h, plan.a, self.force_sd_N,
-                                        seed=seed + len(self.history))
+                                        seed=seed + len(self.history), psi=plan.pull_angle_rad)

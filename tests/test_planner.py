@@ -111,8 +111,9 @@ def test_a_plan_that_meets_the_target_tips_with_that_chance(planner, name):
     assert plan.press_N * plan.a <= planner.s.moment_max_Nm + 1e-9
     # Monte Carlo: objects drawn from the same belief (fresh draws), the analytic outcome
     truths = _narrow_belief(m, x_c, mu_t, MU_F, rel=0.15, n=3000, seed=4).samples
-    tipped = [pm.outcome(*t, plan.h, plan.a, plan.press_N)[0] == "tipped" and
-              pm.tip_force(t[0], t[1], plan.h, plan.a, plan.press_N) <= planner.s.pull_max_N for t in truths]
+    psi = plan.pull_angle_rad
+    tipped = [pm.outcome(*t, plan.h, plan.a, plan.press_N, psi=psi)[0] == "tipped" and
+              pm.tip_force(t[0], t[1], plan.h, plan.a, plan.press_N, psi=psi) <= planner.s.pull_max_N for t in truths]
     assert np.mean(tipped) >= 1 - planner.s.epsilon - 0.01, np.mean(tipped)
 
 
@@ -121,8 +122,18 @@ def test_the_plan_uses_less_press_when_the_object_is_better_known(planner):
     cands = [(h, A)]
     loose = planner.plan(_narrow_belief(m, x_c, mu_t, MU_F, rel=0.2, seed=5), cands)
     tight = planner.plan(_narrow_belief(m, x_c, mu_t, MU_F, rel=0.03, seed=5), cands)
-    need = pm.min_press_to_tip(m, x_c, mu_t, MU_F, h, A)
+    need = pm.min_press_to_tip(m, x_c, mu_t, MU_F, h, A, psi=tight.pull_angle_rad)
     assert need < tight.press_N < loose.press_N
+
+
+def test_the_pull_follows_the_arc_unless_the_controller_may_turn_it(planner):
+    m, x_c, mu_t, h = PAPER["box"]
+    b = _narrow_belief(m, x_c, mu_t, MU_F, rel=0.1, seed=9)
+    fixed = planner.plan(b, [(h, A)])
+    assert fixed.pull_angle_rad == pytest.approx(math.atan2(A, h))  # the tangent at the press point
+    free = PressPlanner(PlannerSettings(pull_turn_deg=15.0)).plan(b, [(h, A)])
+    assert abs(free.pull_angle_rad - math.atan2(A, h)) <= math.radians(15.0) + 1e-9
+    assert free.meets_target and free.p_tip >= 0.95
 
 
 def test_no_press_can_stop_a_slide_the_reason_says_so(planner):
@@ -149,7 +160,7 @@ def test_retries_learn_from_a_failure_and_stop_when_tipped(planner):
     sched = RetrySchedule(planner, b, [(h, A + 0.005 * i) for i in range(6)], force_sd_N=0.05)
     results = []
     while not isinstance(step := sched.next(), Stop):
-        result, peak = pm.outcome(m, x_c, mu_t, mu_f, step.h, step.a, step.press_N)
+        result, peak = pm.outcome(m, x_c, mu_t, mu_f, step.h, step.a, step.press_N, psi=step.pull_angle_rad)
         results.append((result, round(step.press_N, 2)))
         sched.record(step, result, peak)
     assert step.reason == "tipped" and len(results) <= 3, results

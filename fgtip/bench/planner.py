@@ -51,8 +51,8 @@ def session_belief(o: dict, seed: int):
                       (DENSITY_PRIOR[0] * V, DENSITY_PRIOR[1] * V), seed=seed, mu_f_range=(0.3, 1.3))
 
 
-def _attempt(o, h, a, F, rng):
-    result, peak = pm.outcome(o["m"], o["x_c"], o["mu_t"], o["mu_f"], h, a, F)
+def _attempt(o, h, a, F, rng, psi=0.0):
+    result, peak = pm.outcome(o["m"], o["x_c"], o["mu_t"], o["mu_f"], h, a, F, psi=psi)
     return result, peak + FORCE_SD_N * rng.standard_normal()
 
 
@@ -65,7 +65,7 @@ def run_planner(o: dict, planner: PressPlanner, seed: int) -> dict:
         if isinstance(step, Stop):
             break
         solve_ms.append(step.solve_ms)
-        result, peak = _attempt(o, step.h, step.a, step.press_N, rng)
+        result, peak = _attempt(o, step.h, step.a, step.press_N, rng, step.pull_angle_rad)
         forces.append(step.press_N)
         sched.record(step, result, peak, seed=seed)
     return {"attempts": len(forces), "tipped": step.reason == "tipped", "forces": forces, "solve_ms": solve_ms,
@@ -78,7 +78,7 @@ def run_paper_rule(o: dict, F_max: float, seed: int, max_attempts: int = 20) -> 
     forces = []
     for F in paper_rule_forces():
         forces.append(F)
-        result, _ = _attempt(o, h, a, F, rng)
+        result, _ = _attempt(o, h, a, F, rng, math.atan2(a, h))  # the pull along the arc's tangent, as ours
         if result == "tipped" or len(forces) >= max_attempts:
             break
     return {"attempts": len(forces), "tipped": result == "tipped", "forces": forces,
