@@ -69,6 +69,7 @@ class PressPlan:
     solver_status: str
     reasons: tuple[str, ...] = ()  # when infeasible: what fails and what would help
     solve_ms: float = 0.0
+    press_bound_N: float | None = None  # the problem's own press (its second-moment bound) at that point
 
 
 class PressPlanner:
@@ -189,7 +190,7 @@ class PressPlanner:
         if not solved:
             reasons = (f"the solver stopped with {status}",) + reasons
         return PressPlan(solved and p_tip >= s.p_try_min, meets_target, best, h, a, force, angle, p_tip, p_fail,
-                         status, reasons, ms)
+                         status, reasons, ms, float(F[best]) if t[best] >= target[best] - 1e-6 else None)
 
     def _best_effort(self, b: Belief, cand: list[tuple[float, float]], upper: np.ndarray) -> tuple[int, float]:
         """Where no press tips with 1 - epsilon (a broad belief before Mode 2: Mode 1 measures
