@@ -172,3 +172,23 @@ def test_retries_learn_from_a_failure_and_stop_when_tipped(planner):
 def test_the_paper_rule_is_5_N_times_1_25():
     g = paper_rule_forces()
     assert [round(next(g), 4) for _ in range(4)] == [5.0, 6.25, 7.8125, 9.7656]
+
+
+def test_the_problem_s_margins_are_the_onset_model_multiplied_out():
+    # the casadi problem's coefficients over phi, evaluated numerically, against press_model's
+    # margins times their (positive) denominators, at and away from a horizontal pull
+    rng = np.random.default_rng(10)
+    b = _narrow_belief(0.7, 0.05, 0.2, 0.8, rel=0.3, n=50, seed=10)
+    phi = PressPlanner.phi(b)
+    for psi in (0.0, 0.05, -0.2, 0.3):
+        F, h, a = float(rng.uniform(1, 20)), 0.3, 0.02
+        c_slide, c_finger, c_pull = PressPlanner.features(F, psi, h, a, (0.0, 0.0, 0.0), 40.0)
+        L = h * math.cos(psi) + a * math.sin(psi)
+        al, be = pm.slide_margin(b.m, b.x_c, b.mu_t, h, a, G, psi)
+        np.testing.assert_allclose(phi @ c_slide, (al + be * F) * L * (math.cos(psi) + b.mu_t * math.sin(psi)),
+                                   rtol=1e-10, atol=1e-12)
+        al, be = pm.finger_margin(b.m, b.x_c, b.mu_f, h, a, G, psi)
+        np.testing.assert_allclose(phi @ c_finger, (al + be * F) * L * (math.cos(psi) + b.mu_f * math.sin(psi)),
+                                   rtol=1e-10, atol=1e-12)
+        al, be = pm.pull_margin(b.m, b.x_c, h, a, 40.0, G, psi)
+        np.testing.assert_allclose(phi @ c_pull, (al + be * F) * L, rtol=1e-10, atol=1e-12)
