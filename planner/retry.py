@@ -5,10 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from planner.belief import Belief, after_attempt
+from planner.belief import RESULTS, Belief, after_attempt
 from planner.press_planner import PressPlan, PressPlanner
-
-RESULTS = ("tipped", "table_slid", "finger_slipped")
 
 
 @dataclass(frozen=True)
@@ -38,7 +36,8 @@ class RetrySchedule:
         plan = self.planner.plan(self.belief, self.candidates)
         if not plan.feasible:
             return Stop(f"no press within the limits tips the object with a chance of at least "
-                        f"{self.planner.s.p_try_min:.0%} (best {plan.p_tip:.0%})", plan.reasons)
+                        f"{self.planner.s.p_try_min:.0%} (best {plan.p_tip:.0%}) after {len(self.history)} attempts",
+                        plan.reasons)
         return plan
 
     def record(self, plan: PressPlan, result: str, peak_N: float, seed: int = 0) -> None:
@@ -48,4 +47,5 @@ class RetrySchedule:
         self.history.append((plan, result, peak_N))
         if result != "tipped":
             self.belief = after_attempt(self.belief, result, plan.press_N, peak_N, plan.h, plan.a, self.force_sd_N,
-                                        seed=seed + len(self.history), psi=plan.pull_angle_rad)
+                                        seed=seed + len(self.history), psi=plan.pull_angle_rad,
+                                        pull_max_N=self.planner.s.pull_max_N)

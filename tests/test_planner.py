@@ -80,7 +80,7 @@ def test_a_slide_measures_mu_t_and_with_it_m():
     F = 2.0
     result, peak = pm.outcome(m, x_c, mu_t, MU_F, h, A, F)
     assert result == "table_slid" and peak == pytest.approx(0.1 * (9.81 + 2.0))
-    after = after_attempt(b, result, F, peak, h, A, force_sd_N=0.01, jitter=0.002)
+    after = after_attempt(b, result, F, peak, h, A, force_sd_N=0.01)
     assert b.sd()[2] > 0.1 and after.sd()[2] < 0.5 * b.sd()[2]  # mu_t narrowed
     assert abs(after.mean()[0] - m) < 3 * after.sd()[0] + 0.02
 
@@ -126,13 +126,13 @@ def test_the_plan_uses_less_press_when_the_object_is_better_known(planner):
     assert need < tight.press_N < loose.press_N
 
 
-def test_the_pull_follows_the_arc_unless_the_controller_may_turn_it(planner):
+def test_the_pull_is_horizontal_unless_the_controller_may_tilt_it(planner):
     m, x_c, mu_t, h = PAPER["box"]
     b = _narrow_belief(m, x_c, mu_t, MU_F, rel=0.1, seed=9)
     fixed = planner.plan(b, [(h, A)])
-    assert fixed.pull_angle_rad == pytest.approx(math.atan2(A, h))  # the tangent at the press point
+    assert fixed.pull_angle_rad == 0.0  # the admittance holds the vertical force at the press
     free = PressPlanner(PlannerSettings(pull_turn_deg=15.0)).plan(b, [(h, A)])
-    assert abs(free.pull_angle_rad - math.atan2(A, h)) <= math.radians(15.0) + 1e-9
+    assert abs(free.pull_angle_rad) <= math.radians(15.0) + 1e-9
     assert free.meets_target and free.p_tip >= 0.95
 
 
@@ -192,3 +192,95 @@ def test_the_problem_s_margins_are_the_onset_model_multiplied_out():
                                    rtol=1e-10, atol=1e-12)
         al, be = pm.pull_margin(b.m, b.x_c, h, a, 40.0, G, psi)
         np.testing.assert_allclose(phi @ c_pull, (al + be * F) * L, rtol=1e-10, atol=1e-12)
+
+
+# ---- review cases -----------------------------------------------------------------------------
+def test_after_failures_the_belief_is_the_posterior_many_samples_wide():
+    # a finger slip, then a table slide, of a heavy object; against importance sampling of 300k
+    # prior draws conditioned on the same two attempts
+    o = dict(m=5.8, x_c=0.047, mu_t=0.128, mu_f=0.6, h=0.3)
+    slip = o["mu_t"] * o["m"] * G
+    prior = dict(slip_force_N=slip, slip_force_sd_N=0.02 * slip, x_c=(0.06, 0.035), m_range=(0.5, 50.0),
+                 mu_f_range=(0.3, 1.3))
+    b, ref = after_push(**prior, n=4000, seed=1), after_push(**prior, n=300000, seed=2)
+    for F in (8.0, 20.0):
+        result, peak = pm.outcome(o["m"], o["x_c"], o["mu_t"], o["mu_f"], o["h"], A, F)
+        b = after_attempt(b, result, F, peak, o["h"], A, 0.05, seed=3)
+    assert [t.result for t in b.attempts] == ["finger_slipped", "table_slid"]
+    lw = sum(t.log_likelihood(ref.samples, G) for t in b.attempts)
+    w = np.exp(lw - lw[np.isfinite(lw)].max())
+    w /= w.sum()
+    mean_ref = w @ ref.samples
+    sd_ref = np.sqrt(w @ (ref.samples - mean_ref) ** 2)
+    assert np.all(np.abs(b.mean() - mean_ref) < 0.25 * sd_ref + 1e-9), (b.mean(), mean_ref, sd_ref)
+    np.testing.assert_allclose(b.sd(), sd_ref, rtol=0.25)
+    assert len(np.unique(b.samples[:, 0])) > 2000  # moved, not a few dozen resampled copies
+
+
+def test_a_press_far_from_the_edge_can_be_too_hard():
+    # x_c < mu_t h < a: the table holds under a light press, slides under a hard one
+    m, x_c, mu_t, mu_f, h, a = 1.0, 0.023, 0.101, 0.9, 0.3, 0.05
+    lo, hi = pm.press_interval(m, x_c, mu_t, mu_f, h, a)
+    assert 0 < lo < hi < math.inf
+    assert pm.outcome(m, x_c, mu_t, mu_f, h, a, 0.5 * (lo + hi))[0] == "tipped"
+    assert pm.outcome(m, x_c, mu_t, mu_f, h, a, 1.05 * hi)[0] == "table_slid"
+    assert pm.outcome(m, x_c, mu_t, mu_f, h, a, 0.95 * lo)[0] == "finger_slipped"
+    # a slippery finger needs more press (9 N) than the table allows (3.6 N): no press works
+    assert pm.min_press_to_tip(m, x_c, mu_t, 0.25, h, a) == math.inf
+    assert pm.outcome(m, x_c, mu_t, 0.25, h, a, 9.56)[0] == "table_slid"
+
+
+def test_outcome_and_margins_agree_with_a_tilted_pull():
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        m, x_c, mu_t, mu_f = rng.uniform([0.1, 0.01, 0.1, 0.3], [6, 0.12, 0.8, 1.2])
+        h, a, F, psi = rng.uniform(0.1, 0.5), rng.uniform(0.01, 0.08), rng.uniform(0.5, 30), rng.uniform(-0.3, 0.3)
+        al_s, be_s = pm.slide_margin(m, x_c, mu_t, h, a, G, psi)
+        al_f, be_f = pm.finger_margin(m, x_c, mu_f, h, a, G, psi)
+        tips = min(al_s + be_s * F, al_f + be_f * F) >= 0
+        assert (pm.outcome(m, x_c, mu_t, mu_f, h, a, F, G, psi)[0] == "tipped") == tips
+
+
+def test_the_exact_check_finds_a_press_the_second_moment_bound_misses(planner):
+    m, x_c, mu_t, h = PAPER["monitor"]
+    b = _narrow_belief(m, x_c, mu_t, 0.5, rel=0.05, seed=12)
+    s = b.samples.copy()
+    s[:80, 3] = 50.0  # 2 % of samples with a finger that cannot slip: harmless, but a huge variance
+    b = Belief(s, b.weights)
+    plan = planner.plan(b, [(h, A)])
+    assert plan.meets_target and plan.p_tip >= 0.95 and plan.press_N <= planner.s.press_max_N
+
+
+def test_the_moment_bound_caps_a_far_press_and_candidates_are_taken_nearest_first():
+    settings = PlannerSettings(moment_max_Nm=0.3)
+    P = PressPlanner(settings)
+    m, x_c, mu_t, h = PAPER["monitor"]
+    b = _narrow_belief(m, x_c, mu_t, MU_F, rel=0.03, seed=13)
+    far_first = [(h, 0.014 + 0.005 * i) for i in range(20)][::-1]  # 20, the nearest last
+    plan = P.plan(b, far_first)
+    assert far_first[plan.candidate][1] == plan.a and plan.a <= 0.014 + 0.005 * 15
+    assert plan.press_N * plan.a <= 0.3 + 1e-9
+    r = PressPlanner(PlannerSettings(moment_max_Nm=0.01)).plan(b, [(h, 0.05)])  # 0.2 N < the least press
+    assert not r.feasible and r.reasons[0].startswith("moment_bound") and r.press_N is None
+
+
+def test_bad_planner_input_is_a_typed_error(planner):
+    from planner.press_planner import PlanError
+    b = _narrow_belief(*PAPER["box"][:3], MU_F, seed=14)
+    with pytest.raises(PlanError, match="press candidate 1"):
+        planner.plan(b, [(0.3, A), (math.nan, A)])
+    with pytest.raises(PlanError, match="sum to 1"):
+        planner.plan(Belief(b.samples, 3 * b.weights), [(0.3, A)])
+    with pytest.raises(PlanError, match="epsilon"):
+        PressPlanner(PlannerSettings(epsilon=0.0)).plan(b, [(0.3, A)])
+    with pytest.raises(ValueError, match="force_sd_N"):
+        after_attempt(b, "table_slid", 1.0, 1.0, 0.3, A, 0.0)
+
+
+def test_a_pull_at_its_limit_is_an_outcome_and_informs():
+    m, x_c, mu_t, h = PAPER["monitor"]
+    assert pm.outcome(m, x_c, mu_t, MU_F, h, A, 10.0, pull_max=3.0) == ("pull_limited", 3.0)
+    b = _narrow_belief(m, x_c, mu_t, MU_F, rel=0.3, seed=15)
+    after = after_attempt(b, "pull_limited", 10.0, 3.0, h, A, 0.05, pull_max_N=3.0)
+    first = np.minimum(pm.tip_force(after.m, after.x_c, h, A, 10.0), pm.finger_slip_force(after.mu_f, 10.0))
+    assert np.all(first >= 3.0 - 1e-9)  # the samples left hold below the limit

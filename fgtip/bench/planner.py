@@ -51,34 +51,35 @@ def session_belief(o: dict, seed: int):
                       (DENSITY_PRIOR[0] * V, DENSITY_PRIOR[1] * V), seed=seed, mu_f_range=(0.3, 1.3))
 
 
-def _attempt(o, h, a, F, rng, psi=0.0):
-    result, peak = pm.outcome(o["m"], o["x_c"], o["mu_t"], o["mu_f"], h, a, F, psi=psi)
+def _attempt(o, h, a, F, rng, psi=0.0, pull_max=math.inf):
+    result, peak = pm.outcome(o["m"], o["x_c"], o["mu_t"], o["mu_f"], h, a, F, psi=psi, pull_max=pull_max)
     return result, peak + FORCE_SD_N * rng.standard_normal()
 
 
 def run_planner(o: dict, planner: PressPlanner, seed: int) -> dict:
     rng = np.random.default_rng(seed + 1)
     sched = RetrySchedule(planner, session_belief(o, seed), candidates(o), force_sd_N=FORCE_SD_N)
-    forces, solve_ms = [], []
+    forces, solve_ms, plans = [], [], []
     while True:
         step = sched.next()
         if isinstance(step, Stop):
             break
         solve_ms.append(step.solve_ms)
-        result, peak = _attempt(o, step.h, step.a, step.press_N, rng, step.pull_angle_rad)
+        result, peak = _attempt(o, step.h, step.a, step.press_N, rng, step.pull_angle_rad, planner.s.pull_max_N)
         forces.append(step.press_N)
+        plans.append({"meets_target": step.meets_target, "p_tip": step.p_tip, "result": result})
         sched.record(step, result, peak, seed=seed)
     return {"attempts": len(forces), "tipped": step.reason == "tipped", "forces": forces, "solve_ms": solve_ms,
-            "stop": step.reason, "reasons": list(step.reasons)}
+            "plans": plans, "stop": step.reason, "reasons": list(step.reasons)}
 
 
-def run_paper_rule(o: dict, F_max: float, seed: int, max_attempts: int = 20) -> dict:
+def run_paper_rule(o: dict, F_max: float, seed: int, max_attempts: int = 20, pull_max: float = math.inf) -> dict:
     rng = np.random.default_rng(seed + 1)
     h, a = candidates(o)[0]
     forces = []
     for F in paper_rule_forces():
         forces.append(F)
-        result, _ = _attempt(o, h, a, F, rng, math.atan2(a, h))  # the pull along the arc's tangent, as ours
+        result, _ = _attempt(o, h, a, F, rng, 0.0, pull_max)
         if result == "tipped" or len(forces) >= max_attempts:
             break
     return {"attempts": len(forces), "tipped": result == "tipped", "forces": forces,
@@ -90,10 +91,19 @@ def run(n: int = 200, seed: int = 0) -> dict:
     planner = PressPlanner(settings)
     rows = []
     for i, o in enumerate(sample_objects(n, seed)):
-        tippable = min(pm.min_press_to_tip(o["m"], o["x_c"], o["mu_t"], o["mu_f"], h, a)
-                       for h, a in candidates(o)) <= settings.press_max_N
+        # tippable: some press point has a press the admittance holds within F_max, the moment
+        # bound and the pull limit that tips it first
+        tippable = any(
+            max(settings.press_min_N, pm.min_press_to_tip(o["m"], o["x_c"], o["mu_t"], o["mu_f"], h, a,
+                                                          pull_max=settings.pull_max_N))
+            <= min(settings.press_max_N, settings.moment_max_Nm / a) and
+            pm.outcome(o["m"], o["x_c"], o["mu_t"], o["mu_f"], h, a,
+                       max(settings.press_min_N, pm.min_press_to_tip(o["m"], o["x_c"], o["mu_t"], o["mu_f"], h, a,
+                                                                     pull_max=settings.pull_max_N)) + 1e-6,
+                       pull_max=settings.pull_max_N)[0] == "tipped"
+            for h, a in candidates(o))
         rows.append({"object": o, "tippable": tippable, "planner": run_planner(o, planner, seed + 17 * i),
-                     "paper": run_paper_rule(o, settings.press_max_N, seed + 17 * i)})
+                     "paper": run_paper_rule(o, settings.press_max_N, seed + 17 * i, pull_max=settings.pull_max_N)})
     ok = [r for r in rows if r["tippable"]]
 
     def mean(key, method, rs):
@@ -115,7 +125,18 @@ def run(n: int = 200, seed: int = 0) -> dict:
                                               for r in rows if not r["tippable"]),
         "untippable": len(rows) - len(ok),
         "solve_ms_median": statistics.median(t for r in rows for t in r["planner"]["solve_ms"]),
+        "calibration": _calibration([p for r in rows for p in r["planner"]["plans"]]),
         "F_max_N": settings.press_max_N, "epsilon": settings.epsilon, "objects": rows}
+
+
+def _calibration(plans: list[dict]) -> dict:
+    """Plans that met 1 - epsilon and how many tipped; best efforts: the chance they claimed
+    against how many tipped."""
+    met = [p for p in plans if p["meets_target"]]
+    best = [p for p in plans if not p["meets_target"]]
+    return {"met_target": len(met), "met_target_tipped": sum(p["result"] == "tipped" for p in met),
+            "best_effort": len(best), "best_effort_claimed": statistics.fmean(p["p_tip"] for p in best) if best else None,
+            "best_effort_tipped": statistics.fmean(p["result"] == "tipped" for p in best) if best else None}
 
 
 def report(r: dict) -> str:
@@ -130,4 +151,7 @@ def report(r: dict) -> str:
         f"{'press per object [N]':<22} {r['planner_mean_total_force_N']:>10.1f} {r['paper_rule_mean_total_force_N']:>11.1f}",
         f"{'forces above F_max':<22} {r['force_limit_violations']:>10d} {r['paper_rule_force_limit_violations']:>11d}",
         f"untippable objects stopped with a reason: {r['untippable_stopped_with_reason']} of {r['untippable']}",
+        f"plans meeting 1 - epsilon: {r['calibration']['met_target']}, of them tipped {r['calibration']['met_target_tipped']}; "
+        f"best efforts: {r['calibration']['best_effort']}, claimed {r['calibration']['best_effort_claimed']:.2f}, "
+        f"tipped {r['calibration']['best_effort_tipped']:.2f}",
         f"solve time per plan: {r['solve_ms_median']:.1f} ms median (limit 20 ms)"])
