@@ -44,15 +44,18 @@ def tip_away_force(m, lever_m, push_height_m, g: float = G):
 
 def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: float, m_range: tuple[float, float],
               lever_m: tuple[float, float], flange_T_tool: np.ndarray, q_seed: np.ndarray,
-              s: PushSettings = PushSettings(), seed: int = 0) -> PushPlan:
+              s: PushSettings = PushSettings(), seed: int = 0, table_z: float = 0.0) -> PushPlan:
     """push_point, push_direction: perception's (on the face, low; horizontal into the object).
     m_range [kg]: the mass prior (vision's volume x a density range); lever_m: (mean, sd) of the
     far edge's distance from the CoM, W - x_c [m]. The stop force is the epsilon quantile of the
-    tip-away force over that prior (log-uniform m), capped at push_max_N."""
+    tip-away force over that prior (log-uniform m), capped at push_max_N. table_z: the table's
+    height in {B} under the push point [m]."""
     d = np.asarray(push_direction, float)
     d = np.array([d[0], d[1], 0.0]) / math.hypot(d[0], d[1])
     contact = np.asarray(push_point, float) - (tip_radius_m + 0.001) * d
-    h = float(push_point[2])
+    h = float(push_point[2]) - table_z
+    if h <= 0:
+        raise ArcError(f"the push point is {1e3 * h:.0f} mm above the table: it must be on the face, above it")
     rng = np.random.default_rng(seed)
     m = np.exp(rng.uniform(math.log(m_range[0]), math.log(m_range[1]), 20000))
     lever = np.maximum(rng.normal(lever_m[0], lever_m[1], m.size), 0.005)
