@@ -12,3 +12,14 @@ def test_estimator_bench_writes_its_json(tmp_path):
     m_post, m_fit, m_fit_analytic = r["agreement"]["m"]
     assert abs(m_post - m_fit) / m_post < 1e-3 and abs(m_fit - m_fit_analytic) / m_fit < 1e-4  # same model, same optimum
     assert "ratio posterior / point fit" in p.stdout
+
+
+def test_planner_bench_writes_the_issue_s_keys():
+    import math
+    from fgtip.bench import planner
+    r = planner.run(n=12, seed=3)
+    assert {"planner_mean_attempts", "paper_rule_mean_attempts", "planner_mean_force_N", "paper_rule_mean_force_N",
+            "force_limit_violations", "solve_ms_median", "objects"} <= set(r)
+    assert len(r["objects"]) == 12 and r["force_limit_violations"] == 0
+    assert all(f <= r["F_max_N"] for o in r["objects"] for f in o["planner"]["forces"])
+    assert math.isfinite(r["planner_mean_attempts"]) and "paper rule" in planner.report(r)
