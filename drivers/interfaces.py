@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fgtip.models.so3 import matrix_from_quat_xyzw, quat_xyzw_from_matrix
+
 
 @dataclass(frozen=True)
 class WrenchBatch:
@@ -33,6 +35,18 @@ class Pose:
 
     t: np.ndarray  # shape=(3,)
     q_xyzw: np.ndarray  # shape=(4,)
+
+
+def pose_to_matrix(p: Pose) -> np.ndarray:
+    """base_T_tool as a homogeneous matrix. shape=(4, 4)."""
+    T = np.eye(4)
+    T[:3, :3] = matrix_from_quat_xyzw(p.q_xyzw)
+    T[:3, 3] = p.t
+    return T
+
+
+def matrix_to_pose(T: np.ndarray) -> Pose:
+    return Pose(t=T[:3, 3].copy(), q_xyzw=quat_xyzw_from_matrix(T[:3, :3]))
 
 
 @dataclass(frozen=True)
@@ -104,6 +118,13 @@ class Robot(abc.ABC):
     def move_to(self, target: Pose, speed: float) -> None:
         """Blocking Cartesian move at speed [m/s]; raises UnreachableError or JointLimitError
         before moving when any point of the path cannot be reached."""
+
+    @abc.abstractmethod
+    def move_joints(self, q: np.ndarray, speed: float) -> None:
+        """Blocking joint move to q (shape=(6,) [rad]), every joint reaching it together, the
+        fastest at speed [rad/s] (RAPID's MoveAbsJ): for leaving the park pose. JointLimitError
+        before moving when q is outside the limits. No collision check: the caller picks a q
+        above the work."""
 
     @abc.abstractmethod
     def servo(self, command: ServoCommand) -> Pose:

@@ -21,6 +21,7 @@ class PushSettings:
     push_max_N: float = 45.0  # arm and SI-65-5 (65 N in x, y) limit on the push
     epsilon: float = 0.05  # the stop force is this lower quantile of the tip-away force
     finger_down_deg: float = 45.0
+    clearance_m: float = 0.15  # the approach comes down onto the start from this far above
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,8 @@ class PushPlan:
     stop_force_N: float  # push force at which it stops: tipping away is then likelier than a slide
     q_start: np.ndarray  # shape=(6,)
     q_end: np.ndarray  # shape=(6,)
+    above: np.ndarray  # shape=(4, 4) the start raised by clearance_m: where a joint move brings the arm
+    q_above: np.ndarray  # shape=(6,)
 
 
 def tip_away_force(m, lever_m, push_height_m, g: float = G):
@@ -44,12 +47,15 @@ def tip_away_force(m, lever_m, push_height_m, g: float = G):
 
 def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: float, m_range: tuple[float, float],
               lever_m: tuple[float, float], flange_T_tool: np.ndarray, q_seed: np.ndarray,
-              s: PushSettings = PushSettings(), seed: int = 0, table_z: float = 0.0) -> PushPlan:
+              s: PushSettings = PushSettings(), seed: int = 0, table_z: float = 0.0,
+              mu_t_range: tuple[float, float] = (0.05, 1.2)) -> PushPlan:
     """push_point, push_direction: perception's (on the face, low; horizontal into the object).
     m_range [kg]: the mass prior (vision's volume x a density range); lever_m: (mean, sd) of the
-    far edge's distance from the CoM, W - x_c [m]. The stop force is the epsilon quantile of the
-    tip-away force over that prior (log-uniform m), capped at push_max_N. table_z: the table's
-    height in {B} under the push point [m]."""
+    far edge's distance from the CoM, W - x_c [m] (its mean is used). A low push tips the object
+    away before it slides only where mu_t > (W - x_c) / h (whatever m is); the stop force is the
+    epsilon quantile of the tip-away force over the prior's objects that would (log-uniform m,
+    mu_t uniform over mu_t_range), or push_max_N when fewer than epsilon would. table_z: the
+    table's height in {B} under the push point [m]."""
     d = np.asarray(push_direction, float)
     d = np.array([d[0], d[1], 0.0]) / math.hypot(d[0], d[1])
     contact = np.asarray(push_point, float) - (tip_radius_m + 0.001) * d
@@ -58,8 +64,14 @@ def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: 
         raise ArcError(f"the push point is {1e3 * h:.0f} mm above the table: it must be on the face, above it")
     rng = np.random.default_rng(seed)
     m = np.exp(rng.uniform(math.log(m_range[0]), math.log(m_range[1]), 20000))
-    lever = np.maximum(rng.normal(lever_m[0], lever_m[1], m.size), 0.005)
-    stop = min(s.push_max_N, float(np.quantile(tip_away_force(m, lever, h), s.epsilon)))
+    mu_t = rng.uniform(*mu_t_range, m.size)
+    # it tips away first only where mu_t m g > m g lever / h: mu_t above lever / h, whatever m
+    # is. The lever is vision's mean: the uniform-over-footprint prior's tail (a CoM on the far
+    # rim) would stop every push - an object standing on its own keeps its CoM off its rim
+    tips_first = mu_t * h > lever_m[0]
+    stop = s.push_max_N
+    if tips_first.mean() > s.epsilon:
+        stop = min(stop, float(np.quantile(tip_away_force(m[tips_first], lever_m[0], h), s.epsilon)))
     down = math.radians(s.finger_down_deg)
     finger = d * math.cos(down) - np.array([0.0, 0.0, math.sin(down)])
     y = np.cross([0.0, 0.0, 1.0], d)
@@ -69,9 +81,12 @@ def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: 
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = R, p
         poses.append(T)
+    above = poses[0].copy()
+    above[2, 3] += s.clearance_m
     try:
-        q0 = K.inverse(poses[0], flange_T_tool, q_seed)
+        q_above = K.inverse(above, flange_T_tool, q_seed)
+        q0 = K.inverse(poses[0], flange_T_tool, q_above)
         q1 = K.inverse(poses[1], flange_T_tool, q0)
     except K.IKError as e:
         raise ArcError(f"the push cannot be reached: {e}") from None
-    return PushPlan(contact, d, R, poses[0], poses[1], s.speed_m_s, stop, q0, q1)
+    return PushPlan(contact, d, R, poses[0], poses[1], s.speed_m_s, stop, q0, q1, above, q_above)

@@ -76,13 +76,19 @@ def test_eta_stop_waits_for_the_peak_then_for_a_tenth_of_it():
 def test_push_plan_stops_below_the_tip_away_force_with_its_chance():
     m_range, lever = (0.15, 15.0), (0.05, 0.015)
     p = plan_push([0.40, 0.0, 0.013], [1.0, 0.0, 0.0], 0.010, m_range, lever, T_TIP, PARK)
-    rng = np.random.default_rng(9)
-    m = np.exp(rng.uniform(math.log(m_range[0]), math.log(m_range[1]), 20000))
-    tips = tip_away_force(m, np.maximum(rng.normal(*lever, m.size), 0.005), 0.013)
-    assert np.mean(tips < p.stop_force_N) == pytest.approx(0.05, abs=0.01)  # its epsilon
+    # 13 mm up and 50 mm from the far edge: it tips away first only for mu_t > 3.8 - never
+    assert p.stop_force_N == 45.0  # the arm's push limit
     np.testing.assert_allclose(p.direction, [1.0, 0.0, 0.0])
     np.testing.assert_allclose(p.base_R_tool[:, 0], [math.sqrt(0.5), 0.0, -math.sqrt(0.5)])  # 45 deg down
     assert p.contact[0] == pytest.approx(0.389)  # the ball's surface at the face
     np.testing.assert_allclose(tool_pose(p.q_end, T_TIP)[:3, 3], p.contact + 0.015 * p.direction, atol=1e-6)
-    heavy = plan_push([0.40, 0.0, 0.013], [1.0, 0.0, 0.0], 0.010, (1.3, 130.0), (0.14, 0.02), T_TIP, PARK)
-    assert heavy.stop_force_N == 45.0  # the arm's push limit
+    np.testing.assert_allclose(tool_pose(p.q_above, T_TIP)[:3, 3], p.start[:3, 3] + [0, 0, 0.15], atol=1e-6)
+    # pushed 10 cm up, the CoM 30 mm from the far edge: mu_t > 0.3 tips it first; the stop is
+    # the epsilon quantile of the tip-away force over those
+    high = plan_push([0.40, 0.0, 0.10], [1.0, 0.0, 0.0], 0.010, (0.2, 2.0), (0.03, 0.005), T_TIP, PARK)
+    rng = np.random.default_rng(9)
+    m = np.exp(rng.uniform(math.log(0.2), math.log(2.0), 40000))
+    first = rng.uniform(0.05, 1.2, m.size) * 0.10 > 0.03
+    tips = tip_away_force(m[first], 0.03, 0.10)
+    assert high.stop_force_N < 45.0
+    assert np.mean(tips < high.stop_force_N) == pytest.approx(0.05, abs=0.01)  # its epsilon

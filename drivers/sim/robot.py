@@ -10,27 +10,15 @@ import pybullet as pb
 from scipy.spatial.transform import Rotation, Slerp
 
 from drivers.errors import JointLimitError, SafetyLimitError, UnreachableError
-from drivers.interfaces import ForceTorqueSensor, JointState, Pose, Robot, ServoCommand
+from drivers.interfaces import ForceTorqueSensor, JointState, Pose, Robot, ServoCommand, matrix_to_pose, pose_to_matrix  # noqa: F401 - re-exported
 from drivers.sim.world import SimWorld
 from fgtip.models import irb120 as K
-from fgtip.models.so3 import matrix_from_quat_xyzw, quat_xyzw_from_matrix
 
 HOME = np.array([0.0, 0.35, 0.35, 0.0, 0.87, 0.0])  # finger pointing down over the table
 ADMITTANCE_M_PER_S_PER_N = 0.001  # offset rate per newton of force error along the direction
 # The pad (1e4 N/m) and the contact (2e4 N/m) in series give 0.15 mm/N: the 60 N force limit
 # needs 9 mm. A clipped offset is counted (admittance_saturations): the press then falls short.
 MAX_ADMITTANCE_OFFSET_M = 0.010
-
-
-def pose_to_matrix(p: Pose) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = matrix_from_quat_xyzw(p.q_xyzw)
-    T[:3, 3] = p.t
-    return T
-
-
-def matrix_to_pose(T: np.ndarray) -> Pose:
-    return Pose(t=T[:3, 3].copy(), q_xyzw=quat_xyzw_from_matrix(T[:3, :3]))
 
 
 class SimRobot(Robot):
@@ -116,6 +104,18 @@ class SimRobot(Robot):
         steps = max(1, int(round(dist / max(speed, 1e-6) / self.world.settings.timestep_s / len(qs))))
         for q in qs:
             self._track(q, steps)
+        self._command()
+        self.world.step(200)  # settle
+
+    def move_joints(self, q: np.ndarray, speed: float) -> None:
+        q = np.asarray(q, float)
+        if np.any(q <= K.LOWER) or np.any(q >= K.UPPER):
+            raise JointLimitError(f"joint target {np.round(np.degrees(q), 1).tolist()} deg outside the limits")
+        span = float(np.max(np.abs(q - self._q_cmd)))
+        steps = max(1, int(round(span / max(speed, 1e-6) / self.world.settings.timestep_s)))
+        chunk = max(1, steps // 100)
+        for i in range(1, steps // chunk + 1):
+            self._track(self._q_cmd + (q - self._q_cmd) / (steps // chunk - i + 1), chunk)
         self._command()
         self.world.step(200)  # settle
 

@@ -1,0 +1,109 @@
+"""Mode 1 on any driver: the planned push (planner.push_plan), recorded as the trial format's
+push streams (state 6 while pushing, 5 on the way back), and its slip force measured by the
+estimation core (fgtip.preprocess.push) - or the reason there is none."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drivers.interfaces import ForceTorqueSensor, Robot, ServoCommand, matrix_to_pose
+from fgtip.errors import DataQualityError
+from fgtip.models.so3 import matrix_from_quat_xyzw
+from fgtip.preprocess.push import SlipMeasurement, prepare_push
+from fgtip.settings import EstimatorSettings
+from fgtip.trial.records import STATE_PUSH, STATE_RETRACT, FtStream, ObjectMeta, PoseStream, Push
+from planner.push_plan import PushPlan
+
+
+@dataclass(frozen=True)
+class PushOutcome:
+    """result: "slid"; "stop_force" (the push reached the force at which the object would rather
+    tip away than slide: mu_t is then only bounded below); "no_slip" (the streams show no slip
+    onset: the reason is in detail)."""
+
+    result: str
+    slip: SlipMeasurement | None
+    peak_N: float  # the largest push force along the push direction [N]
+    push: Push  # what was recorded, in the trial format
+    detail: str = ""
+
+
+class _Streams:
+    """F/T rows as they come, and one pose row per servo period with the controller state."""
+
+    def __init__(self, robot: Robot, ft: ForceTorqueSensor):
+        self.robot, self.ft = robot, ft
+        self.t_ft, self.w_ft, self.t_pose, self.pose = [], [], [], []
+
+    def sample(self, state: int) -> np.ndarray:
+        b = self.ft.read()
+        self.t_ft += list(b.t)
+        self.w_ft += list(b.wrench)
+        p = self.robot.tool_pose()
+        self.t_pose.append(self.robot.joint_state().t)
+        self.pose.append((*p.t, *p.q_xyzw, state))
+        return b.wrench
+
+    def push(self, source: str) -> Push:
+        P = np.array(self.pose)
+        t0 = self.t_ft[0]
+        return Push(FtStream(np.array(self.t_ft) - t0, np.array(self.w_ft)),
+                    PoseStream(np.array(self.t_pose) - t0, P[:, :3], P[:, 3:7], P[:, 7].astype(int)), source)
+
+
+def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMeta,
+             settings: EstimatorSettings = EstimatorSettings(), approach_speed_m_s: float = 0.05,
+             joint_speed_rad_s: float = 0.8,
+             quiet_s: float = 0.5, source: str = "session") -> PushOutcome:
+    """A joint move above the plan's start, down onto it, tare, hold quiet_s (the bias window before contact), push along
+    the plan at its speed until its end or its stop force, go back to the start (the bias window
+    after), and measure the slip force. meta: the tool (tip_T_sensor) the wrench is turned with."""
+    robot.move_joints(plan.q_above, joint_speed_rad_s)  # from the park pose, above the work
+    robot.move_to(matrix_to_pose(plan.start), approach_speed_m_s)
+    ft.tare()
+    ft.start()
+    rec = _Streams(robot, ft)
+    dt = 1.0 / robot.servo_rate_hz
+    R_tip_sensor = matrix_from_quat_xyzw(meta.tip_q_sensor)
+    start, end = plan.start[:3, 3], plan.end[:3, 3]
+    length = float(np.linalg.norm(end - start))
+    steps = int(np.ceil(length / (plan.speed_m_s * dt)))
+    peak, result = 0.0, "slid"
+    try:
+        for _ in range(int(quiet_s / dt)):
+            robot.servo(ServoCommand(matrix_to_pose(plan.start)))
+            rec.sample(STATE_PUSH)
+        for k in range(1, steps + 1):
+            T = plan.start.copy()
+            T[:3, 3] = start + (end - start) * (k / steps)
+            robot.servo(ServoCommand(matrix_to_pose(T)))
+            w = rec.sample(STATE_PUSH)
+            if len(w):
+                base_R_tip = matrix_from_quat_xyzw(np.array(rec.pose[-1][3:7]))
+                f_obj = -(base_R_tip @ R_tip_sensor @ w[:, :3].mean(axis=0))  # the finger's force on the object
+                peak = max(peak, float(f_obj @ plan.direction))
+                if peak > plan.stop_force_N:
+                    result = "stop_force"
+                    break
+        here = rec.pose[-1][:3]
+        back = int(np.ceil(np.linalg.norm(np.asarray(here) - start) / (4 * plan.speed_m_s * dt)))
+        for k in range(1, back + 1):  # off the face, out of contact: the bias window after
+            T = plan.start.copy()
+            T[:3, 3] = np.asarray(here) + (start - np.asarray(here)) * (k / back)
+            robot.servo(ServoCommand(matrix_to_pose(T)))
+            rec.sample(STATE_RETRACT)
+        for _ in range(int(quiet_s / dt)):
+            robot.servo(ServoCommand(matrix_to_pose(plan.start)))
+            rec.sample(STATE_RETRACT)
+    finally:
+        ft.stop()
+    push = rec.push(source)
+    if result == "stop_force":
+        return PushOutcome(result, None, peak, push, f"the push reached {peak:.1f} N, the force at which the "
+                           "object would rather tip away than slide: mu_t is only bounded below")
+    try:
+        slip = prepare_push(push, meta, settings)
+    except DataQualityError as e:
+        return PushOutcome("no_slip", None, peak, push, str(e))
+    return PushOutcome("slid", slip, peak, push)

@@ -1,0 +1,83 @@
+"""The session's Mode 1 (issue 6, in progress): perception's push point, the planner's push plan, the
+push on the sim drivers recorded in the trial format, and the slip force measured from it - only
+what the sensors report; the truth is for the comparison."""
+import math
+
+import numpy as np
+import pytest
+
+from drivers.sim.ft_sensor import SimForceTorque
+from drivers.sim.robot import SimRobot
+from drivers.sim.world import SimWorld
+from fgtip.perception.pipeline import perceive
+from fgtip.session.mode1 import run_push
+from fgtip.synth.noise import NoiseModel
+from fgtip.trial.reader import parse_meta
+from fgtip.trial.records import STATE_PUSH
+from planner.belief import after_push
+from planner.push_plan import plan_push
+from scenes.cameras import PARK, cell_cameras
+from scenes.cell import place
+from scenes.objects import load_spec
+
+
+def _cell(name, pose):
+    w = SimWorld()
+    ft = SimForceTorque(w, NoiseModel(), seed=2)
+    robot = SimRobot(w, ft, q0=PARK)
+    spec = load_spec(name)
+    place(w, spec, *pose)
+    w.step(300)
+    rest = perceive([c.capture() for c in cell_cameras(w, seed=5)])
+    tool = w.settings.tool
+    meta = parse_meta("session", {
+        "schema": "fgtip.trial/1", "gravity": w.settings.gravity, "fingertip_radius": tool.tip_radius,
+        "tip_T_sensor": {"xyz": [-tool.finger_length, 0.0, 0.0], "qxyzw": [0.0, 0.0, 0.0, 1.0]},
+        "pivot": {"point": rest.pivot_point.tolist(), "axis": rest.pivot_axis.tolist(), "sd_m": 0.002}})
+    return w, ft, robot, spec, rest, meta
+
+
+def _plan(w, robot, rest, stop_scale=1.0):
+    V = rest.width * rest.width * rest.top_height  # vision's volume, a box around the footprint
+    lever = rest.width - rest.x_c_prior[0]
+    plan = plan_push(rest.push_point, rest.push_direction, w.settings.tool.tip_radius, (50 * V, 5000 * V),
+                     (lever, rest.x_c_prior[1]), robot.flange_T_tool, PARK)
+    if stop_scale != 1.0:
+        from dataclasses import replace
+        plan = replace(plan, stop_force_N=stop_scale * plan.stop_force_N)
+    return plan
+
+
+@pytest.mark.parametrize("name,pose", [("box", (0.45, 0.03, math.radians(15))), ("heart", (0.47, -0.04, -0.2)),
+                                       ("flashlight", (0.45, 0.0, 0.3)),
+                                       pytest.param("monitor", (0.50, 0.0, 0.2), marks=pytest.mark.slow)])
+def test_the_push_measures_mu_t_m_g_and_the_belief_follows(name, pose):
+    w, ft, robot, spec, rest, meta = _cell(name, pose)
+    try:
+        plan = _plan(w, robot, rest)
+        out = run_push(robot, ft, plan, meta)
+    finally:
+        w.close()
+    assert out.result == "slid", out.detail
+    truth = spec.mu_t * (spec.m * 9.81 + out.slip.f_down)  # for the comparison only
+    assert out.slip.f_t == pytest.approx(truth, rel=0.03)
+    assert abs(out.slip.f_t - truth) < 4 * out.slip.f_t_sd + 0.01 * truth
+    assert (out.push.pose.state == STATE_PUSH).sum() > 100  # the trial format's push state
+    V = rest.width * rest.width * rest.top_height
+    b = after_push(out.slip.f_t, out.slip.f_t_sd, rest.x_c_prior, (50 * V, 5000 * V), f_down_N=out.slip.f_down)
+    prod = b.mu_t * (b.m * 9.81 + out.slip.f_down)
+    assert np.mean(prod) == pytest.approx(out.slip.f_t, rel=0.01)
+    lo, hi = np.quantile(b.m, [0.005, 0.995])
+    assert lo < spec.m < hi  # the broad mass belief holds the truth
+
+
+def test_a_push_that_reaches_its_stop_force_stops_and_says_why():
+    w, ft, robot, spec, rest, meta = _cell("box", (0.45, 0.0, 0.0))
+    try:
+        plan = _plan(w, robot, rest)
+        from dataclasses import replace
+        out = run_push(robot, ft, replace(plan, stop_force_N=0.5), meta)  # below the box's 1.03 N slide
+    finally:
+        w.close()
+    assert out.result == "stop_force" and out.slip is None
+    assert 0.5 < out.peak_N < 1.0 and "bounded below" in out.detail
