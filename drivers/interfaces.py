@@ -70,6 +70,17 @@ class PointCloud:
     image_size: tuple[int, int] | None = None
 
 
+def project_pinhole(base_T_camera: np.ndarray, intrinsics: tuple[float, float, float, float],
+                    base_p: np.ndarray) -> np.ndarray:
+    """Pixel coordinates and depth (u, v, z) of points in {B} for a camera at base_T_camera
+    (optical frame: z along the axis) with intrinsics (fx, fy, cx, cy). shape=(N, 3) -> (N, 3)."""
+    camera_T_base = np.linalg.inv(base_T_camera)
+    camera_p = np.atleast_2d(base_p) @ camera_T_base[:3, :3].T + camera_T_base[:3, 3]
+    fx, fy, cx, cy = intrinsics
+    z = camera_p[:, 2]
+    return np.column_stack([fx * camera_p[:, 0] / z + cx, fy * camera_p[:, 1] / z + cy, z])
+
+
 class ForceTorqueSensor(abc.ABC):
     rate_hz: float = 500.0
 

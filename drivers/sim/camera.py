@@ -21,7 +21,7 @@ import numpy as np
 import pybullet as pb
 
 from drivers.errors import DriverError
-from drivers.interfaces import DepthCamera, PointCloud
+from drivers.interfaces import DepthCamera, PointCloud, project_pinhole
 from drivers.sim.world import SimWorld
 
 # OpenGL's camera frame (x right, y up, looking along -z) from the optical frame {C}.
@@ -171,11 +171,7 @@ class SimDepthCamera(DepthCamera):
 
     def project(self, base_p: np.ndarray) -> np.ndarray:
         """Pixel coordinates and depth (u, v, z) of points in {B}. shape=(N, 3) -> (N, 3)."""
-        camera_T_base = np.linalg.inv(self.base_T_camera)
-        camera_p = np.atleast_2d(base_p) @ camera_T_base[:3, :3].T + camera_T_base[:3, 3]
-        fx, fy, cx, cy = self.intrinsics
-        z = camera_p[:, 2]
-        return np.column_stack([fx * camera_p[:, 0] / z + cx, fy * camera_p[:, 1] / z + cy, z])
+        return project_pinhole(self.base_T_camera, self.intrinsics, base_p)
 
     def in_view(self, base_p: np.ndarray) -> np.ndarray:
         """Whether each point of shape=(N, 3) falls inside the image within the clip range."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import open3d as o3d
 
-from drivers.interfaces import PointCloud
+from drivers.interfaces import PointCloud, project_pinhole
 from fgtip.perception.errors import EmptyCloudError, PartlyOutOfViewError
 from fgtip.perception.settings import PerceptionSettings
 
@@ -53,10 +53,7 @@ def check_in_images(points_B: np.ndarray, camera: np.ndarray, clouds: list[Point
         p = points_B[camera == k]
         if len(p) == 0:
             continue
-        camera_T_base = np.linalg.inv(c.base_T_camera)
-        q = p @ camera_T_base[:3, :3].T + camera_T_base[:3, 3]
-        fx, fy, cx, cy = c.intrinsics
-        u, v = fx * q[:, 0] / q[:, 2] + cx, fy * q[:, 1] / q[:, 2] + cy
+        u, v, _ = project_pinhole(c.base_T_camera, c.intrinsics, p).T
         w, h = c.image_size
         edge = (u < border_px) | (u > w - 1 - border_px) | (v < border_px) | (v > h - 1 - border_px)
         if edge.sum() >= min_points:
