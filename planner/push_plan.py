@@ -54,8 +54,10 @@ def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: 
     far edge's distance from the CoM, W - x_c [m] (its mean is used). A low push tips the object
     away before it slides only where mu_t > (W - x_c) / h (whatever m is); the stop force is the
     epsilon quantile of the tip-away force over the prior's objects that would (log-uniform m,
-    mu_t uniform over mu_t_range), or push_max_N when fewer than epsilon would. table_z: the
-    table's height in {B} under the push point [m]."""
+    mu_t uniform over mu_t_range), or push_max_N when fewer than epsilon would. The finger's
+    down-force is left out: it loads the table and adds f_down W to the moment that tipping must
+    overcome, so without it the rule stops early, never late. table_z: the table's height in {B}
+    under the push point [m]."""
     d = np.asarray(push_direction, float)
     d = np.array([d[0], d[1], 0.0]) / math.hypot(d[0], d[1])
     contact = np.asarray(push_point, float) - (tip_radius_m + 0.001) * d

@@ -109,13 +109,16 @@ class SimRobot(Robot):
 
     def move_joints(self, q: np.ndarray, speed: float) -> None:
         q = np.asarray(q, float)
+        if not speed > 0:
+            raise ValueError(f"joint speed must be positive, not {speed}")
         if np.any(q <= K.LOWER) or np.any(q >= K.UPPER):
             raise JointLimitError(f"joint target {np.round(np.degrees(q), 1).tolist()} deg outside the limits")
-        span = float(np.max(np.abs(q - self._q_cmd)))
-        steps = max(1, int(round(span / max(speed, 1e-6) / self.world.settings.timestep_s)))
-        chunk = max(1, steps // 100)
-        for i in range(1, steps // chunk + 1):
-            self._track(self._q_cmd + (q - self._q_cmd) / (steps // chunk - i + 1), chunk)
+        q0 = self._q_cmd.copy()
+        steps = max(1, int(math.ceil(float(np.max(np.abs(q - q0))) / speed / self.world.settings.timestep_s)))
+        legs = min(steps, 100)  # targets along the line, each tracked over its share of the steps
+        for i in range(1, legs + 1):
+            self._track(q0 + (q - q0) * (i / legs), steps // legs + (1 if i <= steps % legs else 0))
+        self._q_cmd = q.copy()
         self._command()
         self.world.step(200)  # settle
 

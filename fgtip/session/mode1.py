@@ -18,9 +18,9 @@ from planner.push_plan import PushPlan
 
 @dataclass(frozen=True)
 class PushOutcome:
-    """result: "slid"; "stop_force" (the push reached the force at which the object would rather
-    tip away than slide: mu_t is then only bounded below); "no_slip" (the streams show no slip
-    onset: the reason is in detail)."""
+    """result: "slid"; "stop_force" (the push reached its stop force without a slip: mu_t
+    (m g + f_down) is only bounded below, by peak_N); "no_slip" (the streams show no slip onset:
+    the reason is in detail). A fault mid-push stops the arm and raises."""
 
     result: str
     slip: SlipMeasurement | None
@@ -46,6 +46,8 @@ class _Streams:
         return b.wrench
 
     def push(self, source: str) -> Push:
+        if not self.t_ft or not self.pose:
+            raise DataQualityError(f"{source}: push: the F/T sensor or the robot reported nothing during the push")
         P = np.array(self.pose)
         t0 = self.t_ft[0]
         return Push(FtStream(np.array(self.t_ft) - t0, np.array(self.w_ft)),
@@ -96,12 +98,16 @@ def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMe
         for _ in range(int(quiet_s / dt)):
             robot.servo(ServoCommand(matrix_to_pose(plan.start)))
             rec.sample(STATE_RETRACT)
+    except BaseException:
+        robot.stop()  # a fault mid-push: the arm stops where it is (the driver's safety layer retreats)
+        raise
     finally:
         ft.stop()
     push = rec.push(source)
     if result == "stop_force":
-        return PushOutcome(result, None, peak, push, f"the push reached {peak:.1f} N, the force at which the "
-                           "object would rather tip away than slide: mu_t is only bounded below")
+        return PushOutcome(result, None, peak, push, f"the push reached its stop force ({peak:.1f} N) without a "
+                           f"slip: mu_t (m g + f_down) > {peak:.1f} N, a lower bound; pushing on might tip the "
+                           "object away instead")
     try:
         slip = prepare_push(push, meta, settings)
     except DataQualityError as e:
