@@ -95,8 +95,11 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
         start[:3, :3], start[:3, 3] = R, contact
         up = np.eye(4)
         up[:3, :3], up[:3, 3] = R, contact + [0.0, 0.0, s.approach_m]
+        retract = up.copy()
+        retract[2, 3] = contact[2] + s.retract_m
         try:
             q_up = K.inverse(up, flange_T_tool, q_seed)
+            K.inverse(retract, flange_T_tool, q_up)
             poses = np.array([_on_arc(pivot_point, axis, start, t) for t in thetas])
             qs = [K.inverse(poses[0], flange_T_tool, q_up)]
             for i, T in enumerate(poses[1:], start=1):
@@ -110,7 +113,7 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
         except (K.IKError, ArcError) as e:
             failures.append(f"finger tilted {_tilt_deg(R):.0f} deg: {e}")
             continue
-        return ArcPlan(pivot_point, axis, thetas, poses, np.array(qs), np.r_[0.0, np.cumsum(dt)], radius, up, up.copy())
+        return ArcPlan(pivot_point, axis, thetas, poses, np.array(qs), np.r_[0.0, np.cumsum(dt)], radius, up, retract)
     raise ArcError("no finger orientation reaches the whole arc: " + "; ".join(failures))
 
 

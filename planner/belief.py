@@ -17,7 +17,6 @@ import numpy as np
 
 from planner import press_model as pm
 
-NAMES = ("m", "x_c", "mu_t", "mu_f")
 RESULTS = ("tipped", "table_slid", "finger_slipped", "pull_limited")
 
 
