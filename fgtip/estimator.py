@@ -79,16 +79,30 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
         warnings.append(f"the fused solve did not converge in {settings.max_iterations} iterations")
     if not fused.identified:
         warnings.append(identification_warning(prob))
-    singles = {}
-    if per_trial and len(prepared) > 1:
-        for idx, p in prepared.items():
-            one = ObjectProblem(settings, gravity, priors, slip)
-            one.add_trial(p)
-            singles[idx] = one.solve()
-    elif per_trial:
-        singles = {next(iter(prepared)): fused}
+    singles = per_group(ts, prepared, settings, priors, slip, fused) if per_trial else {}
     warnings += consistency_warnings(fused, singles, settings.consistency_sd)
     return Result(fused, singles, prepared, slip, priors, rejected, warnings)
+
+
+def per_group(ts: TrialSet, prepared: dict[int, PreparedTrial], settings: EstimatorSettings, priors: Priors,
+              slip: SlipMeasurement | None, fused: Posterior) -> dict[int, Posterior]:
+    """Each trial's own posterior, by trial index: its group's (the trials meta "group" ties
+    together, such as a session trial's near and far edge, whose m needs both), or its own."""
+    group_of = {tr.index: tr.meta.group if tr.meta.group is not None else -tr.index
+                for tr in ts.trials if tr.index in prepared}
+    groups: dict[int, list[int]] = {}
+    for idx, g in group_of.items():
+        groups.setdefault(g, []).append(idx)
+    if len(groups) == 1:
+        return {idx: fused for idx in group_of}
+    out = {}
+    for members in groups.values():
+        one = ObjectProblem(settings, ts.meta.gravity, priors, slip)
+        for idx in members:
+            one.add_trial(prepared[idx])
+        post = one.solve()
+        out.update({idx: post for idx in members})
+    return out
 
 
 def consistency_warnings(fused: Posterior, singles: dict[int, Posterior], k: float) -> list[str]:
@@ -100,13 +114,16 @@ def consistency_warnings(fused: Posterior, singles: dict[int, Posterior], k: flo
         if sd_v and np.linalg.norm(delta) > k * sd_v:
             out.append(f"trial {idx:02d}: the arc's pivot is {1e3 * np.linalg.norm(delta):.1f} mm from the vision "
                        f"pivot ({np.linalg.norm(delta) / sd_v:.1f} SD): vision error, or the object slid")
-    if len(singles) < 2:
+    firsts = {}
+    for idx, post in sorted(singles.items()):  # one per group
+        firsts.setdefault(id(post), (idx, post))
+    if len(firsts) < 2:
         return out
     for name in ("theta_star", "m_z_c"):
         f = fused.estimate(name)
         if f.mean is None:
             continue
-        for idx, post in singles.items():
+        for idx, post in firsts.values():
             e = post.estimate(name)
             if e.mean is None or e.sd <= f.sd:
                 continue

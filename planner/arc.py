@@ -1,7 +1,7 @@
 """Press-and-pull trajectories (DESIGN.md "Arc"): the fingertip's ball centre on a circle about the
-pivot axis at 5 mm/s with the finger's orientation fixed in the world, the eta stop rule, the
-return along the same arc and the retract; every waypoint checked against the IRB120's inverse
-kinematics, joint limits and rated joint speeds before the first move."""
+pivot axis at 5 mm/s, the finger turning with the object (or its orientation fixed in the world),
+the eta stop rule, the return along the same arc and the retract; every waypoint checked against
+the IRB120's inverse kinematics, joint limits and rated joint speeds before the first move."""
 from __future__ import annotations
 
 import math
@@ -26,6 +26,14 @@ class ArcSettings:
     approach_m: float = 0.03  # the press starts this far above the contact
     retract_m: float = 0.03  # and the finger leaves this far up after the return
     speed_margin: float = 0.5  # joint speeds within this share of the rated ones
+    # joint 5 kept this far from 0, the wrist singularity (joints 4 and 6 aligned): near it the
+    # servo's step needs joint 4 faster than rated, between waypoints the rate check passes
+    wrist_margin_deg: float = 10.0
+    # Turn the finger with the object (the paper's alternative to a world-fixed finger): a rigid
+    # ball then stays put on the top face instead of skidding ~r theta across it, which biased z_c
+    # by a few percent in the sim (DESIGN.md); the wrist's turn after the tare is the tool
+    # gravity that meta.json "tool" lets the estimator take out.
+    turn_with_object: bool = True
 
 
 @dataclass(frozen=True)
@@ -39,10 +47,19 @@ class ArcPlan:
     radius_m: float  # ball centre to the axis
     approach: np.ndarray  # shape=(4, 4) above the contact
     retract: np.ndarray  # shape=(4, 4) above the contact, after the return
+    q_approach: np.ndarray  # shape=(6,) the joint angles at approach
+    turn_with_object: bool = True
 
-    def pose_at(self, theta: float) -> np.ndarray:
-        """base_T_tool on the arc at theta [rad] (between the checked waypoints too)."""
-        return _on_arc(self.pivot_point, self.axis, self.poses[0], theta)
+    @property
+    def speed_m_s(self) -> float:
+        """The planned speed along the arc [m/s]."""
+        return self.radius_m * float(self.thetas[-1]) / float(self.times_s[-1])
+
+    def pose_at(self, theta: float, start: np.ndarray | None = None) -> np.ndarray:
+        """base_T_tool on the arc at theta [rad] (between the checked waypoints too); from start
+        (shape=(4, 4)) instead of the planned contact: where the finger touched, millimetres off."""
+        return _on_arc(self.pivot_point, self.axis, self.poses[0] if start is None else start, theta,
+                       self.turn_with_object)
 
     def return_path(self, theta_reached: float) -> np.ndarray:
         """The checked waypoints from theta_reached back to 0, the same arc reversed. shape=(J, 4, 4)."""
@@ -50,10 +67,14 @@ class ArcPlan:
         return np.array([self.pose_at(theta_reached)] + [self.pose_at(t) for t in back])
 
 
-def _on_arc(pivot: np.ndarray, axis: np.ndarray, start: np.ndarray, theta: float) -> np.ndarray:
-    """The start pose's position turned by theta about the axis through pivot; orientation kept."""
+def _on_arc(pivot: np.ndarray, axis: np.ndarray, start: np.ndarray, theta: float, turn: bool) -> np.ndarray:
+    """The start pose turned by theta about the axis through pivot: its position, and its
+    orientation when turn (else kept)."""
     T = start.copy()
-    T[:3, 3] = pivot + rot_about_unit_axis(axis, theta) @ (start[:3, 3] - pivot)
+    R = rot_about_unit_axis(axis, theta)
+    T[:3, 3] = pivot + R @ (start[:3, 3] - pivot)
+    if turn:
+        T[:3, :3] = R @ start[:3, :3]
     return T
 
 
@@ -100,10 +121,12 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
         try:
             q_up = K.inverse(up, flange_T_tool, q_seed)
             K.inverse(retract, flange_T_tool, q_up)
-            poses = np.array([_on_arc(pivot_point, axis, start, t) for t in thetas])
+            poses = np.array([_on_arc(pivot_point, axis, start, t, s.turn_with_object) for t in thetas])
             qs = [K.inverse(poses[0], flange_T_tool, q_up)]
+            _check_wrist(qs[0], 0.0, s)
             for i, T in enumerate(poses[1:], start=1):
                 q = K.inverse(T, flange_T_tool, qs[-1])
+                _check_wrist(q, thetas[i], s)
                 rate = np.abs(q - qs[-1]) / dt[i - 1]
                 if np.any(rate > s.speed_margin * K.MAX_SPEED):
                     j = int(np.argmax(rate / K.MAX_SPEED))
@@ -113,8 +136,15 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
         except (K.IKError, ArcError) as e:
             failures.append(f"finger tilted {_tilt_deg(R):.0f} deg: {e}")
             continue
-        return ArcPlan(pivot_point, axis, thetas, poses, np.array(qs), np.r_[0.0, np.cumsum(dt)], radius, up, retract)
+        return ArcPlan(pivot_point, axis, thetas, poses, np.array(qs), np.r_[0.0, np.cumsum(dt)], radius, up, retract,
+                       q_up, s.turn_with_object)
     raise ArcError("no finger orientation reaches the whole arc: " + "; ".join(failures))
+
+
+def _check_wrist(q: np.ndarray, theta: float, s: ArcSettings) -> None:
+    if abs(math.degrees(q[4])) < s.wrist_margin_deg:
+        raise ArcError(f"joint 5 at {math.degrees(q[4]):.1f} deg at {math.degrees(theta):.0f} deg of the arc: "
+                       f"within {s.wrist_margin_deg:.0f} deg of the wrist singularity")
 
 
 def _tilt_deg(R: np.ndarray) -> float:
@@ -122,14 +152,35 @@ def _tilt_deg(R: np.ndarray) -> float:
 
 
 class EtaStop:
-    """The arc's stop rule: once the pull force along x_O has peaked, stop when it falls to eta
-    of its peak (the object is past most of its resistance, short of theta*)."""
+    """The arc's stop rule: once the signal has peaked, stop when it falls to eta of its peak (the
+    object is past most of its resistance, short of theta*). The signal is the balancing moment
+    about the pivot, m g (x_c cos theta - z_c sin theta), which tracks the distance to theta*
+    (the session's; DESIGN.md: the pull alone falls early when the press's own moment arm
+    changes sign), or the pull force along x_O. min_peak: in the signal's unit."""
 
-    def __init__(self, eta: float = 0.1, min_peak_N: float = 0.2):
-        self.eta, self.min_peak = eta, min_peak_N
+    def __init__(self, eta: float = 0.1, min_peak: float = 0.2):
+        self.eta, self.min_peak = eta, min_peak
         self.peak = 0.0
 
-    def update(self, pull_N: float) -> bool:
+    def update(self, value: float) -> bool:
         """True when the arc should stop."""
-        self.peak = max(self.peak, pull_N)
-        return self.peak >= self.min_peak and pull_N <= self.eta * self.peak
+        self.peak = max(self.peak, value)
+        return self.peak >= self.min_peak and value <= self.eta * self.peak
+
+
+def plan_longest_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, flange_T_tool: np.ndarray,
+                     q_seed: np.ndarray, orientations: list[np.ndarray], s: ArcSettings = ArcSettings(),
+                     min_theta_rad: float = math.radians(4.0), step_rad: float = math.radians(2.0)) -> ArcPlan:
+    """plan_arc to s.theta_max_deg, or else the longest arc the arm reaches, down to
+    min_theta_rad: an arc about a far edge runs away from the robot and can leave its reach
+    before the eta stop (the moment at lift-off, m g x_c', is what that arc is for). ArcError
+    (the full arc's reasons) when not even min_theta_rad is reachable."""
+    theta = math.radians(s.theta_max_deg)
+    first = None
+    while theta >= min_theta_rad - 1e-9:
+        try:
+            return plan_arc(pivot_point, axis, contact, flange_T_tool, q_seed, orientations, s, theta_max_rad=theta)
+        except ArcError as e:
+            first = first or e
+        theta -= step_rad
+    raise ArcError(f"not even {math.degrees(min_theta_rad):.0f} deg of arc is in reach: {first}")

@@ -34,6 +34,9 @@ class Mode1Prior:
     mu_t_range: tuple[float, float] = (0.05, 1.2)
     mu_f_range: tuple[float, float] = (0.4, 1.2)
     g: float = pm.G
+    # a push that stopped without a slip: slip_N bounds mu_t (m g + f_down) from below, and
+    # mu_t is uniform over mu_t_range above that bound
+    slip_is_lower_bound: bool = False
 
     def log_density(self, s: np.ndarray) -> np.ndarray:
         """log p(m, x_c, mu_t, mu_f) per sample (-inf outside the ranges). s shape=(N, 4)."""
@@ -42,6 +45,11 @@ class Mode1Prior:
                   & (mu_t >= self.mu_t_range[0]) & (mu_t <= self.mu_t_range[1])
                   & (mu_f >= self.mu_f_range[0]) & (mu_f <= self.mu_f_range[1]))
         normal_load = m * self.g + self.f_down_N
+        if self.slip_is_lower_bound:
+            inside &= mu_t * normal_load >= self.slip_N
+            with np.errstate(divide="ignore", invalid="ignore"):
+                lp = -np.log(m) - 0.5 * ((x_c - self.x_c[0]) / self.x_c[1]) ** 2
+            return np.where(inside, lp, -np.inf)
         with np.errstate(divide="ignore", invalid="ignore"):
             lp = (-np.log(m) - 0.5 * ((mu_t * normal_load - self.slip_N) / self.slip_sd_N) ** 2
                   + np.log(normal_load)  # from the slip force to mu_t at fixed m
@@ -119,19 +127,26 @@ class Belief:
 
 def after_push(slip_force_N: float, slip_force_sd_N: float, x_c: tuple[float, float], m_range: tuple[float, float],
                f_down_N: float = 0.0, mu_t_range: tuple[float, float] = (0.05, 1.2),
-               mu_f_range: tuple[float, float] = (0.4, 1.2), n: int = 4000, seed: int = 0, g: float = pm.G) -> Belief:
-    """The belief after Mode 1, drawn from Mode1Prior (see there)."""
-    prior = Mode1Prior(slip_force_N, slip_force_sd_N, x_c, m_range, f_down_N, mu_t_range, mu_f_range, g)
+               mu_f_range: tuple[float, float] = (0.4, 1.2), n: int = 4000, seed: int = 0, g: float = pm.G,
+               lower_bound: bool = False) -> Belief:
+    """The belief after Mode 1, drawn from Mode1Prior (see there). lower_bound: the push stopped
+    at slip_force_N without a slip (slip_force_sd_N is then unused)."""
+    prior = Mode1Prior(slip_force_N, slip_force_sd_N, x_c, m_range, f_down_N, mu_t_range, mu_f_range, g, lower_bound)
     rng = np.random.default_rng(seed)
     out, drawn = [], 0
     while sum(len(o) for o in out) < n and drawn < 400 * n:
         k = 4 * n
         drawn += k
         m = np.exp(rng.uniform(np.log(m_range[0]), np.log(m_range[1]), k))
-        mu_t = rng.normal(slip_force_N, slip_force_sd_N, k) / (m * g + f_down_N)
+        if lower_bound:
+            mu_t = rng.uniform(*mu_t_range, k)
+            above = mu_t * (m * g + f_down_N) >= slip_force_N
+        else:
+            mu_t = rng.normal(slip_force_N, slip_force_sd_N, k) / (m * g + f_down_N)
+            above = True
         x = rng.normal(x_c[0], x_c[1], k)
         mu_f = rng.uniform(*mu_f_range, k)
-        keep = (mu_t >= mu_t_range[0]) & (mu_t <= mu_t_range[1]) & (x > 0)
+        keep = (mu_t >= mu_t_range[0]) & (mu_t <= mu_t_range[1]) & (x > 0) & above
         out.append(np.column_stack([m, x, mu_t, mu_f])[keep])
     s = np.vstack(out)[:n] if out else np.zeros((0, 4))
     if len(s) < n // 4:

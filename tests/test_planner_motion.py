@@ -7,7 +7,7 @@ import pytest
 
 from drivers.sim.irb120_urdf import ToolGeometry
 from fgtip.models.irb120 import LOWER, MAX_SPEED, UPPER, tool_pose
-from planner.arc import ArcError, EtaStop, plan_arc, press_orientations
+from planner.arc import ArcError, ArcSettings, EtaStop, plan_arc, plan_longest_arc, press_orientations
 from planner.push_plan import plan_push, tip_away_force
 from scenes.cameras import PARK
 
@@ -23,7 +23,7 @@ def _box_arc(**kw):
 
 
 def test_arc_waypoints_lie_on_the_circle_with_the_finger_fixed():
-    pivot, contact, arc = _box_arc()
+    pivot, contact, arc = _box_arc(s=ArcSettings(turn_with_object=False))
     r = np.linalg.norm(arc.poses[:, :3, 3] - pivot, axis=1)
     np.testing.assert_allclose(r, np.linalg.norm(contact - pivot), atol=1e-12)
     np.testing.assert_allclose(arc.poses[:, :3, 3] @ AXIS, contact @ AXIS, atol=1e-12)  # in the tipping plane
@@ -34,6 +34,30 @@ def test_arc_waypoints_lie_on_the_circle_with_the_finger_fixed():
     assert math.degrees(arc.thetas[-1]) == pytest.approx(30.0)
     # 5 mm/s along the arc
     assert arc.times_s[-1] == pytest.approx(arc.radius_m * arc.thetas[-1] / 0.005)
+
+
+def test_the_finger_turns_with_the_object_about_the_pivot_axis():
+    pivot, contact, arc = _box_arc()
+    for theta, T in zip(arc.thetas, arc.poses):
+        c, s = math.cos(theta), math.sin(theta)
+        R = np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])  # about AXIS = -y_B
+        np.testing.assert_allclose(T[:3, :3], R @ arc.poses[0][:3, :3], atol=1e-12)
+        np.testing.assert_allclose(T[:3, 3] - pivot, R @ (contact - pivot), atol=1e-12)
+    mid = 0.5 * (arc.thetas[3] + arc.thetas[4])  # between waypoints: still on the circle, turned
+    np.testing.assert_allclose(np.linalg.norm(arc.pose_at(mid)[:3, 3] - pivot), np.linalg.norm(contact - pivot))
+
+
+def test_the_longest_arc_stops_where_the_reach_ends():
+    pivot = np.array([0.52, 0.0, 0.0])  # a far edge: the arc runs away from the robot
+    axis = -AXIS
+    contact = pivot + [-0.014, 0.0, 0.31]
+    with pytest.raises(ArcError):
+        plan_arc(pivot, axis, contact, T_TIP, PARK, press_orientations(X_O), theta_max_rad=math.radians(30))
+    arc = plan_longest_arc(pivot, axis, contact, T_TIP, PARK, press_orientations(X_O))
+    assert math.radians(4) <= arc.thetas[-1] < math.radians(30)
+    assert arc.poses[-1][0, 3] > contact[0]  # away from the robot
+    with pytest.raises(ArcError, match="not even"):
+        plan_longest_arc(pivot + [0.4, 0, 0], axis, contact + [0.4, 0, 0], T_TIP, PARK, press_orientations(X_O))
 
 
 def test_arc_joint_angles_reach_each_waypoint_inside_the_limits():

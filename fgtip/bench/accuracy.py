@@ -5,14 +5,11 @@ from __future__ import annotations
 import time
 
 from fgtip.estimator import estimate
+from fgtip.paper import TABLE2
 from fgtip.synth.dataset import synthesize, to_trial_set
 from fgtip.synth.objects import PAPER_OBJECTS
 
-# DESIGN.md, Table 2 of the paper (real robot, N = 10): estimate means.
-PAPER = {"box": {"m": 0.707, "z_c": 0.1510, "mu_t": 0.149},
-         "heart": {"m": 0.242, "z_c": 0.1151, "mu_t": 0.253},
-         "flashlight": {"m": 0.396, "z_c": 0.0938, "mu_t": 0.234},
-         "monitor": {"m": 5.274, "z_c": 0.2442, "mu_t": 0.614}}
+PAPER = {name: {k: v[0] for k, v in row.items()} for name, row in TABLE2.items()}  # estimate means
 MODES = {"x_c prior 0.5 mm": dict(x_c_prior_sd=5e-4, edges=("near",)),
          "two pivots, width 0.5 mm": dict(x_c_prior_sd=None, width_sd=5e-4, edges=("near", "far"))}
 

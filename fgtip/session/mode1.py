@@ -11,8 +11,9 @@ from drivers.interfaces import ForceTorqueSensor, Robot, ServoCommand, matrix_to
 from fgtip.errors import DataQualityError
 from fgtip.models.so3 import matrix_from_quat_xyzw
 from fgtip.preprocess.push import SlipMeasurement, prepare_push
+from fgtip.session.recorder import StreamRecorder
 from fgtip.settings import EstimatorSettings
-from fgtip.trial.records import STATE_PUSH, STATE_RETRACT, FtStream, ObjectMeta, PoseStream, Push
+from fgtip.trial.records import STATE_PUSH, STATE_RETRACT, ObjectMeta, Push
 from planner.push_plan import PushPlan
 
 
@@ -29,31 +30,6 @@ class PushOutcome:
     detail: str = ""
 
 
-class _Streams:
-    """F/T rows as they come, and one pose row per servo period with the controller state."""
-
-    def __init__(self, robot: Robot, ft: ForceTorqueSensor):
-        self.robot, self.ft = robot, ft
-        self.t_ft, self.w_ft, self.t_pose, self.pose = [], [], [], []
-
-    def sample(self, state: int) -> np.ndarray:
-        b = self.ft.read()
-        self.t_ft += list(b.t)
-        self.w_ft += list(b.wrench)
-        p = self.robot.tool_pose()
-        self.t_pose.append(self.robot.joint_state().t)
-        self.pose.append((*p.t, *p.q_xyzw, state))
-        return b.wrench
-
-    def push(self, source: str) -> Push:
-        if not self.t_ft or not self.pose:
-            raise DataQualityError(f"{source}: push: the F/T sensor or the robot reported nothing during the push")
-        P = np.array(self.pose)
-        t0 = self.t_ft[0]
-        return Push(FtStream(np.array(self.t_ft) - t0, np.array(self.w_ft)),
-                    PoseStream(np.array(self.t_pose) - t0, P[:, :3], P[:, 3:7], P[:, 7].astype(int)), source)
-
-
 def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMeta,
              settings: EstimatorSettings = EstimatorSettings(), approach_speed_m_s: float = 0.05,
              joint_speed_rad_s: float = 0.8,
@@ -65,7 +41,7 @@ def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMe
     robot.move_to(matrix_to_pose(plan.start), approach_speed_m_s)
     ft.tare()
     ft.start()
-    rec = _Streams(robot, ft)
+    rec = StreamRecorder(robot, ft)
     dt = 1.0 / robot.servo_rate_hz
     R_tip_sensor = matrix_from_quat_xyzw(meta.tip_q_sensor)
     start, end = plan.start[:3, 3], plan.end[:3, 3]
@@ -103,7 +79,7 @@ def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMe
         raise
     finally:
         ft.stop()
-    push = rec.push(source)
+    push = Push(*rec.streams(f"{source}: push"), source)
     if result == "stop_force":
         return PushOutcome(result, None, peak, push, f"the push reached its stop force ({peak:.1f} N) without a "
                            f"slip: mu_t (m g + f_down) > {peak:.1f} N, a lower bound; pushing on might tip the "

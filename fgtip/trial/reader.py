@@ -22,7 +22,7 @@ MAX_AXIS_TILT_RAD = math.radians(3.0)
 TRIAL_FILE = re.compile(r"^trial_(\d+)_ft\.csv(\.gz)?$")
 # Per-trial keys: what can differ between trials of one object. The priors (x_c, width) and
 # gravity are the object's and live in meta.json only.
-OVERRIDE_KEYS = {"pivot", "edge", "press_attempts", "fingertip_radius", "tip_T_sensor"}
+OVERRIDE_KEYS = {"pivot", "edge", "press_attempts", "fingertip_radius", "tip_T_sensor", "group"}
 OUTCOMES = ("tipped", "table_slid", "finger_slipped", "aborted")
 
 
@@ -231,6 +231,10 @@ def apply_overrides(path: str, meta: ObjectMeta, d: dict) -> tuple[ObjectMeta, t
         if d["edge"] not in ("near", "far"):
             raise TrialFormatError(f"{path}: edge: expected 'near' or 'far', got {d['edge']!r}")
         kw["edge"] = d["edge"]
+    if "group" in d:
+        if not isinstance(d["group"], int) or isinstance(d["group"], bool) or d["group"] < 1:
+            raise TrialFormatError(f"{path}: group: expected a positive integer, got {d['group']!r}")
+        kw["group"] = d["group"]
     if "fingertip_radius" in d:
         kw["fingertip_radius"] = _num(path, "fingertip_radius", d["fingertip_radius"], nonneg=True)
     if "tip_T_sensor" in d:

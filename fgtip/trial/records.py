@@ -66,6 +66,7 @@ class ObjectMeta:
     pad_compliance: float = 0.0  # [m/N] fingertip pad, 1 / stiffness; 0: a rigid finger
     width: Gaussian1 | None = None  # footprint width along x_O [m]
     edge: str = "near"  # "near" | "far": the edge this trial tips over
+    group: int | None = None  # trials of one group (a session trial's near and far edge) are estimated together
     ground_truth: dict | None = None
     object: str | None = None
     extra: dict = field(default_factory=dict)  # keys we carry but do not interpret

@@ -1,0 +1,232 @@
+"""One press-and-pull attempt on any driver, recorded in the trial format: from above the press
+point down to contact, the press held by the force-regulated servo, the arc about the pivot
+watched live - the pull limit, the eta stop on the balancing moment, vision looks for a finger
+slip or a table slide, the streaming posterior - then the return along the arc and the retract,
+or, when the object did not tip, straight up off it."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drivers.errors import DriverError
+from drivers.interfaces import Pose, ServoCommand, matrix_to_pose, pose_to_matrix
+from fgtip.errors import FgtipError
+from fgtip.models import irb120 as K
+from fgtip.session.live_load import LiveLoad
+from fgtip.session.recorder import StreamRecorder
+from fgtip.session.rig import Rig
+from fgtip.session.slip_check import Look, SlipCheck
+from fgtip.streaming import StreamingEstimator
+from fgtip.trial.records import STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream
+from planner.arc import ArcPlan, EtaStop
+
+DOWN = np.array([0.0, 0.0, -1.0])
+TRACKED = ("m", "z_c", "x_c", "mu_t", "theta_star")
+
+
+@dataclass(frozen=True)
+class AttemptSettings:
+    joint_speed_rad_s: float = 0.8
+    approach_speed_m_s: float = 0.05
+    clearance_m: float = 0.12  # the joint move from the park pose ends this far above the approach
+    quiet_s: float = 0.5  # out of contact after the tare: the bias window before
+    descend_speed_m_s: float = 0.01
+    descend_depth_m: float = 0.06  # past the approach height: no contact by then is a fault
+    descend_ramp_s: float = 0.2
+    contact_N: float = 0.5
+    contact_window: int = 10  # F/T samples averaged for the contact test (20 ms at 500 Hz)
+    ramp_s: float = 0.5  # the press rises to its force over this
+    hold_s: float = 1.0
+    eta: float = 0.1
+    eta_from_deg: float = 2.0  # no eta stop before the arc has turned this far
+    look_every: int = 4  # servo periods between stop-rule looks: 0.08 mm of arc at 250 Hz
+    median_looks: int = 7  # the stop rule's running median: one contact transient is no peak
+    return_below_rad: float = 0.002  # the return ends just past the rest angle: the base is down
+    settle_s: float = 0.3
+    retract_speed_m_s: float = 0.02
+    after_s: float = 0.5  # out of contact after the retract: the bias window after
+    stream_every: int = 50  # servo periods between posterior updates (5 Hz)
+    zc_sd_stop_m: float | None = None  # end the arc early once the streaming SD of z_c is under this
+    zc_stop_from_deg: float = 3.0
+
+
+@dataclass
+class AttemptResult:
+    """outcome: "tipped" | "table_slid" | "finger_slipped" | "pull_limited" | "aborted"."""
+
+    outcome: str
+    press_N: float  # commanded [N]
+    peak_pull_N: float  # the largest pull along x_O [N]
+    theta_reached_rad: float  # the arc's angle at the stop
+    stop: str  # what ended the arc: eta, theta_max, zc_sd, pull_limit, vision, fault, no_arc
+    looks: list[Look]
+    ft: FtStream | None
+    pose: PoseStream | None
+    detail: str = ""
+    duration_s: float = 0.0  # wall
+    track: list = field(default_factory=list)  # (t [s], theta [rad], {name: (mean, sd)}) while tipping
+    fault: Exception | None = None
+
+
+def _quiet(robot, rec, T, state, seconds):
+    for _ in range(int(seconds * robot.servo_rate_hz)):
+        robot.servo(ServoCommand(matrix_to_pose(T)))
+        rec.sample(state)
+
+
+def _mean_load(load: LiveLoad, w: np.ndarray, pose: Pose):
+    return load.at(w.mean(axis=0), pose) if len(w) else None
+
+
+def run_attempt(rig: Rig, arc: ArcPlan, press_N: float, pull_max_N: float, check: SlipCheck | None = None,
+                streaming: StreamingEstimator | None = None, s: AttemptSettings = AttemptSettings(),
+                on_look=None) -> AttemptResult:
+    """The attempt from the park pose (or anywhere above the work) to the retract. A driver fault
+    stops the arm and the sensor and comes back as outcome "aborted" with what was recorded."""
+    robot, ft = rig.robot, rig.ft
+    t_wall = time.perf_counter()
+    above = arc.approach.copy()
+    above[2, 3] += s.clearance_m
+    try:
+        q_above = K.inverse(above, rig.tool.flange_T_tool, arc.q_approach)
+    except K.IKError as e:
+        raise FgtipError(f"the pose above the press point is out of reach: {e}") from None
+    robot.move_joints(q_above, s.joint_speed_rad_s)
+    robot.move_to(matrix_to_pose(arc.approach), s.approach_speed_m_s)
+    ft.tare()
+    ft.start()
+    rec = StreamRecorder(robot, ft)
+    load = LiveLoad(rig.tool, arc.pivot_point, arc.axis, robot.tool_pose(), rig.gravity)
+    dt = 1.0 / robot.servo_rate_hz
+    res = AttemptResult("aborted", press_N, 0.0, 0.0, "fault", check.looks if check else [], None, None)
+    fed = [0, 0]
+
+    def feed():
+        if streaming is None:
+            return
+        ft_rows, pose_rows = rec.rows(*fed)
+        fed[0], fed[1] = len(rec.t_ft), len(rec.pose)
+        try:
+            post = streaming.feed(ft_rows, pose_rows)
+        except (np.linalg.LinAlgError, FgtipError):  # not yet observable: the next rows may make it
+            return
+        if post is not None:
+            est = post.estimates()
+            res.track.append((pose_rows[-1, 0], theta, {k: (est[k].mean, est[k].sd) for k in TRACKED if k in est}))
+
+    theta = 0.0
+    try:
+        _quiet(robot, rec, arc.approach, STATE_PRESS, s.quiet_s)
+        touch = _descend(robot, ft, rec, load, arc.approach, s)
+        T_touch = arc.approach.copy()
+        T_touch[:3, 3] = touch
+        n_ramp = max(1, int(s.ramp_s / dt))
+        for k in range(n_ramp):
+            robot.servo(ServoCommand(matrix_to_pose(T_touch), DOWN, press_N * (k + 1) / n_ramp))
+            rec.sample(STATE_PRESS)
+        for _ in range(int(s.hold_s / dt)):
+            robot.servo(ServoCommand(matrix_to_pose(T_touch), DOWN, press_N))
+            rec.sample(STATE_HOLD)
+        radius = float(np.linalg.norm(np.cross(arc.axis, touch - arc.pivot_point)))
+        omega = arc.speed_m_s / radius  # [rad/s] the planned speed on the circle the finger is on
+        eta, recent, step = EtaStop(s.eta, min_peak=0.0), [], 0
+        outcome, stop, detail = "tipped", "theta_max", ""
+        while theta < arc.thetas[-1]:
+            theta = min(theta + omega * dt, arc.thetas[-1])
+            robot.servo(ServoCommand(matrix_to_pose(arc.pose_at(theta, T_touch)), DOWN, press_N))
+            w = rec.sample(STATE_PULL)
+            step += 1
+            if step % s.stream_every == 0:
+                feed()
+                zc = res.track[-1][2].get("z_c") if res.track else None
+                if (s.zc_sd_stop_m and zc and zc[1] is not None and zc[1] < s.zc_sd_stop_m
+                        and theta > math.radians(s.zc_stop_from_deg)):
+                    stop = "zc_sd"
+                    break
+            if step % s.look_every == 0:
+                now = _mean_load(load, w, robot.tool_pose())
+                if now is not None:
+                    res.peak_pull_N = max(res.peak_pull_N, now.pull_N)
+                    if now.pull_N >= pull_max_N:
+                        outcome, stop, detail = "pull_limited", "pull_limit", (
+                            f"the pull reached its {pull_max_N:.0f} N limit at {math.degrees(theta):.1f} deg of arc")
+                        break
+                    recent = (recent + [now.moment_Nm])[-s.median_looks:]
+                    if eta.update(float(np.median(recent))) and theta > math.radians(s.eta_from_deg):
+                        stop = "eta"
+                        break
+            if check is not None and check.due(theta):
+                look = check.look(theta, robot.joint_state().q)
+                if on_look:
+                    on_look(look)
+                if look.verdict in ("finger_slipped", "table_slid"):
+                    outcome, stop, detail = look.verdict, "vision", look.detail
+                    break
+        res.theta_reached_rad = theta
+        if outcome == "tipped" and check is not None:  # the object is where the arc says, at the stop
+            look = check.look(theta, robot.joint_state().q)
+            if on_look:
+                on_look(look)
+            if look.verdict in ("finger_slipped", "table_slid"):
+                outcome, detail = look.verdict, look.detail
+        if outcome == "tipped":
+            th = theta
+            while th > -s.return_below_rad:
+                th = max(th - omega * dt, -s.return_below_rad)
+                robot.servo(ServoCommand(matrix_to_pose(arc.pose_at(th, T_touch)), DOWN, press_N))
+                rec.sample(STATE_RETURN)
+                if len(rec.pose) % s.stream_every == 0:
+                    feed()
+            for _ in range(int(s.settle_s / dt)):
+                robot.servo(ServoCommand(matrix_to_pose(arc.pose_at(-s.return_below_rad, T_touch)), DOWN, press_N))
+                rec.sample(STATE_RETURN)
+        _lift(robot, rec, arc, s)
+        res.outcome, res.stop, res.detail = outcome, stop, detail
+    except (DriverError, FgtipError) as e:
+        robot.stop()
+        res.outcome, res.stop, res.fault, res.detail = "aborted", "fault", e, str(e)
+        res.theta_reached_rad = theta
+    finally:
+        ft.stop()
+    if rec.t_ft and rec.pose:
+        res.ft, res.pose = rec.streams("attempt")
+    res.duration_s = time.perf_counter() - t_wall
+    return res
+
+
+def _descend(robot, ft, rec: StreamRecorder, load: LiveLoad, start: np.ndarray, s: AttemptSettings) -> np.ndarray:
+    """Lower the finger from start until it presses with contact_N; the ball centre's commanded
+    position there. The speed ramps up over descend_ramp_s (a step to full speed shakes the
+    tool's own mass onto the sensor: 0.3 kg x 2.5 m/s^2 reads as a 0.8 N contact) and the force
+    is the mean of the last contact_window samples. DriverError when nothing is touched within
+    descend_depth_m."""
+    T = start.copy()
+    z, v, dt = 0.0, 0.0, 1.0 / robot.servo_rate_hz
+    while z < s.descend_depth_m:
+        v = min(s.descend_speed_m_s, v + s.descend_speed_m_s * dt / s.descend_ramp_s)
+        z += v * dt
+        T[:3, 3] = start[:3, 3] + z * DOWN
+        robot.servo(ServoCommand(matrix_to_pose(T)))
+        rec.sample(STATE_PRESS)
+        now = _mean_load(load, ft.latest(s.contact_window).wrench, robot.tool_pose())
+        if now is not None and now.press_N > s.contact_N:
+            return T[:3, 3].copy()
+    robot.stop()
+    raise DriverError(f"no contact within {1e3 * s.descend_depth_m:.0f} mm below the approach at "
+                      f"{np.round(start[:3, 3], 4).tolist()} m: the top is not where vision put it")
+
+
+def _lift(robot, rec: StreamRecorder, arc: ArcPlan, s: AttemptSettings) -> None:
+    """Straight up off the object to the arc's retract height, then quiet: the bias window after."""
+    now = robot.tool_pose()
+    T = pose_to_matrix(now)  # as the finger is: after a failure it may be turned part of the arc
+    top = max(arc.retract[2, 3], now.t[2] + 0.01)
+    dt = 1.0 / robot.servo_rate_hz
+    while T[2, 3] < top:
+        T[2, 3] = min(top, T[2, 3] + s.retract_speed_m_s * dt)
+        robot.servo(ServoCommand(matrix_to_pose(T)))
+        rec.sample(STATE_RETRACT)
+    _quiet(robot, rec, T, STATE_RETRACT, s.after_s)

@@ -1,0 +1,61 @@
+"""The cell a session runs on: the drivers (robot, F/T sensor, depth cameras), the tool's
+calibration and the arm's park pose - the same for the pybullet cell and the real one. The sim
+rig also holds the scene, whose truth goes into reports for comparison only."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drivers.interfaces import DepthCamera, ForceTorqueSensor, Robot
+from fgtip.trial.records import SCHEMA
+
+
+@dataclass(frozen=True)
+class ToolCalibration:
+    """What the estimator and the live monitor need of the tool: the sensor in the fingertip
+    frame, the weight behind the gauges (a tool identification), the fingertip pad."""
+
+    flange_T_tool: np.ndarray  # shape=(4, 4) the fingertip ball centre at the flange
+    tip_t_sensor: np.ndarray  # shape=(3,) [m]
+    tip_q_sensor: np.ndarray  # shape=(4,) x, y, z, w
+    fingertip_radius: float  # [m]
+    mass: float = 0.0  # [kg] behind the sensor's gauges
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))  # in {S} [m]
+    pad_stiffness: float | None = None  # [N/m]; None: a rigid fingertip
+
+    def meta(self, gravity: float) -> dict:
+        """The meta.json keys that describe the tool."""
+        tool = {"mass": self.mass, "com": [float(c) for c in self.com]}
+        if self.pad_stiffness:
+            tool["pad_stiffness"] = self.pad_stiffness
+        return {"schema": SCHEMA, "gravity": gravity, "fingertip_radius": self.fingertip_radius,
+                "tip_T_sensor": {"xyz": [float(v) for v in self.tip_t_sensor],
+                                 "qxyzw": [float(v) for v in self.tip_q_sensor]},
+                "tool": tool}
+
+
+class Rig:
+    """driver: "sim" | "hardware". close() releases the drivers."""
+
+    driver: str = "hardware"
+
+    def __init__(self, robot: Robot, ft: ForceTorqueSensor, cameras: list[DepthCamera], tool: ToolCalibration,
+                 park_q: np.ndarray, gravity: float = 9.81):
+        self.robot, self.ft, self.cameras, self.tool = robot, ft, cameras, tool
+        self.park_q = np.asarray(park_q, float)
+        self.gravity = gravity
+
+    def capture(self):
+        return [c.capture() for c in self.cameras]
+
+    def ground_truth(self) -> dict | None:
+        """The object's true parameters where the rig knows them (the sim): for reports only."""
+        return None
+
+    def object_yaw(self) -> float | None:
+        """The object's true yaw [rad] where the rig knows it (the sim): for reports only."""
+        return None
+
+    def close(self) -> None:
+        pass

@@ -1,0 +1,363 @@
+"""The whole session on a rig: perceive -> Mode 1 push -> perceive -> per trial, a press-and-pull
+over the near edge and (two pivots) over the far one, each with the planner's retries -> the
+estimate of everything recorded -> the report. Only what the sensors report is used; the rig's
+truth goes into the report for comparison."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from drivers.interfaces import matrix_to_pose, pose_to_matrix
+from fgtip.errors import FgtipError
+from fgtip.perception.errors import PerceptionError
+from fgtip.perception.pipeline import perceive
+from fgtip.perception.result import Perception
+from fgtip.preprocess.push import SlipMeasurement
+from fgtip.session.mode1 import PushOutcome, run_push
+from fgtip.session.mode2 import AttemptResult, AttemptSettings, run_attempt
+from fgtip.session.rig import Rig
+from fgtip.session.slip_check import SlipCheck, SlipCheckSettings, edge_rest
+from fgtip.session.trial_dir import SessionDirectory
+from fgtip.settings import EstimatorSettings
+from fgtip.streaming import StreamingEstimator
+from fgtip.estimator import resolve_priors
+from fgtip.trial.reader import parse_meta
+from fgtip.trial.records import TrialSet
+from planner.arc import ArcError, ArcSettings, plan_longest_arc, press_orientations
+from planner.belief import Belief, after_push
+from planner.press_planner import PlannerSettings, PressPlanner
+from planner.push_plan import PushSettings, plan_push
+from planner.retry import RetrySchedule, Stop
+
+REPORT_OUTCOME = {"tipped": "tipped", "table_slid": "table_slid", "finger_slipped": "finger_slipped",
+                  "pull_limited": "aborted", "aborted": "aborted"}  # report.json's vocabulary
+
+
+@dataclass(frozen=True)
+class SessionSettings:
+    trials: int = 1
+    pivots: int | None = None  # None: two whenever the far edge is reachable and its width seen
+    x_c: tuple[float, ...] | None = None  # (mean[, sd]) [m] from the user, instead of vision's prior
+    seed: int = 0
+    density_kg_m3: tuple[float, float] = (50.0, 5000.0)  # m's prior: vision's volume times this
+    pivot_sd_m: float = 0.002  # the vision pivot's SD per tipping-plane component
+    far_min_tilt_deg: float = 4.0  # a far arc shorter than this (reach) does not count as reachable
+    vision_checks: bool = True
+    streaming: bool = True
+    max_attempts: int = 6  # per edge
+    attempt_force_sd_N: float = 0.1  # how well an attempt's peak pull is known, for the belief
+    attempt: AttemptSettings = AttemptSettings()
+    arc: ArcSettings = ArcSettings()
+    planner: PlannerSettings = PlannerSettings()
+    estimator: EstimatorSettings = EstimatorSettings()
+    slip: SlipCheckSettings = SlipCheckSettings()
+    push: PushSettings = PushSettings()
+
+
+@dataclass
+class EdgeRun:
+    """One press-and-pull over one edge with its retries. status: "tipped" | "not_tipped" (the
+    planner stopped: reason) | "unreachable" | "failed" (a fault)."""
+
+    trial_index: int
+    group: int
+    edge: str
+    status: str = "not_tipped"
+    attempts: list[dict] = field(default_factory=list)
+    results: list[AttemptResult] = field(default_factory=list)
+    reason: str = ""
+    rest: Perception | None = None  # the perception the tipped attempt started from
+
+
+@dataclass
+class SessionRecord:
+    """What happened, in order; the report is built from it and the trial directory."""
+
+    rests: list[Perception] = field(default_factory=list)
+    push: PushOutcome | None = None
+    pivots: int = 1
+    pivots_reason: str = ""
+    edges: list[EdgeRun] = field(default_factory=list)
+    phases: list[tuple[str, float, float]] = field(default_factory=list)  # (name, start, seconds) wall
+    fault: str | None = None
+    meta: dict | None = None
+
+
+def footprint_area(hull: np.ndarray) -> float:
+    """Shoelace area of a convex outline in {B} (x, y) [m^2]."""
+    x, y = hull[:, 0], hull[:, 1]
+    return 0.5 * abs(float(x @ np.roll(y, -1) - np.roll(x, -1) @ y))
+
+
+def edge_geometry(rest: Perception, edge: str) -> tuple[np.ndarray, np.ndarray, list[tuple[float, float, np.ndarray]]]:
+    """(pivot point, axis y_O, press candidates (h, a from that edge, point)) for the near edge, or
+    the far one (W along -x_O, the axis reversed so positive turns tip over it; the candidates
+    nearest it first)."""
+    cands = [(c.h, c.a, c.point) for c in rest.press_candidates]
+    if edge == "near":
+        return rest.pivot_point, rest.pivot_axis, cands
+    W = rest.width
+    far = [(h, W - a, p) for h, a, p in reversed(cands) if W - a > 0]
+    return rest.pivot_point - W * rest.x_O, -rest.pivot_axis, far
+
+
+class Session:
+    def __init__(self, rig: Rig, out: SessionDirectory, s: SessionSettings = SessionSettings(),
+                 progress=None, recording=None):
+        self.rig, self.out, self.s = rig, out, s
+        self.progress = progress or (lambda phase, text: None)
+        self.recording = recording
+        self.planner = PressPlanner(s.planner)
+        self.rec = SessionRecord()
+        self.slip: SlipMeasurement | None = None
+        self._x_c_prior: tuple[float, float] | None = None
+
+    # ---- phases ----------------------------------------------------------------------------
+    def _phase(self, name: str, fn, *a, **kw):
+        t0 = time.perf_counter()
+        try:
+            return fn(*a, **kw)
+        finally:
+            self.rec.phases.append((name, t0, time.perf_counter() - t0))
+
+    def perceive(self, why: str) -> Perception:
+        rest = self._phase("perceive", lambda: perceive(self.rig.capture()))
+        self.rec.rests.append(rest)
+        self.out.log("perceive", why=why, pivot=rest.pivot_point, axis=rest.pivot_axis, width=rest.width,
+                     top_height=rest.top_height, x_c_prior=rest.x_c_prior, notes=list(rest.notes))
+        if self.recording:
+            self.recording.perception(rest, why)
+        w = "no width" if rest.width is None else f"width {1e3 * rest.width:.1f} mm"
+        self.progress("perceive", f"{why}: pivot {np.round(rest.pivot_point, 4).tolist()} m, {w}, "
+                      f"top {1e3 * rest.top_height:.1f} mm, {len(rest.press_candidates)} press points")
+        return rest
+
+    def park(self) -> None:
+        """Up off the work, then a joint move to the park pose (out of the cameras' view)."""
+        robot = self.rig.robot
+        T = pose_to_matrix(robot.tool_pose())
+        T[2, 3] += self.s.attempt.clearance_m
+        self._phase("move", robot.move_to, matrix_to_pose(T), self.s.attempt.approach_speed_m_s)
+        self._phase("move", robot.move_joints, self.rig.park_q, self.s.attempt.joint_speed_rad_s)
+
+    def m_range(self, rest: Perception) -> tuple[float, float]:
+        V = footprint_area(rest.footprint_hull) * rest.top_height
+        return self.s.density_kg_m3[0] * V, self.s.density_kg_m3[1] * V
+
+    def x_c_prior(self, rest: Perception) -> tuple[float, float]:
+        if self.s.x_c is not None:
+            return self.s.x_c[0], self.s.x_c[1] if len(self.s.x_c) > 1 and self.s.x_c[1] else 0.002
+        return rest.x_c_prior
+
+    # ---- the session -------------------------------------------------------------------------
+    def run(self) -> SessionRecord:
+        rig, s = self.rig, self.s
+        self._phase("move", rig.robot.move_joints, rig.park_q, s.attempt.joint_speed_rad_s)
+        rest = self.perceive("at rest")
+        self.rec.meta = self.meta(rest)
+        self.out.meta(self.rec.meta)
+        self.mode1(rest)
+        if self.rec.fault:
+            return self.rec
+        self.park()
+        rest = self.perceive("after the push")
+        self.rec.pivots, self.rec.pivots_reason = self.choose_pivots(rest)
+        self.rec.meta = self.meta(rest)
+        self.out.meta(self.rec.meta)
+        self.out.log("pivots", n=self.rec.pivots, why=self.rec.pivots_reason)
+        self.progress("plan", f"{self.rec.pivots} pivot(s): {self.rec.pivots_reason}")
+        for k in range(1, s.trials + 1):
+            edges = ("near", "far") if self.rec.pivots == 2 else ("near",)
+            for j, edge in enumerate(edges):
+                index = (k - 1) * len(edges) + j + 1
+                run = self.edge(index, k, edge, rest)
+                self.rec.edges.append(run)
+                self.park()
+                if self.rec.fault:
+                    return self.rec
+                rest = self.perceive(f"after trial {index:02d}")
+        return self.rec
+
+    def meta(self, rest: Perception) -> dict:
+        """meta.json: the tool, the vision pivot (each trial's own in its trial_XX_meta.json),
+        the width (two pivots), the x_c prior (one pivot, or the user's), the truth (sim)."""
+        rig = self.rig
+        m = rig.tool.meta(rig.gravity)
+        m["object"] = getattr(getattr(rig, "spec", None), "name", None) or "object"
+        m["pivot"] = {"point": rest.pivot_point.tolist(), "axis": rest.pivot_axis.tolist(), "sd_m": self.s.pivot_sd_m}
+        if rest.width is not None:
+            m["width"] = {"mean": rest.width, "sd": rest.width_sd}
+        if self.s.x_c is not None or self.rec.pivots == 1:
+            mean, sd = self.x_c_prior(rest)
+            m["x_c"] = {"mean": mean, "sd": sd}
+        m["vision_x_c_prior"] = {"mean": rest.x_c_prior[0], "sd": rest.x_c_prior[1],
+                                 "note": "uniform over the footprint: vision cannot see the density"}
+        gt = rig.ground_truth()
+        if gt is not None:
+            gt = {**gt, "theta_star": math.atan2(gt["x_c"], gt["z_c"])}
+            m["ground_truth"] = gt
+        return m
+
+    def trial_meta(self, rest: Perception, edge: str):
+        point, axis, _ = edge_geometry(rest, edge)
+        d = {**self.rec.meta, "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": self.s.pivot_sd_m}}
+        return replace(parse_meta(self.out.file("meta.json"), d), edge=edge)
+
+    # ---- Mode 1 ------------------------------------------------------------------------------
+    def mode1(self, rest: Perception) -> None:
+        rig, s = self.rig, self.s
+        lever = ((rest.width if rest.width is not None else 2 * rest.x_c_prior[0]) - rest.x_c_prior[0],
+                 rest.x_c_prior[1])
+        plan = plan_push(rest.push_point, rest.push_direction, rig.tool.fingertip_radius, self.m_range(rest),
+                         lever, rig.tool.flange_T_tool, rig.park_q, s.push, seed=s.seed)
+        self.progress("mode1", f"push at {np.round(plan.contact, 3).tolist()} m, stop force {plan.stop_force_N:.1f} N")
+        meta = parse_meta(self.out.file("meta.json"), self.rec.meta)
+        try:
+            out = self._phase("mode1", run_push, rig.robot, rig.ft, plan, meta, s.estimator)
+        except FgtipError as e:
+            self.rec.fault = f"Mode 1: {e}"
+            self.out.log("mode1", result="fault", detail=str(e))
+            return
+        self.rec.push = out
+        self.out.push(out.push)
+        self.slip = out.slip
+        self.out.log("mode1", result=out.result, peak_N=out.peak_N, detail=out.detail,
+                     f_t=out.slip.f_t if out.slip else None)
+        if self.recording:
+            self.recording.push(out)
+        if out.slip:
+            self.progress("mode1", f"slid: f_t = {out.slip.f_t:.3f} ± {out.slip.f_t_sd:.3f} N at the slip onset")
+        else:
+            self.progress("mode1", f"{out.result}: {out.detail}")
+
+    # ---- pivots ------------------------------------------------------------------------------
+    def choose_pivots(self, rest: Perception) -> tuple[int, str]:
+        if self.s.pivots == 1:
+            return 1, "--pivots 1"
+        if rest.width is None:
+            why = "the footprint's width is not seen: " + "; ".join(rest.notes)
+        else:
+            why = self._far_reach(rest)
+            if why is None:
+                return 2, "the far edge is reachable"
+        if self.s.pivots == 2:
+            self.progress("plan", f"two pivots asked for, but {why}")
+        return 1, why
+
+    def _far_reach(self, rest: Perception) -> str | None:
+        """None when an arc over the far edge is reachable from one of its press points."""
+        point, axis, cands = edge_geometry(rest, "far")
+        s = replace(self.s.arc, theta_max_deg=self.s.far_min_tilt_deg)
+        errors = []
+        for h, a, p in cands[: self.s.planner.max_candidates]:
+            try:
+                self._arc(point, axis, p, rest, s)
+                return None
+            except ArcError as e:
+                errors.append(str(e))
+        return "no far press point is within reach: " + (errors[0] if errors else "no press candidates")
+
+    def _arc(self, point, axis, press_point, rest, s: ArcSettings | None = None):
+        contact = np.asarray(press_point) + [0.0, 0.0, self.rig.tool.fingertip_radius]
+        return plan_longest_arc(point, axis, contact, self.rig.tool.flange_T_tool, self.rig.park_q,
+                                press_orientations(rest.x_O), s or self.s.arc,
+                                min_theta_rad=math.radians(self.s.far_min_tilt_deg))
+
+    # ---- one edge ----------------------------------------------------------------------------
+    def belief(self, rest: Perception, edge: str) -> Belief:
+        x_mean, x_sd = self.x_c_prior(rest)
+        if edge == "far":
+            x_mean = rest.width - x_mean
+        seed = self.s.seed + 17 * len(self.rec.edges)
+        if self.slip is not None:
+            return after_push(self.slip.f_t, self.slip.f_t_sd, (x_mean, x_sd), self.m_range(rest),
+                              f_down_N=self.slip.f_down, seed=seed, g=self.rig.gravity)
+        bound = self.rec.push.peak_N if self.rec.push else 0.1
+        return after_push(bound, 0.0, (x_mean, x_sd), self.m_range(rest), seed=seed, g=self.rig.gravity,
+                          lower_bound=True)
+
+    def edge(self, index: int, group: int, edge: str, rest: Perception) -> EdgeRun:
+        s = self.s
+        run = EdgeRun(index, group, edge)
+        point, axis, cands = edge_geometry(rest, edge)
+        schedule = RetrySchedule(self.planner, self.belief(rest, edge), [(h, a) for h, a, _ in cands],
+                                 force_sd_N=s.attempt_force_sd_N, max_attempts=s.max_attempts)
+        while True:
+            plan = schedule.next()
+            if isinstance(plan, Stop):
+                run.status = "tipped" if plan.reason == "tipped" else "not_tipped"
+                run.reason = plan.reason + ("" if not plan.reasons else ": " + "; ".join(plan.reasons))
+                break
+            h, a, press_point = cands[plan.candidate]
+            try:
+                arc = self._arc(point, axis, press_point, rest)
+            except ArcError as e:
+                self.progress("mode2", f"trial {index:02d} {edge}: press point {1e3 * a:.0f} mm from the edge is out of reach")
+                del cands[plan.candidate]
+                schedule.candidates = [(c[0], c[1]) for c in cands]
+                if not cands:
+                    run.status, run.reason = "unreachable", f"no press point within reach: {e}"
+                    break
+                continue
+            k = len(run.results) + 1
+            self.progress("mode2", f"trial {index:02d} {edge} edge, attempt {k}: press {plan.press_N:.1f} N at "
+                          f"{1e3 * a:.0f} mm from the edge (h {1e3 * h:.0f} mm), P(tip) {plan.p_tip:.2f}, "
+                          f"arc to {math.degrees(arc.thetas[-1]):.0f} deg")
+            meta = self.trial_meta(rest, edge)
+            streaming = None
+            if s.streaming:
+                # vision's x_c prior when meta.json has none (two pivots): the live posterior of
+                # one edge needs a length; the final estimate takes m from both edges instead
+                x_c = None if meta.x_c is not None else self.x_c_prior(rest)
+                priors = resolve_priors(TrialSet("<session>", meta, (), None), s.estimator, x_c=x_c)
+                streaming = StreamingEstimator(meta, priors, self.slip, s.estimator, trial_index=index)
+            check = (SlipCheck(self.rig.capture, edge_rest(rest, point, axis), self.rig.tool.flange_T_tool, s.slip)
+                     if s.vision_checks else None)
+            res = self._phase("mode2", run_attempt, self.rig, arc, plan.press_N, s.planner.pull_max_N, check,
+                              streaming, s.attempt, on_look=self.recording.look if self.recording else None)
+            run.results.append(res)
+            info = {"press_N": round(plan.press_N, 4), "outcome": REPORT_OUTCOME[res.outcome],
+                    "planner_outcome": res.outcome, "h": h, "a": a, "p_tip": plan.p_tip,
+                    "meets_target": plan.meets_target, "peak_pull_N": res.peak_pull_N, "stop": res.stop,
+                    "theta_reached_deg": math.degrees(res.theta_reached_rad), "detail": res.detail,
+                    "looks": [{"theta_cmd_deg": math.degrees(lk.theta_cmd_rad), "verdict": lk.verdict,
+                               "tilt_deg": None if lk.vision is None else math.degrees(lk.vision.tilt_rad),
+                               "pivot_shift_mm": None if lk.vision is None else 1e3 * lk.vision.pivot_shift_m}
+                              for lk in res.looks],
+                    "wall_s": res.duration_s}
+            run.attempts.append(info)
+            if self.recording:
+                self.recording.attempt(index, k, res)
+            self.progress("mode2", f"trial {index:02d} {edge}: {res.outcome} (stop: {res.stop}, peak pull "
+                          f"{res.peak_pull_N:.2f} N, {math.degrees(res.theta_reached_rad):.1f} deg)"
+                          + (f": {res.detail}" if res.detail else ""))
+            if res.outcome == "tipped":
+                run.status, run.rest = "tipped", rest
+                self.out.trial(index, res.ft, res.pose, {
+                    "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": s.pivot_sd_m},
+                    "edge": edge, "group": group, "press_attempts": run.attempts})
+                self.out.log("trial", index=index, edge=edge, attempts=run.attempts)
+                break
+            self.out.attempt(index, k, res.ft, res.pose, info)
+            if res.outcome == "aborted":
+                run.status, run.reason = "failed", res.detail
+                self.rec.fault = f"trial {index:02d} ({edge} edge), attempt {k}: {res.detail}"
+                self.out.log("fault", index=index, detail=res.detail)
+                break
+            schedule.record(plan, res.outcome, res.peak_pull_N, seed=s.seed)
+            self.park()
+            try:
+                rest = self.perceive(f"after attempt {k} of trial {index:02d}")
+            except PerceptionError as e:
+                run.status, run.reason = "failed", f"perception after the attempt: {e}"
+                self.rec.fault = run.reason
+                break
+            point, axis, cands = edge_geometry(rest, edge)
+            schedule.candidates = [(h, a) for h, a, _ in cands]
+        self.out.log("edge", index=index, edge=edge, status=run.status, reason=run.reason)
+        if run.status != "tipped":
+            self.progress("mode2", f"trial {index:02d} {edge}: {run.status}: {run.reason}")
+        return run

@@ -1,0 +1,57 @@
+"""The pybullet cell as a session rig: the world, the IRB120, its wrist F/T sensor, the two depth
+cameras and the object placed at a pose. Its truth (the object's parameters and pose) is for the
+report's comparison; the session never reads it to estimate."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drivers.sim.ft_sensor import SimForceTorque
+from drivers.sim.robot import SimRobot
+from drivers.sim.world import SimWorld
+from fgtip.session.rig import Rig, ToolCalibration
+from fgtip.synth.noise import NoiseModel
+from scenes.cameras import PARK, cell_cameras
+from scenes.cell import object_pose, place, yaw_of
+from scenes.objects import load_spec
+
+
+class SimRig(Rig):
+    driver = "sim"
+
+    def __init__(self, obj: str, pose: tuple[float, float, float], seed: int = 0, noise: bool = True):
+        """obj: a paper object's name or a URDF path; pose: {P} at (x [m], y [m], yaw [rad]).
+        ObjectError when the object cannot be loaded or the pose is off the table or out of reach."""
+        spec = load_spec(obj)  # before the world: a bad URDF opens nothing
+        self.world = w = SimWorld()
+        try:
+            ft = SimForceTorque(w, NoiseModel() if noise else NoiseModel.off(), seed=seed)
+            robot = SimRobot(w, ft, q0=PARK)
+            self.placed = place(w, spec, *pose)
+            w.step(300)  # settle on the table
+            tool = w.settings.tool
+            weight = w.tool_gravity()  # the tool identification a real cell does once
+            calib = ToolCalibration(
+                flange_T_tool=robot.flange_T_tool, tip_t_sensor=np.array([-tool.finger_length, 0.0, 0.0]),
+                tip_q_sensor=np.array([0.0, 0.0, 0.0, 1.0]), fingertip_radius=tool.tip_radius,
+                mass=weight["mass"], com=np.asarray(weight["com"]), pad_stiffness=tool.pad_stiffness)
+            super().__init__(robot, ft, cell_cameras(w, seed=seed, noise=noise), calib, PARK, w.settings.gravity)
+        except BaseException:
+            w.close()
+            raise
+        self.spec = spec
+        self._yaw0 = yaw_of(object_pose(w, self.placed))
+
+    def ground_truth(self) -> dict:
+        return dict(self.spec.truth())
+
+    def object_yaw(self) -> float:
+        return yaw_of(object_pose(self.world, self.placed))
+
+    def yaw_drift_deg(self) -> float:
+        d = self.object_yaw() - self._yaw0
+        return math.degrees((d + math.pi) % (2 * math.pi) - math.pi)
+
+    def close(self) -> None:
+        self.world.close()

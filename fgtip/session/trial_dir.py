@@ -1,0 +1,64 @@
+"""The session's output directory, written as the data arrive: meta.json once the object is seen,
+the push after Mode 1, each tipped attempt as trial_XX (the fgtip.trial/1 format, so that
+`python -m fgtip.estimate DIR` reproduces the session's estimate), the attempts that did not tip
+under attempts/ (the estimator does not read them), and session.jsonl: one line per phase."""
+from __future__ import annotations
+
+import json
+import os
+import time
+
+from fgtip.errors import FgtipError
+from fgtip.trial.records import Push
+from fgtip.trial.writer import write_ft, write_json, write_pose, write_push, write_trial
+
+
+class SessionDirectory:
+    def __init__(self, path: str):
+        """FgtipError naming --out when the directory cannot be made or written, or already
+        holds a session (nothing recorded is overwritten)."""
+        self.path = path
+        try:
+            os.makedirs(path, exist_ok=True)
+            probe = os.path.join(path, ".write_test")
+            with open(probe, "w") as f:
+                f.write("ok")
+            os.remove(probe)
+        except OSError as e:
+            raise FgtipError(f"--out {path}: not writable ({e.strerror or e})") from None
+        if os.path.exists(os.path.join(path, "meta.json")):
+            raise FgtipError(f"--out {path}: already holds a session (meta.json); give an empty or new directory")
+        self._log = os.path.join(path, "session.jsonl")
+
+    def file(self, name: str) -> str:
+        return os.path.join(self.path, name)
+
+    def log(self, phase: str, **info) -> None:
+        with open(self._log, "a") as f:
+            f.write(json.dumps({"t_wall": round(time.time(), 3), "phase": phase, **info}, default=_plain) + "\n")
+
+    def meta(self, meta: dict) -> None:
+        write_json(self.file("meta.json"), meta)
+
+    def push(self, push: Push) -> None:
+        write_push(self.path, push.ft, push.pose)
+
+    def trial(self, index: int, ft, pose, overrides: dict) -> None:
+        write_trial(self.path, index, ft, pose, overrides)
+
+    def attempt(self, trial_index: int, k: int, ft, pose, info: dict) -> None:
+        """An attempt that did not become trial_XX: its streams and what happened, kept."""
+        d = self.file("attempts")
+        os.makedirs(d, exist_ok=True)
+        stem = os.path.join(d, f"trial_{trial_index:02d}_attempt_{k:02d}")
+        if ft is not None and pose is not None:
+            write_ft(stem + "_ft.csv.gz", ft)
+            write_pose(stem + "_pose.csv.gz", pose)
+        write_json(stem + ".json", json.loads(json.dumps(info, default=_plain)))
+
+
+def _plain(v):
+    """numpy scalars and arrays in JSON."""
+    if hasattr(v, "tolist"):
+        return v.tolist()
+    return str(v)
