@@ -42,6 +42,11 @@ class AttemptSettings:
     hold_s: float = 1.0
     eta: float = 0.1
     eta_from_deg: float = 2.0  # no eta stop before the arc has turned this far
+    # Past the onset the press's own moment arm (a cos theta - h sin theta) turns negative and the
+    # finger must hold the object back; the table has shown it holds the peak pull (at the same
+    # normal load), not more: the arc stops before the hold-back reaches this share of the peak.
+    # Unchecked, an 11 N press on the 0.24 kg heart slid its pivot by 1 mm at 21 deg.
+    hold_back_share: float = 0.9
     look_every: int = 4  # servo periods between stop-rule looks: 0.08 mm of arc at 250 Hz
     median_looks: int = 7  # the stop rule's running median: one contact transient is no peak
     return_below_rad: float = 0.002  # the return ends just past the rest angle: the base is down
@@ -61,7 +66,7 @@ class AttemptResult:
     press_N: float  # commanded [N]
     peak_pull_N: float  # the largest pull along x_O [N]
     theta_reached_rad: float  # the arc's angle at the stop
-    stop: str  # what ended the arc: eta, theta_max, zc_sd, pull_limit, vision, fault, no_arc
+    stop: str  # what ended the arc: eta, hold_back, theta_max, zc_sd, pull_limit, vision, fault
     looks: list[Look]
     ft: FtStream | None
     pose: PoseStream | None
@@ -69,6 +74,20 @@ class AttemptResult:
     duration_s: float = 0.0  # wall
     track: list = field(default_factory=list)  # (t [s], theta [rad], {name: (mean, sd)}) while tipping
     fault: Exception | None = None
+
+
+def raised(T: np.ndarray, flange_T_tool: np.ndarray, q_seed: np.ndarray, clearance_m: float,
+           steps: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """T raised by clearance_m, or by less where the arm does not reach that high (a tall
+    object's top): (base_T_tool, its joint angles). The last try is T itself."""
+    for k in range(steps, -1, -1):
+        up = T.copy()
+        up[2, 3] += clearance_m * k / steps
+        try:
+            return up, K.inverse(up, flange_T_tool, q_seed)
+        except K.IKError as e:
+            err = e
+    raise FgtipError(f"the pose above the press point is out of reach: {err}")
 
 
 def _quiet(robot, rec, T, state, seconds):
@@ -88,13 +107,8 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float, pull_max_N: float, check
     stops the arm and the sensor and comes back as outcome "aborted" with what was recorded."""
     robot, ft = rig.robot, rig.ft
     t_wall = time.perf_counter()
-    above = arc.approach.copy()
-    above[2, 3] += s.clearance_m
-    try:
-        q_above = K.inverse(above, rig.tool.flange_T_tool, arc.q_approach)
-    except K.IKError as e:
-        raise FgtipError(f"the pose above the press point is out of reach: {e}") from None
-    robot.move_joints(q_above, s.joint_speed_rad_s)
+    robot.move_joints(raised(arc.approach, rig.tool.flange_T_tool, arc.q_approach, s.clearance_m)[1],
+                      s.joint_speed_rad_s)
     robot.move_to(matrix_to_pose(arc.approach), s.approach_speed_m_s)
     ft.tare()
     ft.start()
@@ -153,6 +167,9 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float, pull_max_N: float, check
                     if now.pull_N >= pull_max_N:
                         outcome, stop, detail = "pull_limited", "pull_limit", (
                             f"the pull reached its {pull_max_N:.0f} N limit at {math.degrees(theta):.1f} deg of arc")
+                        break
+                    if now.pull_N < -s.hold_back_share * res.peak_pull_N and theta > math.radians(s.eta_from_deg):
+                        stop = "hold_back"
                         break
                     recent = (recent + [now.moment_Nm])[-s.median_looks:]
                     if eta.update(float(np.median(recent))) and theta > math.radians(s.eta_from_deg):

@@ -17,7 +17,7 @@ from fgtip.perception.pipeline import perceive
 from fgtip.perception.result import Perception
 from fgtip.preprocess.push import SlipMeasurement
 from fgtip.session.mode1 import PushOutcome, run_push
-from fgtip.session.mode2 import AttemptResult, AttemptSettings, run_attempt
+from fgtip.session.mode2 import AttemptResult, AttemptSettings, raised, run_attempt
 from fgtip.session.rig import Rig
 from fgtip.session.slip_check import SlipCheck, SlipCheckSettings, edge_rest
 from fgtip.session.trial_dir import SessionDirectory
@@ -124,12 +124,13 @@ class Session:
             self.rec.phases.append((name, t0, time.perf_counter() - t0))
 
     def perceive(self, why: str) -> Perception:
-        rest = self._phase("perceive", lambda: perceive(self.rig.capture()))
+        clouds = self._phase("perceive", self.rig.capture)
+        rest = self._phase("perceive", perceive, clouds)
         self.rec.rests.append(rest)
         self.out.log("perceive", why=why, pivot=rest.pivot_point, axis=rest.pivot_axis, width=rest.width,
                      top_height=rest.top_height, x_c_prior=rest.x_c_prior, notes=list(rest.notes))
         if self.recording:
-            self.recording.perception(rest, why)
+            self.recording.perception(rest, why, clouds if len(self.rec.rests) == 1 else [])
         w = "no width" if rest.width is None else f"width {1e3 * rest.width:.1f} mm"
         self.progress("perceive", f"{why}: pivot {np.round(rest.pivot_point, 4).tolist()} m, {w}, "
                       f"top {1e3 * rest.top_height:.1f} mm, {len(rest.press_candidates)} press points")
@@ -138,9 +139,9 @@ class Session:
     def park(self) -> None:
         """Up off the work, then a joint move to the park pose (out of the cameras' view)."""
         robot = self.rig.robot
-        T = pose_to_matrix(robot.tool_pose())
-        T[2, 3] += self.s.attempt.clearance_m
-        self._phase("move", robot.move_to, matrix_to_pose(T), self.s.attempt.approach_speed_m_s)
+        up, _ = raised(pose_to_matrix(robot.tool_pose()), self.rig.tool.flange_T_tool, robot.joint_state().q,
+                       self.s.attempt.clearance_m)
+        self._phase("move", robot.move_to, matrix_to_pose(up), self.s.attempt.approach_speed_m_s)
         self._phase("move", robot.move_joints, self.rig.park_q, self.s.attempt.joint_speed_rad_s)
 
     def m_range(self, rest: Perception) -> tuple[float, float]:

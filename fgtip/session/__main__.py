@@ -1,0 +1,128 @@
+"""python -m fgtip.session [--driver sim] [--object box|heart|flashlight|monitor|PATH.urdf] [--pose X,Y,YAW]
+[--trials N] [--seed S] [--pivots 1|2] [--x-c MEAN[,SD]] [--noise on|off] [--out DIR] [--viewer]
+
+Estimate an object's mass, CoM height, CoM distance from its edge and table friction in the cell:
+perceive, push once (Mode 1), press-and-pull over the near edge and (two pivots) the far one,
+estimate, report. Writes DIR/report.json, report.html, recording.rrd and the trial directory.
+
+Exit status: 0 complete; 2 bad input; 3 limited (an estimate is only a bound or missing: the
+object did not slide, did not tip, or m is not identified - the report says which); 4 a trial
+failed (a fault: its partial data and a report with its status are kept)."""
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import time
+
+from fgtip.cli_args import mean_sd
+from fgtip.errors import FgtipError
+from fgtip.report import format_table
+from fgtip.session.report import EXIT_BAD_INPUT, session_report
+from fgtip.session.runner import Session, SessionSettings
+from fgtip.session.trial_dir import SessionDirectory
+from fgtip.trial.writer import write_json
+from scenes.objects import PAPER
+from scenes.show import UsageError, _Parser, _quiet_native_stderr, parse_pose
+
+PROG = "fgtip.session"
+# In front of the robot where both cameras see the object whole and the arm reaches both edges
+DEFAULT_POSE = {"monitor": "0.50,0,0"}
+
+
+def parser():
+    ap = _Parser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[1])
+    ap.add_argument("--driver", default="sim", help="sim (the pybullet cell); hardware comes with issue 7")
+    ap.add_argument("--object", default="box", help=f"{', '.join(PAPER)} or a single-body .urdf (default box)")
+    ap.add_argument("--pose", metavar="X,Y,YAW", help="the object's frame {P} in {B}: x, y [m], yaw [rad] "
+                    "(default 0.45,0,0; the monitor 0.50,0,0)")
+    ap.add_argument("--trials", type=int, default=1, help="press-and-pull trials, a return to rest between them (default 1)")
+    ap.add_argument("--seed", type=int, default=0, help="sensor-noise and planner seed (default 0)")
+    ap.add_argument("--pivots", type=int, choices=(1, 2), help="1: the near edge only; 2: both (default: 2 when the "
+                    "far edge is reachable and its width seen)")
+    ap.add_argument("--x-c", metavar="MEAN[,SD]", help="a prior on x_c [m] from the near edge, instead of vision's")
+    ap.add_argument("--noise", choices=("on", "off"), default="on", help="sensor noise in the sim (default on)")
+    ap.add_argument("--out", metavar="DIR", help="output directory, new or empty (default runs/OBJECT-TIME)")
+    ap.add_argument("--zc-sd-stop", type=float, metavar="SD", help="end an arc once the live SD of z_c [m] is under SD")
+    ap.add_argument("--viewer", action="store_true", help="also stream the recording to a rerun viewer")
+    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    return ap
+
+
+def settings_from(a) -> SessionSettings:
+    from dataclasses import replace
+    if a.trials < 1:
+        raise UsageError(f"--trials: expected a positive number, got {a.trials}")
+    if a.zc_sd_stop is not None and not a.zc_sd_stop > 0:
+        raise UsageError(f"--zc-sd-stop: expected a positive SD in metres, got {a.zc_sd_stop}")
+    s = SessionSettings(trials=a.trials, pivots=a.pivots, x_c=mean_sd("--x-c", a.x_c), seed=a.seed)
+    if a.zc_sd_stop:
+        s = replace(s, attempt=replace(s.attempt, zc_sd_stop_m=a.zc_sd_stop))
+    return s
+
+
+def open_rig(a):
+    if a.driver != "sim":
+        raise UsageError(f"--driver {a.driver}: only 'sim' exists yet (the hardware drivers are issue 7)")
+    pose = parse_pose(a.pose or DEFAULT_POSE.get(a.object, "0.45,0,0"))
+    with _quiet_native_stderr():  # pybullet prints its build time on import
+        from fgtip.session.sim_rig import SimRig
+        return SimRig(a.object, pose, seed=a.seed, noise=a.noise == "on")
+
+
+def main(argv: list[str] | None = None) -> int:
+    t0 = time.perf_counter()
+    try:
+        a = parser().parse_args(argv)
+        s = settings_from(a)
+        name = os.path.splitext(os.path.basename(a.object))[0]
+        rig = open_rig(a)  # a bad object or pose fails here, before any directory is made
+        try:
+            out = SessionDirectory(a.out or os.path.join("runs", f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"))
+        except FgtipError:
+            rig.close()
+            raise
+    except FgtipError as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    say = (lambda phase, text: None) if a.quiet else (
+        lambda phase, text: print(f"[{time.perf_counter() - t0:6.1f} s] {phase:<8} {text}", flush=True))
+    recording = None
+    try:
+        from fgtip.session.recording import SessionRecording
+        recording = SessionRecording(out.file("recording.rrd"))
+        if a.viewer:
+            with contextlib.suppress(Exception):  # no viewer on a headless machine: the file still has it all
+                recording.rec.spawn()
+        session = Session(rig, out, s, progress=say, recording=recording)
+        try:
+            with _quiet_native_stderr():
+                rec = session.run()
+        except FgtipError as e:  # a fault outside an attempt (a move, a perception): keep what was recorded
+            rec = session.rec
+            rec.fault = rec.fault or str(e)
+        extra = {"object_pose": list(parse_pose(a.pose or DEFAULT_POSE.get(a.object, "0.45,0,0"))),
+                 "noise": a.noise == "on"}
+        if hasattr(rig, "yaw_drift_deg"):
+            extra["yaw_drift_deg"] = rig.yaw_drift_deg()  # sim truth, for comparison only
+    finally:
+        rig.close()
+        if recording:
+            recording.close()
+    rep, res, _ = session_report(rec, out.path, rig.driver, s, time.perf_counter() - t0, extra)
+    write_json(out.file("report.json"), rep)
+    from fgtip.session.report_html import render
+    tracks = {e.trial_index: e.results[-1].track for e in rec.edges if e.results and e.results[-1].track}
+    with open(out.file("report.html"), "w") as f:
+        f.write(render(rep, res, tracks))
+    if not a.quiet:
+        print(format_table(rep))
+        ss = rep["session"]
+        print(f"  session: {ss['status']} (exit {ss['exit_code']}), {ss['trials_complete']}/{ss['trials_requested']} trials, "
+              f"{ss['pivots']} pivot(s), {ss['wall_s']:.0f} s" + "".join(f"\n  {w}" for w in ss["why"]))
+        print(f"  report: {out.file('report.html')}")
+    return rep["session"]["exit_code"]
+
+
+if __name__ == "__main__":
+    sys.exit(main())

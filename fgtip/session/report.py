@@ -1,0 +1,108 @@
+"""The session's report.json: the offline estimate of the trial directory it wrote (so that
+`python -m fgtip.estimate DIR` reproduces it) plus what only the session knows - its status and
+exit code, the attempts that did not tip, Mode 1's outcome, the phases' wall times - and, in the
+sim, the truth for comparison."""
+from __future__ import annotations
+
+import math
+
+from fgtip.estimator import Result, estimate
+from fgtip.report import build_report
+from fgtip.session.runner import SessionRecord, SessionSettings
+from fgtip.trial.reader import read_trial_set
+from fgtip.trial.records import TrialSet
+
+EXIT_OK, EXIT_BAD_INPUT, EXIT_LIMITED, EXIT_FAILED = 0, 2, 3, 4
+
+
+def status_of(rec: SessionRecord, res: Result | None) -> tuple[str, int, list[str]]:
+    """(status, exit code, why) - complete; limited (the report says which estimates are bounds
+    or missing); failed (a fault: partial data kept)."""
+    why = []
+    if rec.fault:
+        return "failed", EXIT_FAILED, [rec.fault]
+    if rec.push is not None and rec.push.slip is None:
+        why.append(f"Mode 1 did not slide the object: {rec.push.detail}")
+    tipped = [e for e in rec.edges if e.status == "tipped"]
+    if not tipped:
+        why.append("no press-and-pull tipped the object within the limits: only Mode 1's product "
+                   "mu_t (m g + f_down) is measured" + (f" ({rec.edges[-1].reason})" if rec.edges else ""))
+    elif len(tipped) < len(rec.edges):
+        why += [f"trial {e.trial_index:02d} ({e.edge} edge) {e.status}: {e.reason}" for e in rec.edges if e.status != "tipped"]
+    if res is not None and res.fused is not None and not res.fused.identified:
+        why.append("m is not identified")
+    return ("limited", EXIT_LIMITED, why) if why else ("complete", EXIT_OK, why)
+
+
+def mu_t_lower_bound(rec: SessionRecord, rep: dict, g: float) -> dict | None:
+    """A push that stopped without a slip bounds mu_t below: mu_t > F_peak / (m g), taken at m's
+    upper 95 % bound when m is estimated (the bound then holds with 97.5 %)."""
+    if rec.push is None or rec.push.slip is not None:
+        return None
+    m = rep["estimates"]["m"]
+    if m.get("mean") is None:
+        return {"mu_t_m_g_N": rec.push.peak_N, "note": "m unknown: mu_t m g exceeds this push force"}
+    m_hi = m["ci95"][1]
+    return {"mu_t": rec.push.peak_N / (m_hi * g), "push_peak_N": rec.push.peak_N,
+            "note": "mu_t exceeds this (the push stopped at its force limit without a slip; m at its upper 95 % bound)"}
+
+
+def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSettings, wall_s: float,
+                   extra: dict | None = None) -> tuple[dict, Result | None, TrialSet | None]:
+    ts = res = None
+    try:
+        ts = read_trial_set(path)
+    except Exception as e:  # nothing recorded yet (a fault before the push): the report says so
+        rep = {"schema": "fgtip.report/1", "object": (rec.meta or {}).get("object"), "driver": driver,
+               "estimates": {k: {"mean": None, "sd": None, "ci95": None, "unit": ""}
+                             for k in ("m", "z_c", "x_c", "mu_t", "theta_star")},
+               "covariance": None, "x_c_source": None, "trials": [], "ground_truth": (rec.meta or {}).get("ground_truth"),
+               "warnings": [f"no data to estimate from: {e}"]}
+    else:
+        res = estimate(ts, s.estimator)
+        rep = build_report(res, ts, driver=driver)
+    recorded = {t["index"] for t in rep["trials"]}
+    for e in rec.edges:
+        entry = next((t for t in rep["trials"] if t["index"] == e.trial_index), None)
+        if entry is None:
+            rep["trials"].append({"index": e.trial_index, "status": e.status, "edge": e.edge, "group": e.group,
+                                  "reason": e.reason, "estimates": None, "press_attempts": e.attempts,
+                                  "max_tilt_rad": None, "duration_s": None})
+        else:
+            entry["group"] = e.group
+    rep["trials"].sort(key=lambda t: t["index"])
+    status, code, why = status_of(rec, res)
+    bound = mu_t_lower_bound(rec, rep, (rec.meta or {}).get("gravity", 9.81))
+    if bound:
+        rep["mu_t_lower_bound"] = bound
+    phases: dict[str, float] = {}
+    for name, _, dt in rec.phases:
+        phases[name] = phases.get(name, 0.0) + dt
+    groups = sorted({e.group for e in rec.edges})
+    rep["session"] = {
+        "status": status, "exit_code": code, "why": why,
+        "trials_requested": s.trials,
+        "trials_complete": sum(all(e.status == "tipped" for e in rec.edges if e.group == g) for g in groups),
+        "pivots": rec.pivots, "pivots_reason": rec.pivots_reason,
+        "mode1": None if rec.push is None else {"result": rec.push.result, "peak_N": rec.push.peak_N,
+                                                "detail": rec.push.detail},
+        "unrecorded_trials": sorted({e.trial_index for e in rec.edges} - recorded),
+        "wall_s": wall_s, "phases_wall_s": phases, "seed": s.seed,
+    }
+    if extra:
+        rep["session"].update(extra)
+    if res is not None and res.fused is not None and rep.get("ground_truth"):
+        rep["errors"] = relative_errors(rep)
+    return rep, res, ts
+
+
+def relative_errors(rep: dict) -> dict:
+    """(estimate - truth) / truth and whether the 95 % interval holds the truth, per parameter."""
+    gt, out = rep["ground_truth"], {}
+    for k, e in rep["estimates"].items():
+        t = gt.get(k)
+        if e.get("mean") is None or not isinstance(t, (int, float)) or t == 0:
+            continue
+        lo, hi = e["ci95"]
+        out[k] = {"rel": (e["mean"] - t) / t, "in_ci95": bool(lo <= t <= hi), "z": (e["mean"] - t) / e["sd"] if e["sd"] else math.inf}
+    return out
