@@ -5,13 +5,16 @@ the IRB120's inverse kinematics, joint limits and rated joint speeds before the 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from fgtip.errors import FgtipError
 from fgtip.models import irb120 as K
 from fgtip.models.so3 import rot_about_unit_axis
+
+
+DOWN = np.array([0.0, 0.0, -1.0])
 
 
 class ArcError(FgtipError):
@@ -49,6 +52,7 @@ class ArcPlan:
     retract: np.ndarray  # shape=(4, 4) above the contact, after the return
     q_approach: np.ndarray  # shape=(6,) the joint angles at approach
     turn_with_object: bool = True
+    approach_dir: np.ndarray = field(default_factory=lambda: DOWN.copy())  # how the finger comes onto the contact
 
     @property
     def speed_m_s(self) -> float:
@@ -96,11 +100,14 @@ def press_orientations(x_O: np.ndarray, tilts_deg=(0.0, 30.0, 45.0, 60.0)) -> li
 
 def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, flange_T_tool: np.ndarray,
              q_seed: np.ndarray, orientations: list[np.ndarray], s: ArcSettings = ArcSettings(),
-             theta_max_rad: float | None = None) -> ArcPlan:
+             theta_max_rad: float | None = None, approach_dir: np.ndarray = DOWN) -> ArcPlan:
     """The arc for a ball centre at contact [m] ({B}) about the pivot axis, with the first of the
     orientations (base_R_tool) whose every waypoint - approach, arc, retract - the arm reaches
-    within its limits at safe joint speeds. ArcError naming the waypoint when none does."""
+    within its limits at safe joint speeds. ArcError naming the waypoint when none does.
+    approach_dir: the way the finger comes onto the contact (down onto a top face, or
+    horizontally onto a side face); approach and retract stand off against it."""
     pivot_point, axis, contact = (np.asarray(v, float) for v in (pivot_point, axis, contact))
+    approach_dir = np.asarray(approach_dir, float) / np.linalg.norm(approach_dir)
     axis = axis / np.linalg.norm(axis)
     rel = contact - pivot_point
     radius = float(np.linalg.norm(rel - (rel @ axis) * axis))
@@ -115,9 +122,9 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
         start = np.eye(4)
         start[:3, :3], start[:3, 3] = R, contact
         up = np.eye(4)
-        up[:3, :3], up[:3, 3] = R, contact + [0.0, 0.0, s.approach_m]
+        up[:3, :3], up[:3, 3] = R, contact - s.approach_m * approach_dir
         retract = up.copy()
-        retract[2, 3] = contact[2] + s.retract_m
+        retract[:3, 3] = contact - s.retract_m * approach_dir
         try:
             q_up = K.inverse(up, flange_T_tool, q_seed)
             K.inverse(retract, flange_T_tool, q_up)
@@ -137,7 +144,7 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
             failures.append(f"finger tilted {_tilt_deg(R):.0f} deg: {e}")
             continue
         return ArcPlan(pivot_point, axis, thetas, poses, np.array(qs), np.r_[0.0, np.cumsum(dt)], radius, up, retract,
-                       q_up, s.turn_with_object)
+                       q_up, s.turn_with_object, approach_dir)
     raise ArcError("no finger orientation reaches the whole arc: " + "; ".join(failures))
 
 
@@ -170,7 +177,8 @@ class EtaStop:
 
 def plan_longest_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, flange_T_tool: np.ndarray,
                      q_seed: np.ndarray, orientations: list[np.ndarray], s: ArcSettings = ArcSettings(),
-                     min_theta_rad: float = math.radians(4.0), step_rad: float = math.radians(2.0)) -> ArcPlan:
+                     min_theta_rad: float = math.radians(4.0), step_rad: float = math.radians(2.0),
+                     approach_dir: np.ndarray = DOWN) -> ArcPlan:
     """plan_arc to s.theta_max_deg, or else the longest arc the arm reaches, down to
     min_theta_rad: an arc about a far edge runs away from the robot and can leave its reach
     before the eta stop (the moment at lift-off, m g x_c', is what that arc is for). ArcError
@@ -179,7 +187,8 @@ def plan_longest_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndar
     first = None
     while theta >= min_theta_rad - 1e-9:
         try:
-            return plan_arc(pivot_point, axis, contact, flange_T_tool, q_seed, orientations, s, theta_max_rad=theta)
+            return plan_arc(pivot_point, axis, contact, flange_T_tool, q_seed, orientations, s, theta_max_rad=theta,
+                            approach_dir=approach_dir)
         except ArcError as e:
             first = first or e
         theta -= step_rad

@@ -39,6 +39,16 @@ class PushPlan:
     q_above: np.ndarray  # shape=(6,)
 
 
+def push_orientation(direction: np.ndarray, down_deg: float = 45.0) -> np.ndarray:
+    """base_R_tool for pushing along a horizontal direction: the finger (tool x) along it, tilted
+    down_deg below the horizontal. shape=(3, 3)."""
+    d = np.array([direction[0], direction[1], 0.0]) / math.hypot(direction[0], direction[1])
+    down = math.radians(down_deg)
+    finger = d * math.cos(down) - np.array([0.0, 0.0, math.sin(down)])
+    y = np.cross([0.0, 0.0, 1.0], d)
+    return np.column_stack([finger, y, np.cross(finger, y)])
+
+
 def tip_away_force(m, lever_m, push_height_m, g: float = G):
     """Horizontal push [N] at push_height_m that tips the object about its far edge, lever_m
     (W - x_c) behind the CoM."""
@@ -74,10 +84,7 @@ def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: 
     stop = s.push_max_N
     if tips_first.mean() > s.epsilon:
         stop = min(stop, float(np.quantile(tip_away_force(m[tips_first], lever_m[0], h), s.epsilon)))
-    down = math.radians(s.finger_down_deg)
-    finger = d * math.cos(down) - np.array([0.0, 0.0, math.sin(down)])
-    y = np.cross([0.0, 0.0, 1.0], d)
-    R = np.column_stack([finger, y, np.cross(finger, y)])
+    R = push_orientation(d, s.finger_down_deg)
     poses = []
     for p in (contact - s.standoff_m * d, contact + s.travel_m * d):
         T = np.eye(4)

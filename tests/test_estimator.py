@@ -168,7 +168,7 @@ def test_dead_sensor_trial_is_rejected_not_fused():
     idx, ft, pose, ov = ds.trials[1]
     dead = dataclasses.replace(ds, trials=(ds.trials[0], (idx, FtStream(ft.t, 0 * ft.wrench), pose, ov)))
     res = estimate(to_trial_set(dead))
-    assert [i for i, _ in res.rejected] == [2] and "no press measured" in res.rejected[0][1]
+    assert [i for i, _ in res.rejected] == [2] and "no contact force measured" in res.rejected[0][1]
     assert res.fused.estimate("m").mean == pytest.approx(0.676, rel=0.02)
 
 

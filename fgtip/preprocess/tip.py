@@ -156,9 +156,10 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     if hold.sum() < 10:
         raise DataQualityError(f"{name}: state: no hold phase (state 2) to define the rest pose")
     press_N = -float(fr.force_xz[hold, 1].mean())
-    if press_N < settings.min_press_N:
-        raise DataQualityError(f"{name}: fz: no press measured in the hold phase (downward force "
-                               f"{press_N:.3f} N < {settings.min_press_N} N): dead or untared F/T stream?")
+    contact_N = float(np.linalg.norm(fr.force_xz[hold].mean(axis=0)))  # a press, or a push on a side face
+    if contact_N < settings.min_press_N:
+        raise DataQualityError(f"{name}: fx, fz: no contact force measured in the hold phase ({contact_N:.3f} N "
+                               f"< {settings.min_press_N} N): dead or untared F/T stream?")
     q_rest = fr.tip_q[hold].mean(axis=0)
     sigma_tau0 = float(max(np.std(fr.tau_y[hold]), SIGMA_TAU_FLOOR))
     moving = np.isin(fr.state, (STATE_PULL, STATE_RETURN))

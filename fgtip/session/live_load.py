@@ -19,6 +19,7 @@ class PivotLoad:
     pull_N: float  # along x_O, on the object
     press_N: float  # along -z_O, on the object
     moment_Nm: float  # tau_O,y about the pivot axis, on the object
+    base_f: np.ndarray  # shape=(3,) the force on the object in {B} [N]
 
 
 class LiveLoad:
@@ -44,4 +45,4 @@ class LiveLoad:
         w = untare_orientation_change(np.vstack([np.zeros(6), wrench_S]), np.stack([self._R_tare, R_BS]),
                                       self.tool.mass, self.tool.com, self.g)[1:]
         f, tau = wrench_on_object(w, self.O_R_B @ R_BS, np.atleast_2d(self.O_R_B @ (t_BS - self.point)))
-        return PivotLoad(float(f[0, 0]), float(-f[0, 2]), float(tau[0, 1]))
+        return PivotLoad(float(f[0, 0]), float(-f[0, 2]), float(tau[0, 1]), self.O_R_B.T @ f[0])

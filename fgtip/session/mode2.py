@@ -2,7 +2,8 @@
 point down to contact, the press held by the force-regulated servo, the arc about the pivot
 watched live - the pull limit, the eta stop on the balancing moment, vision looks for a finger
 slip or a table slide, the streaming posterior - then the return along the arc and the retract,
-or, when the object did not tip, straight up off it."""
+or, when the object did not tip, straight off it. A push-over (press_N None) comes onto a side
+face instead and the arc's motion alone pushes the object over its far edge."""
 from __future__ import annotations
 
 import math
@@ -23,7 +24,6 @@ from fgtip.streaming import StreamingEstimator
 from fgtip.trial.records import STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream
 from planner.arc import ArcPlan, EtaStop
 
-DOWN = np.array([0.0, 0.0, -1.0])
 TRACKED = ("m", "z_c", "x_c", "mu_t", "theta_star")
 
 
@@ -33,9 +33,9 @@ class AttemptSettings:
     approach_speed_m_s: float = 0.05
     clearance_m: float = 0.12  # the joint move from the park pose ends this far above the approach
     quiet_s: float = 0.5  # out of contact after the tare: the bias window before
-    descend_speed_m_s: float = 0.01
-    descend_depth_m: float = 0.06  # past the approach height: no contact by then is a fault
-    descend_ramp_s: float = 0.2
+    contact_speed_m_s: float = 0.01
+    contact_depth_m: float = 0.06  # past the approach: no contact by then is a fault
+    contact_ramp_s: float = 0.2
     contact_N: float = 0.5
     contact_window: int = 10  # F/T samples averaged for the contact test (20 ms at 500 Hz)
     ramp_s: float = 0.5  # the press rises to its force over this
@@ -100,11 +100,13 @@ def _mean_load(load: LiveLoad, w: np.ndarray, pose: Pose):
     return load.at(w.mean(axis=0), pose) if len(w) else None
 
 
-def run_attempt(rig: Rig, arc: ArcPlan, press_N: float, pull_max_N: float, check: SlipCheck | None = None,
+def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float, check: SlipCheck | None = None,
                 streaming: StreamingEstimator | None = None, s: AttemptSettings = AttemptSettings(),
                 on_look=None) -> AttemptResult:
-    """The attempt from the park pose (or anywhere above the work) to the retract. A driver fault
-    stops the arm and the sensor and comes back as outcome "aborted" with what was recorded."""
+    """The attempt from the park pose (or anywhere above the work) to the retract. press_N: held
+    along the approach direction (down onto a top face) by the servo's force regulation; None:
+    position control only (a push on a side face). A driver fault stops the arm and the sensor
+    and comes back as outcome "aborted" with what was recorded."""
     robot, ft = rig.robot, rig.ft
     t_wall = time.perf_counter()
     robot.move_joints(raised(arc.approach, rig.tool.flange_T_tool, arc.q_approach, s.clearance_m)[1],
@@ -115,7 +117,13 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float, pull_max_N: float, check
     rec = StreamRecorder(robot, ft)
     load = LiveLoad(rig.tool, arc.pivot_point, arc.axis, robot.tool_pose(), rig.gravity)
     dt = 1.0 / robot.servo_rate_hz
-    res = AttemptResult("aborted", press_N, 0.0, 0.0, "fault", check.looks if check else [], None, None)
+    res = AttemptResult("aborted", press_N or 0.0, 0.0, 0.0, "fault", check.looks if check else [], None, None)
+    d = arc.approach_dir
+
+    def cmd(T, force=press_N):
+        if press_N is None:
+            return ServoCommand(matrix_to_pose(T))
+        return ServoCommand(matrix_to_pose(T), d, force)
     fed = [0, 0]
 
     def feed():
@@ -134,15 +142,15 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float, pull_max_N: float, check
     theta = 0.0
     try:
         _quiet(robot, rec, arc.approach, STATE_PRESS, s.quiet_s)
-        touch = _descend(robot, ft, rec, load, arc.approach, s)
+        touch = _approach(robot, ft, rec, load, arc.approach, d, s)
         T_touch = arc.approach.copy()
         T_touch[:3, 3] = touch
         n_ramp = max(1, int(s.ramp_s / dt))
         for k in range(n_ramp):
-            robot.servo(ServoCommand(matrix_to_pose(T_touch), DOWN, press_N * (k + 1) / n_ramp))
+            robot.servo(cmd(T_touch, (press_N or 0.0) * (k + 1) / n_ramp))
             rec.sample(STATE_PRESS)
         for _ in range(int(s.hold_s / dt)):
-            robot.servo(ServoCommand(matrix_to_pose(T_touch), DOWN, press_N))
+            robot.servo(cmd(T_touch))
             rec.sample(STATE_HOLD)
         radius = float(np.linalg.norm(np.cross(arc.axis, touch - arc.pivot_point)))
         omega = arc.speed_m_s / radius  # [rad/s] the planned speed on the circle the finger is on
@@ -150,7 +158,7 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float, pull_max_N: float, check
         outcome, stop, detail = "tipped", "theta_max", ""
         while theta < arc.thetas[-1]:
             theta = min(theta + omega * dt, arc.thetas[-1])
-            robot.servo(ServoCommand(matrix_to_pose(arc.pose_at(theta, T_touch)), DOWN, press_N))
+            robot.servo(cmd(arc.pose_at(theta, T_touch)))
             w = rec.sample(STATE_PULL)
             step += 1
             if step % s.stream_every == 0:
@@ -193,12 +201,12 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float, pull_max_N: float, check
             th = theta
             while th > -s.return_below_rad:
                 th = max(th - omega * dt, -s.return_below_rad)
-                robot.servo(ServoCommand(matrix_to_pose(arc.pose_at(th, T_touch)), DOWN, press_N))
+                robot.servo(cmd(arc.pose_at(th, T_touch)))
                 rec.sample(STATE_RETURN)
                 if len(rec.pose) % s.stream_every == 0:
                     feed()
             for _ in range(int(s.settle_s / dt)):
-                robot.servo(ServoCommand(matrix_to_pose(arc.pose_at(-s.return_below_rad, T_touch)), DOWN, press_N))
+                robot.servo(cmd(arc.pose_at(-s.return_below_rad, T_touch)))
                 rec.sample(STATE_RETURN)
         _lift(robot, rec, arc, s)
         res.outcome, res.stop, res.detail = outcome, stop, detail
@@ -214,36 +222,42 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float, pull_max_N: float, check
     return res
 
 
-def _descend(robot, ft, rec: StreamRecorder, load: LiveLoad, start: np.ndarray, s: AttemptSettings) -> np.ndarray:
-    """Lower the finger from start until it presses with contact_N; the ball centre's commanded
-    position there. The speed ramps up over descend_ramp_s (a step to full speed shakes the
-    tool's own mass onto the sensor: 0.3 kg x 2.5 m/s^2 reads as a 0.8 N contact) and the force
-    is the mean of the last contact_window samples. DriverError when nothing is touched within
-    descend_depth_m."""
+def _approach(robot, ft, rec: StreamRecorder, load: LiveLoad, start: np.ndarray, d: np.ndarray,
+              s: AttemptSettings) -> np.ndarray:
+    """Move the finger from start along d until it presses with contact_N; the ball centre's
+    commanded position there. The speed ramps up over contact_ramp_s (a step to full speed
+    shakes the tool's own mass onto the sensor: 0.3 kg x 2.5 m/s^2 reads as a 0.8 N contact) and
+    the force is the mean of the last contact_window samples. DriverError when nothing is
+    touched within contact_depth_m."""
     T = start.copy()
     z, v, dt = 0.0, 0.0, 1.0 / robot.servo_rate_hz
-    while z < s.descend_depth_m:
-        v = min(s.descend_speed_m_s, v + s.descend_speed_m_s * dt / s.descend_ramp_s)
+    while z < s.contact_depth_m:
+        v = min(s.contact_speed_m_s, v + s.contact_speed_m_s * dt / s.contact_ramp_s)
         z += v * dt
-        T[:3, 3] = start[:3, 3] + z * DOWN
+        T[:3, 3] = start[:3, 3] + z * d
         robot.servo(ServoCommand(matrix_to_pose(T)))
         rec.sample(STATE_PRESS)
         now = _mean_load(load, ft.latest(s.contact_window).wrench, robot.tool_pose())
-        if now is not None and now.press_N > s.contact_N:
+        if now is not None and float(now.base_f @ d) > s.contact_N:
             return T[:3, 3].copy()
     robot.stop()
-    raise DriverError(f"no contact within {1e3 * s.descend_depth_m:.0f} mm below the approach at "
-                      f"{np.round(start[:3, 3], 4).tolist()} m: the top is not where vision put it")
+    raise DriverError(f"no contact within {1e3 * s.contact_depth_m:.0f} mm of the approach at "
+                      f"{np.round(start[:3, 3], 4).tolist()} m: the face is not where vision put it")
 
 
 def _lift(robot, rec: StreamRecorder, arc: ArcPlan, s: AttemptSettings) -> None:
-    """Straight up off the object to the arc's retract height, then quiet: the bias window after."""
+    """Straight off the object (against the approach: up off a top face, back from a side face)
+    to the arc's retract distance, then quiet: the bias window after."""
     now = robot.tool_pose()
     T = pose_to_matrix(now)  # as the finger is: after a failure it may be turned part of the arc
-    top = max(arc.retract[2, 3], now.t[2] + 0.01)
+    d = arc.approach_dir
+    start = T[:3, 3].copy()
+    travel = max(float((start - arc.retract[:3, 3]) @ d), 0.01)  # at least 1 cm off
     dt = 1.0 / robot.servo_rate_hz
-    while T[2, 3] < top:
-        T[2, 3] = min(top, T[2, 3] + s.retract_speed_m_s * dt)
+    done = 0.0
+    while done < travel:
+        done = min(travel, done + s.retract_speed_m_s * dt)
+        T[:3, 3] = start - done * d
         robot.servo(ServoCommand(matrix_to_pose(T)))
         rec.sample(STATE_RETRACT)
     _quiet(robot, rec, T, STATE_RETRACT, s.after_s)

@@ -13,6 +13,7 @@ import numpy as np
 from drivers.interfaces import matrix_to_pose, pose_to_matrix
 from fgtip.errors import FgtipError
 from fgtip.perception.errors import PerceptionError
+from fgtip.perception.near_face import near_face_point
 from fgtip.perception.pipeline import perceive
 from fgtip.perception.result import Perception
 from fgtip.preprocess.push import SlipMeasurement
@@ -29,7 +30,8 @@ from fgtip.trial.records import TrialSet
 from planner.arc import ArcError, ArcSettings, plan_longest_arc, press_orientations
 from planner.belief import Belief, after_push
 from planner.press_planner import PlannerSettings, PressPlanner
-from planner.push_plan import PushSettings, plan_push
+from planner.push_over import plan_push_over
+from planner.push_plan import PushSettings, plan_push, push_orientation
 from planner.retry import RetrySchedule, Stop
 
 REPORT_OUTCOME = {"tipped": "tipped", "table_slid": "table_slid", "finger_slipped": "finger_slipped",
@@ -280,6 +282,86 @@ class Session:
         return after_push(bound, 0.0, (x_mean, x_sd), self.m_range(rest), seed=seed, g=self.rig.gravity,
                           lower_bound=True)
 
+    def attempt(self, run: EdgeRun, rest: Perception, arc, point, axis, press_N: float | None, plan_info: dict):
+        """One attempt with the live monitor (vision looks, streaming posterior), recorded."""
+        s, index, edge = self.s, run.trial_index, run.edge
+        meta = self.trial_meta(rest, edge)
+        streaming = None
+        if s.streaming:
+            # vision's x_c prior when meta.json has none (two pivots): the live posterior of
+            # one edge needs a length; the final estimate takes m from both edges instead
+            x_c = None if meta.x_c is not None else self.x_c_prior(rest)
+            priors = resolve_priors(TrialSet("<session>", meta, (), None), s.estimator, x_c=x_c)
+            streaming = StreamingEstimator(meta, priors, self.slip, s.estimator, trial_index=index)
+        check = (SlipCheck(self.rig.capture, edge_rest(rest, point, axis), self.rig.tool.flange_T_tool, s.slip)
+                 if s.vision_checks else None)
+        res = self._phase("mode2", run_attempt, self.rig, arc, press_N, s.planner.pull_max_N, check,
+                          streaming, s.attempt, on_look=self.recording.look if self.recording else None)
+        run.results.append(res)
+        k = len(run.results)
+        run.attempts.append({
+            "press_N": round(press_N or 0.0, 4), "outcome": REPORT_OUTCOME[res.outcome], "planner_outcome": res.outcome,
+            **plan_info, "peak_pull_N": res.peak_pull_N, "stop": res.stop,
+            "theta_reached_deg": math.degrees(res.theta_reached_rad), "detail": res.detail,
+            "looks": [{"theta_cmd_deg": math.degrees(lk.theta_cmd_rad), "verdict": lk.verdict,
+                       "tilt_deg": None if lk.vision is None else math.degrees(lk.vision.tilt_rad),
+                       "pivot_shift_mm": None if lk.vision is None else 1e3 * lk.vision.pivot_shift_m}
+                      for lk in res.looks],
+            "wall_s": res.duration_s})
+        if self.recording:
+            self.recording.attempt(index, k, res)
+        self.progress("mode2", f"trial {index:02d} {edge}: {res.outcome} (stop: {res.stop}, peak pull "
+                      f"{res.peak_pull_N:.2f} N, {math.degrees(res.theta_reached_rad):.1f} deg)"
+                      + (f": {res.detail}" if res.detail else ""))
+        if res.outcome == "tipped":
+            run.status, run.rest = "tipped", rest
+            self.out.trial(index, res.ft, res.pose, {
+                "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": s.pivot_sd_m},
+                "edge": edge, "group": run.group, "press_attempts": run.attempts})
+            self.out.log("trial", index=index, edge=edge, attempts=run.attempts)
+        else:
+            self.out.attempt(index, k, res.ft, res.pose, run.attempts[-1])
+            if res.outcome == "aborted":
+                run.status, run.reason = "failed", res.detail
+                self.rec.fault = f"trial {index:02d} ({edge} edge), attempt {k}: {res.detail}"
+                self.out.log("fault", index=index, detail=res.detail)
+        return res
+
+    def push_over(self, run: EdgeRun, rest: Perception, belief: Belief) -> None:
+        """The far edge by a push high on the near face (planner.push_over), at the highest face
+        point the arm reaches along the arc."""
+        s, r = self.s, self.rig.tool.fingertip_radius
+        point, axis, _ = edge_geometry(rest, "far")
+        d = -rest.x_O  # into the object, away from the robot
+        why = "no near-face point in reach for a push over the far edge"
+        top = rest.top_height
+        for frac in (0.9, 0.8, 0.7, 0.6, 0.5):
+            h = min(frac * top, top - r - 0.01)
+            face = near_face_point(rest, h)
+            if face is None:
+                continue
+            plan = plan_push_over(belief, h, s.planner.pull_max_N, s.planner.p_try_min)
+            if not plan.feasible:
+                why = plan.reason
+                continue
+            contact = face - (r + 0.001) * d
+            try:
+                arc = plan_longest_arc(point, axis, contact, self.rig.tool.flange_T_tool, self.rig.park_q,
+                                       [push_orientation(d, deg) for deg in (45.0, 30.0, 60.0, 15.0)], s.arc,
+                                       min_theta_rad=math.radians(s.far_min_tilt_deg), approach_dir=d)
+            except ArcError as e:
+                why = f"a push {1e3 * h:.0f} mm high is out of reach: {e}"
+                continue
+            self.progress("mode2", f"trial {run.trial_index:02d} far edge, attempt {len(run.results) + 1}: a push on the "
+                          f"near face {1e3 * h:.0f} mm high, P(tip) {plan.p_tip:.2f}, onset ~{plan.force_N:.1f} N, "
+                          f"arc to {math.degrees(arc.thetas[-1]):.0f} deg")
+            res = self.attempt(run, rest, arc, point, axis, None,
+                               {"mode": "push_over", "h": h, "a": None, "p_tip": plan.p_tip, "meets_target": None})
+            if res.outcome != "tipped" and run.status != "failed":
+                run.status, run.reason = "not_tipped", f"the push over the far edge {res.outcome}: {res.detail}"
+            return
+        run.reason += f"; {why}"
+
     def edge(self, index: int, group: int, edge: str, rest: Perception) -> EdgeRun:
         s = self.s
         run = EdgeRun(index, group, edge)
@@ -307,46 +389,9 @@ class Session:
             self.progress("mode2", f"trial {index:02d} {edge} edge, attempt {k}: press {plan.press_N:.1f} N at "
                           f"{1e3 * a:.0f} mm from the edge (h {1e3 * h:.0f} mm), P(tip) {plan.p_tip:.2f}, "
                           f"arc to {math.degrees(arc.thetas[-1]):.0f} deg")
-            meta = self.trial_meta(rest, edge)
-            streaming = None
-            if s.streaming:
-                # vision's x_c prior when meta.json has none (two pivots): the live posterior of
-                # one edge needs a length; the final estimate takes m from both edges instead
-                x_c = None if meta.x_c is not None else self.x_c_prior(rest)
-                priors = resolve_priors(TrialSet("<session>", meta, (), None), s.estimator, x_c=x_c)
-                streaming = StreamingEstimator(meta, priors, self.slip, s.estimator, trial_index=index)
-            check = (SlipCheck(self.rig.capture, edge_rest(rest, point, axis), self.rig.tool.flange_T_tool, s.slip)
-                     if s.vision_checks else None)
-            res = self._phase("mode2", run_attempt, self.rig, arc, plan.press_N, s.planner.pull_max_N, check,
-                              streaming, s.attempt, on_look=self.recording.look if self.recording else None)
-            run.results.append(res)
-            info = {"press_N": round(plan.press_N, 4), "outcome": REPORT_OUTCOME[res.outcome],
-                    "planner_outcome": res.outcome, "h": h, "a": a, "p_tip": plan.p_tip,
-                    "meets_target": plan.meets_target, "peak_pull_N": res.peak_pull_N, "stop": res.stop,
-                    "theta_reached_deg": math.degrees(res.theta_reached_rad), "detail": res.detail,
-                    "looks": [{"theta_cmd_deg": math.degrees(lk.theta_cmd_rad), "verdict": lk.verdict,
-                               "tilt_deg": None if lk.vision is None else math.degrees(lk.vision.tilt_rad),
-                               "pivot_shift_mm": None if lk.vision is None else 1e3 * lk.vision.pivot_shift_m}
-                              for lk in res.looks],
-                    "wall_s": res.duration_s}
-            run.attempts.append(info)
-            if self.recording:
-                self.recording.attempt(index, k, res)
-            self.progress("mode2", f"trial {index:02d} {edge}: {res.outcome} (stop: {res.stop}, peak pull "
-                          f"{res.peak_pull_N:.2f} N, {math.degrees(res.theta_reached_rad):.1f} deg)"
-                          + (f": {res.detail}" if res.detail else ""))
-            if res.outcome == "tipped":
-                run.status, run.rest = "tipped", rest
-                self.out.trial(index, res.ft, res.pose, {
-                    "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": s.pivot_sd_m},
-                    "edge": edge, "group": group, "press_attempts": run.attempts})
-                self.out.log("trial", index=index, edge=edge, attempts=run.attempts)
-                break
-            self.out.attempt(index, k, res.ft, res.pose, info)
-            if res.outcome == "aborted":
-                run.status, run.reason = "failed", res.detail
-                self.rec.fault = f"trial {index:02d} ({edge} edge), attempt {k}: {res.detail}"
-                self.out.log("fault", index=index, detail=res.detail)
+            res = self.attempt(run, rest, arc, point, axis, plan.press_N,
+                               {"mode": "press", "h": h, "a": a, "p_tip": plan.p_tip, "meets_target": plan.meets_target})
+            if res.outcome == "tipped" or run.status == "failed":
                 break
             schedule.record(plan, res.outcome, res.peak_pull_N, seed=s.seed)
             self.park()
@@ -358,6 +403,8 @@ class Session:
                 break
             point, axis, cands = edge_geometry(rest, edge)
             schedule.candidates = [(h, a) for h, a, _ in cands]
+        if edge == "far" and run.status in ("not_tipped", "unreachable") and not self.rec.fault:
+            self.push_over(run, rest, schedule.belief)
         self.out.log("edge", index=index, edge=edge, status=run.status, reason=run.reason)
         if run.status != "tipped":
             self.progress("mode2", f"trial {index:02d} {edge}: {run.status}: {run.reason}")
