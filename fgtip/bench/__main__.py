@@ -1,4 +1,5 @@
-"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner] [--json FILE] [--repeats N] [--seeds N]
+"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session] [--json FILE] [--repeats N]
+[--seeds N] [--trials N] [--poses default|random] [--objects A,B] [--out DIR]
 
 Benchmarks print figures (and write JSON); they are not timed tests."""
 from __future__ import annotations
@@ -11,7 +12,9 @@ import sys
 # each bench: its module, and how its run() takes the command line (modules load on demand:
 # the sim and perception benches import pybullet and open3d)
 BENCHES = {"estimator": lambda a: {"repeats": a.repeats}, "coverage": lambda a: {"seeds": a.seeds},
-           "accuracy": lambda a: {}, "sim": lambda a: {}, "perception": lambda a: {}, "planner": lambda a: {}}
+           "accuracy": lambda a: {}, "sim": lambda a: {}, "perception": lambda a: {}, "planner": lambda a: {},
+           "session": lambda a: {"trials": a.trials, "poses": a.poses, "out": a.out,
+                                 **({"objects": tuple(a.objects.split(","))} if a.objects else {})}}
 
 
 def main(argv=None) -> int:
@@ -21,6 +24,10 @@ def main(argv=None) -> int:
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--seeds", type=int, default=200, help="coverage: seeded trials per object")
+    ap.add_argument("--trials", type=int, default=10, help="session: trials per object")
+    ap.add_argument("--poses", choices=("default", "random"), default="default", help="session: object poses")
+    ap.add_argument("--objects", help="session: a comma-separated subset of box,heart,flashlight,monitor")
+    ap.add_argument("--out", metavar="DIR", help="session: where the trial directories go (default a temporary one)")
     a = ap.parse_args(argv)
     bench = importlib.import_module(f"fgtip.bench.{a.which}")
     r = bench.run(**BENCHES[a.which](a))

@@ -10,7 +10,6 @@ object did not slide, did not tip, or m is not identified - the report says whic
 failed (a fault: its partial data and a report with its status are kept)."""
 from __future__ import annotations
 
-import contextlib
 import os
 import sys
 import time
@@ -18,10 +17,10 @@ import time
 from fgtip.cli_args import mean_sd
 from fgtip.errors import FgtipError
 from fgtip.report import format_table
-from fgtip.session.report import EXIT_BAD_INPUT, session_report
-from fgtip.session.runner import Session, SessionSettings
+from fgtip.session.execute import execute
+from fgtip.session.report import EXIT_BAD_INPUT
+from fgtip.session.runner import SessionSettings
 from fgtip.session.trial_dir import SessionDirectory
-from fgtip.trial.writer import write_json
 from scenes.objects import PAPER
 from scenes.show import UsageError, _Parser, _quiet_native_stderr, parse_pose
 
@@ -87,34 +86,12 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     say = (lambda phase, text: None) if a.quiet else (
         lambda phase, text: print(f"[{time.perf_counter() - t0:6.1f} s] {phase:<8} {text}", flush=True))
-    recording = None
     try:
-        from fgtip.session.recording import SessionRecording
-        recording = SessionRecording(out.file("recording.rrd"))
-        if a.viewer:
-            with contextlib.suppress(Exception):  # no viewer on a headless machine: the file still has it all
-                recording.rec.spawn()
-        session = Session(rig, out, s, progress=say, recording=recording)
-        try:
-            with _quiet_native_stderr():
-                rec = session.run()
-        except FgtipError as e:  # a fault outside an attempt (a move, a perception): keep what was recorded
-            rec = session.rec
-            rec.fault = rec.fault or str(e)
-        extra = {"object_pose": list(parse_pose(a.pose or DEFAULT_POSE.get(a.object, "0.45,0,0"))),
-                 "noise": a.noise == "on"}
-        if hasattr(rig, "yaw_drift_deg"):
-            extra["yaw_drift_deg"] = rig.yaw_drift_deg()  # sim truth, for comparison only
+        rep, _ = execute(rig, out, s, progress=say, viewer=a.viewer, quiet_native=_quiet_native_stderr,
+                         extra={"object_pose": list(parse_pose(a.pose or DEFAULT_POSE.get(a.object, "0.45,0,0"))),
+                                "noise": a.noise == "on"})
     finally:
         rig.close()
-        if recording:
-            recording.close()
-    rep, res, _ = session_report(rec, out.path, rig.driver, s, time.perf_counter() - t0, extra)
-    write_json(out.file("report.json"), rep)
-    from fgtip.session.report_html import render
-    tracks = {e.trial_index: e.results[-1].track for e in rec.edges if e.results and e.results[-1].track}
-    with open(out.file("report.html"), "w") as f:
-        f.write(render(rep, res, tracks))
     if not a.quiet:
         print(format_table(rep))
         ss = rep["session"]

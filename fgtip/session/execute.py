@@ -1,0 +1,53 @@
+"""Run a session on an open rig and write everything it produces into its directory: the trial
+files as they arrive, then report.json, report.html and recording.rrd. Shared by the CLI, the
+bench and the tests."""
+from __future__ import annotations
+
+import time
+from contextlib import nullcontext
+
+from fgtip.errors import FgtipError
+from fgtip.session.report import session_report
+from fgtip.session.report_html import render
+from fgtip.session.rig import Rig
+from fgtip.session.runner import Session, SessionRecord, SessionSettings
+from fgtip.session.trial_dir import SessionDirectory
+from fgtip.trial.writer import write_json
+
+
+def execute(rig: Rig, out: SessionDirectory, s: SessionSettings = SessionSettings(), progress=None,
+            record: bool = True, viewer: bool = False, quiet_native=nullcontext, extra: dict | None = None
+            ) -> tuple[dict, SessionRecord]:
+    """The session, then its report (a fault ends the session early; the report says so). The
+    rig stays open: the caller closes it."""
+    t0 = time.perf_counter()
+    recording = None
+    if record:
+        from fgtip.session.recording import SessionRecording
+        recording = SessionRecording(out.file("recording.rrd"))
+        if viewer:
+            try:
+                recording.rec.spawn()
+            except Exception:  # no viewer on a headless machine: the file still has it all
+                pass
+    session = Session(rig, out, s, progress=progress, recording=recording)
+    try:
+        with quiet_native():
+            rec = session.run()
+    except FgtipError as e:  # a fault outside an attempt (a move, a perception): keep what was recorded
+        rec = session.rec
+        rec.fault = rec.fault or str(e)
+    finally:
+        if recording:
+            recording.close()
+    info = dict(extra or {})
+    if hasattr(rig, "yaw_drift_deg"):
+        info["yaw_drift_deg"] = rig.yaw_drift_deg()  # sim truth, for comparison only
+    if hasattr(rig, "world"):
+        info["sim_time_s"] = rig.world.time
+    rep, res, _ = session_report(rec, out.path, rig.driver, s, time.perf_counter() - t0, info)
+    write_json(out.file("report.json"), rep)
+    tracks = {e.trial_index: e.results[-1].track for e in rec.edges if e.results and e.results[-1].track}
+    with open(out.file("report.html"), "w") as f:
+        f.write(render(rep, res, tracks))
+    return rep, rec
