@@ -199,3 +199,24 @@ def test_a_disagreeing_trial_is_flagged():
     flagged = [w for w in estimate(to_trial_set(ds2)).warnings if "differs from the fused estimate" in w]
     assert any(w.startswith("trial 03") for w in flagged)
     assert not any("differs from the fused" in w for w in estimate(to_trial_set(ds)).warnings)
+
+
+def test_a_group_of_a_near_and_a_far_trial_is_estimated_together():
+    """The session's trials: each pair (near, far) a group, so each has an estimate of m."""
+    ds = synthesize(OBJECTS["box"], n_trials=4, spec=FAST, x_c_prior_sd=None, width_sd=5e-4,
+                    edges=("near", "far"), prior_error=False)
+    ds = dataclasses.replace(ds, trials=[(i, ft, p, {**ov, "group": (i + 1) // 2}) for i, ft, p, ov in ds.trials])
+    res = estimate(to_trial_set(ds))
+    gt = ds.meta["ground_truth"]
+    assert res.per_trial[1] is res.per_trial[2] and res.per_trial[3] is res.per_trial[4]
+    assert res.per_trial[1] is not res.per_trial[3] and res.per_trial[1] is not res.fused
+    for post in (res.per_trial[1], res.per_trial[3]):
+        assert post.identified and post.x_c_source == "two_pivots"
+        e = post.estimate("m")
+        assert abs(e.mean - gt["m"]) < 4 * e.sd and e.sd > res.fused.estimate("m").sd
+    rep = build_report(res, to_trial_set(ds))
+    assert rep["trials"][0]["estimates"]["m"] == rep["trials"][1]["estimates"]["m"]
+    # without groups a far trial alone says m is not identified
+    plain = estimate(to_trial_set(dataclasses.replace(ds, trials=[(i, ft, p, {k: v for k, v in ov.items() if k != "group"})
+                                                                   for i, ft, p, ov in ds.trials])))
+    assert not plain.per_trial[2].identified

@@ -49,6 +49,7 @@ def run_one(name: str, pose: tuple[float, float, float], trials: int, seed: int,
            "trials": trials, "trials_complete": rep["session"]["trials_complete"],
            "pivots": rep["session"]["pivots"], "x_c_source": rep["x_c_source"], "wall_s": wall,
            "sim_time_s": rep["session"].get("sim_time_s"), "yaw_drift_deg": rep["session"].get("yaw_drift_deg"),
+           "max_trial_yaw_drift_deg": max((abs(e.yaw_drift_deg) for e in rec.edges if e.yaw_drift_deg is not None), default=None),
            "attempts": sum(len(e.attempts) for e in rec.edges), "edges": len(rec.edges), "fused": {}, "per_trial": []}
     for k in PARAMS:
         e = rep["estimates"][k]
@@ -101,7 +102,8 @@ def report(r: dict) -> str:
                 continue
             cells.append(f"{k} {c['mean'] * f:.4g}±{c['sd'] * f:.2g} ({100 * c['rel_err']:+.2f}%){'*' if c['in_ci95'] else ' '}"
                          f" | {p * f:.4g} ({100 * (p - c['truth']) / c['truth']:+.1f}%)")
-        drift = f", yaw drift {row['yaw_drift_deg']:+.2f} deg" if row.get("yaw_drift_deg") is not None else ""
+        drift = (f", yaw drift {row['yaw_drift_deg']:+.2f} deg over the session, at most {row['max_trial_yaw_drift_deg']:.2f} "
+                 f"deg in one press-and-pull" if row.get("yaw_drift_deg") is not None else "")
         lines.append(f"  {name:<11}{row['trials_complete']}/{row['trials']} trials, {row['pivots']} pivots, "
                      f"{row['attempts']} attempts over {row['edges']} edges, {row['wall_s'] / row['trials']:.0f} s/trial{drift}")
         lines.append("             " + "   ".join(cells))

@@ -70,6 +70,8 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
                                   "max_tilt_rad": None, "duration_s": None})
         else:
             entry["group"] = e.group
+        if e.yaw_drift_deg is not None:
+            (entry or rep["trials"][-1])["yaw_drift_deg"] = e.yaw_drift_deg
     rep["trials"].sort(key=lambda t: t["index"])
     status, code, why = status_of(rec, res)
     bound = mu_t_lower_bound(rec, rep, (rec.meta or {}).get("gravity", 9.81))

@@ -72,6 +72,7 @@ class EdgeRun:
     results: list[AttemptResult] = field(default_factory=list)
     reason: str = ""
     rest: Perception | None = None  # the perception the tipped attempt started from
+    yaw_drift_deg: float | None = None  # the object's true yaw change over this edge (sim): report only
 
 
 @dataclass
@@ -176,7 +177,11 @@ class Session:
             edges = ("near", "far") if self.rec.pivots == 2 else ("near",)
             for j, edge in enumerate(edges):
                 index = (k - 1) * len(edges) + j + 1
+                yaw0 = self.rig.object_yaw()  # the truth where the rig has it: for the report only
                 run = self.edge(index, k, edge, rest)
+                if yaw0 is not None:
+                    d = self.rig.object_yaw() - yaw0
+                    run.yaw_drift_deg = math.degrees((d + math.pi) % (2 * math.pi) - math.pi)
                 self.rec.edges.append(run)
                 self.park()
                 if self.rec.fault:
