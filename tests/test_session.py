@@ -80,6 +80,8 @@ def test_the_box_session_estimates_within_3_percent_and_the_directory_reproduces
     (["--x-c", "-0.1"], "--x-c"),
     (["--driver", "hardware"], "issue 7"),
     (["--out", "/proc/fgtip-session"], "--out /proc/fgtip-session: not writable"),
+    (["--seed", "-1"], "--seed"),
+    (["--pose", "0.45,0.4,0"], "do not see the object whole"),  # in reach, beyond the low camera's view
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, expected):
     (tmp_path / "garbage.urdf").write_text("<robot><link")
@@ -90,7 +92,8 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, expected):
     assert p.returncode == 2 and "Traceback" not in p.stderr
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("fgtip.session: ") and expected in lines[0], p.stderr
-    assert not (tmp_path / "out").exists() or not os.listdir(tmp_path / "out")
+    if "whole" not in expected:  # refused before anything is recorded
+        assert not (tmp_path / "out").exists() or not os.listdir(tmp_path / "out")
 
 
 def test_an_out_dir_that_holds_a_session_is_refused(tmp_path):
@@ -202,6 +205,8 @@ def test_an_object_that_will_not_slide_gives_mu_t_as_a_lower_bound(tmp_path):
     code = main(["--object", path, "--pivots", "1", "--x-c", "0.05,0.001", "--out", str(tmp_path / "out"), "--quiet"])
     rep = _load(tmp_path / "out" / "report.json")
     assert code == 3 and rep["session"]["mode1"]["result"] == "stop_force"
+    assert not (tmp_path / "out" / "push_ft.csv.gz").exists()  # a push without a slip is no slip measurement
+    assert (tmp_path / "out" / "attempts" / "push_ft.csv.gz").exists()
     bound = rep["mu_t_lower_bound"]
     assert bound["mu_t"] < 0.9 and rep["estimates"]["mu_t"]["mean"] is None
     assert abs(rep["estimates"]["m"]["mean"] - 8.0) / 8.0 < 0.05

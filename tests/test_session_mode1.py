@@ -102,14 +102,14 @@ class _Faulty:
         self.robot.stop()
 
 
-def test_a_fault_mid_push_stops_the_arm_and_the_sensor():
-    from drivers.errors import SafetyLimitError
+def test_a_fault_mid_push_stops_the_arm_and_the_sensor_and_keeps_the_streams():
     w, ft, robot, spec, rest, meta = _cell("box", (0.45, 0.0, 0.0))
     faulty = _Faulty(robot)
     try:
-        with pytest.raises(SafetyLimitError):
-            run_push(faulty, ft, _plan(w, robot, rest), meta)
+        out = run_push(faulty, ft, _plan(w, robot, rest), meta)
+        assert out.result == "fault" and "wrist force" in out.detail and out.slip is None
         assert faulty.stopped == 1
+        assert out.push is not None and len(out.push.pose.t) == 49  # what was recorded up to the fault, kept
         ft.read()
         w.step(50)  # time goes on: a stopped sensor streams nothing
         assert ft.read().t.size == 0

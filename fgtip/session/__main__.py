@@ -52,6 +52,8 @@ def settings_from(a) -> SessionSettings:
     from dataclasses import replace
     if a.trials < 1:
         raise UsageError(f"--trials: expected a positive number, got {a.trials}")
+    if a.seed < 0:
+        raise UsageError(f"--seed: expected a number >= 0, got {a.seed}")
     if a.zc_sd_stop is not None and not a.zc_sd_stop > 0:
         raise UsageError(f"--zc-sd-stop: expected a positive SD in metres, got {a.zc_sd_stop}")
     s = SessionSettings(trials=a.trials, pivots=a.pivots, x_c=mean_sd("--x-c", a.x_c), seed=a.seed)
@@ -90,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
         rep, _ = execute(rig, out, s, progress=say, viewer=a.viewer, quiet_native=_quiet_native_stderr,
                          extra={"object_pose": list(parse_pose(a.pose or DEFAULT_POSE.get(a.object, "0.45,0,0"))),
                                 "noise": a.noise == "on"})
+    except FgtipError as e:  # the object not in view at that pose, a recording that cannot be written
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     finally:
         rig.close()
     if not a.quiet:

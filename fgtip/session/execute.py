@@ -36,7 +36,12 @@ def execute(rig: Rig, out: SessionDirectory, s: SessionSettings = SessionSetting
             rec = session.run()
     except FgtipError as e:  # a fault outside an attempt (a move, a perception): keep what was recorded
         rec = session.rec
+        if not rec.rests:  # the object was never seen: the pose or the scene is wrong, not the cell
+            raise FgtipError(f"the cameras do not see the object whole: {e}") from None
         rec.fault = rec.fault or str(e)
+    except Exception as e:  # a bug: the report still says what was recorded, and why it stopped
+        rec = session.rec
+        rec.fault = f"internal error: {type(e).__name__}: {e}"
     finally:
         if recording:
             recording.close()
@@ -46,8 +51,12 @@ def execute(rig: Rig, out: SessionDirectory, s: SessionSettings = SessionSetting
     if hasattr(rig, "world"):
         info["sim_time_s"] = rig.world.time
     rep, res, _ = session_report(rec, out.path, rig.driver, s, time.perf_counter() - t0, info)
-    write_json(out.file("report.json"), rep)
+    write_json(out.file("report.json"), rep)  # first: the page below is only its view
     tracks = {e.trial_index: e.results[-1].track for e in rec.edges if e.results and e.results[-1].track}
+    try:
+        page = render(rep, res, tracks)
+    except Exception as e:  # a plot that cannot be drawn must not cost the report
+        page = f"<!doctype html><p>report.html could not be drawn ({type(e).__name__}: {e}); see report.json</p>"
     with open(out.file("report.html"), "w") as f:
-        f.write(render(rep, res, tracks))
+        f.write(page)
     return rep, rec

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drivers.errors import DriverError
 from drivers.interfaces import ForceTorqueSensor, Robot, ServoCommand, matrix_to_pose
 from fgtip.errors import DataQualityError
 from fgtip.models.so3 import matrix_from_quat_xyzw
@@ -21,13 +22,15 @@ from planner.push_plan import PushPlan
 class PushOutcome:
     """result: "slid"; "stop_force" (the push reached its stop force without a slip: mu_t
     (m g + f_down) is only bounded below, by peak_N); "no_slip" (the streams show no slip onset:
-    the reason is in detail). A fault mid-push stops the arm and raises."""
+    the reason is in detail); "fault" (a driver fault stopped the arm: detail says which, push
+    holds what was recorded up to it, or None)."""
 
     result: str
     slip: SlipMeasurement | None
     peak_N: float  # the largest push force along the push direction [N]
-    push: Push  # what was recorded, in the trial format
+    push: Push | None  # what was recorded, in the trial format
     detail: str = ""
+    f_down_at_peak_N: float = 0.0  # the push's downward force on the object at its peak [N]
 
 
 def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMeta,
@@ -47,7 +50,7 @@ def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMe
     start, end = plan.start[:3, 3], plan.end[:3, 3]
     length = float(np.linalg.norm(end - start))
     steps = int(np.ceil(length / (plan.speed_m_s * dt)))
-    peak, result = 0.0, "slid"
+    peak, f_down, result = 0.0, 0.0, "slid"
     try:
         for _ in range(int(quiet_s / dt)):
             robot.servo(ServoCommand(matrix_to_pose(plan.start)))
@@ -60,7 +63,8 @@ def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMe
             if len(w):
                 base_R_tip = matrix_from_quat_xyzw(np.array(rec.pose[-1][3:7]))
                 f_obj = -(base_R_tip @ R_tip_sensor @ w[:, :3].mean(axis=0))  # the finger's force on the object
-                peak = max(peak, float(f_obj @ plan.direction))
+                if float(f_obj @ plan.direction) > peak:
+                    peak, f_down = float(f_obj @ plan.direction), max(0.0, -float(f_obj[2]))
                 if peak > plan.stop_force_N:
                     result = "stop_force"
                     break
@@ -74,8 +78,13 @@ def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMe
         for _ in range(int(quiet_s / dt)):
             robot.servo(ServoCommand(matrix_to_pose(plan.start)))
             rec.sample(STATE_RETRACT)
-    except BaseException:
+    except DriverError as e:
         robot.stop()  # a fault mid-push: the arm stops where it is (the driver's safety layer retreats)
+        ft.stop()
+        kept = Push(*rec.streams(f"{source}: push"), source) if rec.t_ft and rec.pose else None
+        return PushOutcome("fault", None, peak, kept, str(e), f_down)
+    except BaseException:
+        robot.stop()
         raise
     finally:
         ft.stop()
@@ -83,9 +92,9 @@ def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMe
     if result == "stop_force":
         return PushOutcome(result, None, peak, push, f"the push reached its stop force ({peak:.1f} N) without a "
                            f"slip: mu_t (m g + f_down) > {peak:.1f} N, a lower bound; pushing on might tip the "
-                           "object away instead")
+                           "object away instead", f_down)
     try:
         slip = prepare_push(push, meta, settings)
     except DataQualityError as e:
-        return PushOutcome("no_slip", None, peak, push, str(e))
-    return PushOutcome("slid", slip, peak, push)
+        return PushOutcome("no_slip", None, peak, push, str(e), f_down)
+    return PushOutcome("slid", slip, peak, push, "", f_down)

@@ -109,13 +109,7 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
     and comes back as outcome "aborted" with what was recorded."""
     robot, ft = rig.robot, rig.ft
     t_wall = time.perf_counter()
-    robot.move_joints(raised(arc.approach, rig.tool.flange_T_tool, arc.q_approach, s.clearance_m)[1],
-                      s.joint_speed_rad_s)
-    robot.move_to(matrix_to_pose(arc.approach), s.approach_speed_m_s)
-    ft.tare()
-    ft.start()
     rec = StreamRecorder(robot, ft)
-    load = LiveLoad(rig.tool, arc.pivot_point, arc.axis, robot.tool_pose(), rig.gravity)
     dt = 1.0 / robot.servo_rate_hz
     res = AttemptResult("aborted", press_N or 0.0, 0.0, 0.0, "fault", check.looks if check else [], None, None)
     d = arc.approach_dir
@@ -141,6 +135,12 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
 
     theta = 0.0
     try:
+        robot.move_joints(raised(arc.approach, rig.tool.flange_T_tool, arc.q_approach, s.clearance_m)[1],
+                          s.joint_speed_rad_s)
+        robot.move_to(matrix_to_pose(arc.approach), s.approach_speed_m_s)
+        ft.tare()
+        ft.start()
+        load = LiveLoad(rig.tool, arc.pivot_point, arc.axis, robot.tool_pose(), rig.gravity)
         _quiet(robot, rec, arc.approach, STATE_PRESS, s.quiet_s)
         touch = _approach(robot, ft, rec, load, arc.approach, d, s)
         T_touch = arc.approach.copy()
@@ -198,10 +198,9 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
             if look.verdict in ("finger_slipped", "table_slid"):
                 outcome, detail = look.verdict, look.detail
         if outcome == "tipped":
-            th = theta
-            while th > -s.return_below_rad:
-                th = max(th - omega * dt, -s.return_below_rad)
-                robot.servo(cmd(arc.pose_at(th, T_touch)))
+            while theta > -s.return_below_rad:
+                theta = max(theta - omega * dt, -s.return_below_rad)
+                robot.servo(cmd(arc.pose_at(theta, T_touch)))
                 rec.sample(STATE_RETURN)
                 if len(rec.pose) % s.stream_every == 0:
                     feed()
@@ -213,7 +212,14 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
     except (DriverError, FgtipError) as e:
         robot.stop()
         res.outcome, res.stop, res.fault, res.detail = "aborted", "fault", e, str(e)
-        res.theta_reached_rad = theta
+        res.theta_reached_rad = res.theta_reached_rad or theta
+    except Exception as e:  # a bug or a library's error mid-contact: stop, keep the streams, say what
+        robot.stop()
+        res.outcome, res.stop, res.fault = "aborted", "fault", e
+        res.detail, res.theta_reached_rad = f"internal error: {type(e).__name__}: {e}", res.theta_reached_rad or theta
+    except BaseException:  # Ctrl-C: stop the arm first
+        robot.stop()
+        raise
     finally:
         ft.stop()
     if rec.t_ft and rec.pose:

@@ -22,7 +22,7 @@ def status_of(rec: SessionRecord, res: Result | None) -> tuple[str, int, list[st
     if rec.fault:
         return "failed", EXIT_FAILED, [rec.fault]
     if rec.push is not None and rec.push.slip is None:
-        why.append(f"Mode 1 did not slide the object: {rec.push.detail}")
+        why.append(f"Mode 1 did not slide the object: {rec.push.detail}; mu_t is a lower bound or missing")
     tipped = [e for e in rec.edges if e.status == "tipped"]
     if not tipped:
         why.append("no press-and-pull tipped the object within the limits: only Mode 1's product "
@@ -35,16 +35,17 @@ def status_of(rec: SessionRecord, res: Result | None) -> tuple[str, int, list[st
 
 
 def mu_t_lower_bound(rec: SessionRecord, rep: dict, g: float) -> dict | None:
-    """A push that stopped without a slip bounds mu_t below: mu_t > F_peak / (m g), taken at m's
-    upper 95 % bound when m is estimated (the bound then holds with 97.5 %)."""
-    if rec.push is None or rec.push.slip is not None:
+    """A push that stopped without a slip bounds mu_t below: mu_t > F_peak / (m g + f_down), taken
+    at m's upper 95 % bound when m is estimated (the bound then holds with 97.5 %)."""
+    if rec.push is None or rec.push.result != "stop_force":
         return None
     m = rep["estimates"]["m"]
     if m.get("mean") is None:
         return {"mu_t_m_g_N": rec.push.peak_N, "note": "m unknown: mu_t m g exceeds this push force"}
-    m_hi = m["ci95"][1]
-    return {"mu_t": rec.push.peak_N / (m_hi * g), "push_peak_N": rec.push.peak_N,
-            "note": "mu_t exceeds this (the push stopped at its force limit without a slip; m at its upper 95 % bound)"}
+    m_hi, f_down = m["ci95"][1], rec.push.f_down_at_peak_N
+    return {"mu_t": rec.push.peak_N / (m_hi * g + f_down), "push_peak_N": rec.push.peak_N, "f_down_N": f_down,
+            "note": "mu_t exceeds this: the push stopped at its force limit without a slip; mu_t > F / (m g + f_down) "
+                    "with m at its upper 95 % bound"}
 
 
 def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSettings, wall_s: float,

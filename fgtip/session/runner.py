@@ -95,14 +95,17 @@ def footprint_area(hull: np.ndarray) -> float:
     return 0.5 * abs(float(x @ np.roll(y, -1) - np.roll(x, -1) @ y))
 
 
-def edge_geometry(rest: Perception, edge: str) -> tuple[np.ndarray, np.ndarray, list[tuple[float, float, np.ndarray]]]:
+def edge_geometry(rest: Perception, edge: str, width: float | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, list[tuple[float, float, np.ndarray]]]:
     """(pivot point, axis y_O, press candidates (h, a from that edge, point)) for the near edge, or
     the far one (W along -x_O, the axis reversed so positive turns tip over it; the candidates
-    nearest it first)."""
+    nearest it first). width: the session's W [m] (default this perception's)."""
     cands = [(c.h, c.a, c.point) for c in rest.press_candidates]
     if edge == "near":
         return rest.pivot_point, rest.pivot_axis, cands
-    W = rest.width
+    W = rest.width if width is None else width
+    if W is None:
+        raise FgtipError("the far edge needs the footprint's width, and vision has none")
     far = [(h, W - a, p) for h, a, p in reversed(cands) if W - a > 0]
     return rest.pivot_point - W * rest.x_O, -rest.pivot_axis, far
 
@@ -116,7 +119,7 @@ class Session:
         self.planner = PressPlanner(s.planner)
         self.rec = SessionRecord()
         self.slip: SlipMeasurement | None = None
-        self._x_c_prior: tuple[float, float] | None = None
+        self.width: float | None = None  # W [m] from the perception after the push: the object's, all session
 
     # ---- phases ----------------------------------------------------------------------------
     def _phase(self, name: str, fn, *a, **kw):
@@ -152,9 +155,14 @@ class Session:
         return self.s.density_kg_m3[0] * V, self.s.density_kg_m3[1] * V
 
     def x_c_prior(self, rest: Perception) -> tuple[float, float]:
+        """(mean, sd) [m]: the user's (an SD of 0: "given", as fgtip.estimate takes it) or vision's."""
         if self.s.x_c is not None:
-            return self.s.x_c[0], self.s.x_c[1] if len(self.s.x_c) > 1 and self.s.x_c[1] else 0.002
+            return self.s.x_c[0], self.s.x_c[1] if len(self.s.x_c) > 1 else 0.0
         return rest.x_c_prior
+
+    def _x_c_for_planning(self, rest: Perception) -> tuple[float, float]:
+        mean, sd = self.x_c_prior(rest)
+        return mean, sd or self.s.estimator.x_c_given_sd
 
     # ---- the session -------------------------------------------------------------------------
     def run(self) -> SessionRecord:
@@ -168,6 +176,7 @@ class Session:
             return self.rec
         self.park()
         rest = self.perceive("after the push")
+        self.width = rest.width
         self.rec.pivots, self.rec.pivots_reason = self.choose_pivots(rest)
         self.rec.meta = self.meta(rest)
         self.out.meta(self.rec.meta)
@@ -178,16 +187,40 @@ class Session:
             for j, edge in enumerate(edges):
                 index = (k - 1) * len(edges) + j + 1
                 yaw0 = self.rig.object_yaw()  # the truth where the rig has it: for the report only
-                run = self.edge(index, k, edge, rest)
-                if yaw0 is not None:
-                    d = self.rig.object_yaw() - yaw0
-                    run.yaw_drift_deg = math.degrees((d + math.pi) % (2 * math.pi) - math.pi)
-                self.rec.edges.append(run)
-                self.park()
+                run = EdgeRun(index, k, edge)
+                self.rec.edges.append(run)  # kept whatever happens in it
+                try:
+                    self.edge(run, rest)
+                    if yaw0 is not None:
+                        d = self.rig.object_yaw() - yaw0
+                        run.yaw_drift_deg = math.degrees((d + math.pi) % (2 * math.pi) - math.pi)
+                    self.park()
+                    if not self.rec.fault:
+                        rest = self.perceive(f"after trial {index:02d}")
+                except FgtipError as e:  # a move, a perception: the session ends, its data kept
+                    if run.status != "failed":
+                        run.status, run.reason = "failed", str(e)
+                    self.rec.fault = self.rec.fault or f"trial {index:02d} ({edge} edge): {e}"
+                    self.out.log("fault", index=index, detail=str(e))
                 if self.rec.fault:
-                    return self.rec
-                rest = self.perceive(f"after trial {index:02d}")
+                    break
+            if self.rec.fault:
+                break
+        self.fall_back_to_one_pivot()
         return self.rec
+
+    def fall_back_to_one_pivot(self) -> None:
+        """Two pivots chosen but no far edge tipped: m then needs the x_c prior after all - meta.json
+        gets vision's (or the user's) and the report says x_c_source "prior"."""
+        if self.rec.pivots != 2 or "x_c" in self.rec.meta or not self.rec.rests:
+            return
+        if any(e.edge == "far" and e.status == "tipped" for e in self.rec.edges):
+            return
+        mean, sd = self.x_c_prior(self.rec.rests[0])
+        self.rec.meta["x_c"] = {"mean": mean, "sd": sd}
+        self.out.meta(self.rec.meta)
+        self.rec.pivots_reason += "; no far edge tipped: x_c from the prior"
+        self.out.log("pivots", n=1, why="no far edge tipped: x_c from the prior")
 
     def meta(self, rest: Perception) -> dict:
         """meta.json: the tool, the vision pivot (each trial's own in its trial_XX_meta.json),
@@ -210,7 +243,7 @@ class Session:
         return m
 
     def trial_meta(self, rest: Perception, edge: str):
-        point, axis, _ = edge_geometry(rest, edge)
+        point, axis, _ = edge_geometry(rest, edge, self.width)
         d = {**self.rec.meta, "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": self.s.pivot_sd_m}}
         return replace(parse_meta(self.out.file("meta.json"), d), edge=edge)
 
@@ -219,8 +252,13 @@ class Session:
         rig, s = self.rig, self.s
         lever = ((rest.width if rest.width is not None else 2 * rest.x_c_prior[0]) - rest.x_c_prior[0],
                  rest.x_c_prior[1])
-        plan = plan_push(rest.push_point, rest.push_direction, rig.tool.fingertip_radius, self.m_range(rest),
-                         lever, rig.tool.flange_T_tool, rig.park_q, s.push, seed=s.seed)
+        try:
+            plan = plan_push(rest.push_point, rest.push_direction, rig.tool.fingertip_radius, self.m_range(rest),
+                             lever, rig.tool.flange_T_tool, rig.park_q, s.push, seed=s.seed)
+        except ArcError as e:
+            self.rec.fault = f"Mode 1: {e}"
+            self.out.log("mode1", result="unreachable", detail=str(e))
+            return
         self.progress("mode1", f"push at {np.round(plan.contact, 3).tolist()} m, stop force {plan.stop_force_N:.1f} N")
         meta = parse_meta(self.out.file("meta.json"), self.rec.meta)
         try:
@@ -230,7 +268,12 @@ class Session:
             self.out.log("mode1", result="fault", detail=str(e))
             return
         self.rec.push = out
-        self.out.push(out.push)
+        if out.result == "slid":
+            self.out.push(out.push)
+        elif out.push is not None:  # kept, where the estimator does not take it for a slip
+            self.out.attempt_push(out.push, {"result": out.result, "peak_N": out.peak_N, "detail": out.detail})
+        if out.result == "fault":
+            self.rec.fault = f"Mode 1: {out.detail}"
         self.slip = out.slip
         self.out.log("mode1", result=out.result, peak_N=out.peak_N, detail=out.detail,
                      f_t=out.slip.f_t if out.slip else None)
@@ -257,7 +300,7 @@ class Session:
 
     def _far_reach(self, rest: Perception) -> str | None:
         """None when an arc over the far edge is reachable from one of its press points."""
-        point, axis, cands = edge_geometry(rest, "far")
+        point, axis, cands = edge_geometry(rest, "far", self.width)
         s = replace(self.s.arc, theta_max_deg=self.s.far_min_tilt_deg)
         errors = []
         for h, a, p in cands[: self.s.planner.max_candidates]:
@@ -276,9 +319,9 @@ class Session:
 
     # ---- one edge ----------------------------------------------------------------------------
     def belief(self, rest: Perception, edge: str) -> Belief:
-        x_mean, x_sd = self.x_c_prior(rest)
+        x_mean, x_sd = self._x_c_for_planning(rest)
         if edge == "far":
-            x_mean = rest.width - x_mean
+            x_mean = self.width - x_mean
         seed = self.s.seed + 17 * len(self.rec.edges)
         if self.slip is not None:
             return after_push(self.slip.f_t, self.slip.f_t_sd, (x_mean, x_sd), self.m_range(rest),
@@ -295,7 +338,7 @@ class Session:
         if s.streaming:
             # vision's x_c prior when meta.json has none (two pivots): the live posterior of
             # one edge needs a length; the final estimate takes m from both edges instead
-            x_c = None if meta.x_c is not None else self.x_c_prior(rest)
+            x_c = None if meta.x_c is not None else self._x_c_for_planning(rest)
             priors = resolve_priors(TrialSet("<session>", meta, (), None), s.estimator, x_c=x_c)
             streaming = StreamingEstimator(meta, priors, self.slip, s.estimator, trial_index=index)
         check = (SlipCheck(self.rig.capture, edge_rest(rest, point, axis), self.rig.tool.flange_T_tool, s.slip)
@@ -336,7 +379,7 @@ class Session:
         """The far edge by a push high on the near face (planner.push_over), at the highest face
         point the arm reaches along the arc."""
         s, r = self.s, self.rig.tool.fingertip_radius
-        point, axis, _ = edge_geometry(rest, "far")
+        point, axis, _ = edge_geometry(rest, "far", self.width)
         d = -rest.x_O  # into the object, away from the robot
         why = "no near-face point in reach for a push over the far edge"
         top = rest.top_height
@@ -367,10 +410,9 @@ class Session:
             return
         run.reason += f"; {why}"
 
-    def edge(self, index: int, group: int, edge: str, rest: Perception) -> EdgeRun:
-        s = self.s
-        run = EdgeRun(index, group, edge)
-        point, axis, cands = edge_geometry(rest, edge)
+    def edge(self, run: EdgeRun, rest: Perception) -> None:
+        s, index, edge = self.s, run.trial_index, run.edge
+        point, axis, cands = edge_geometry(rest, edge, self.width)
         schedule = RetrySchedule(self.planner, self.belief(rest, edge), [(h, a) for h, a, _ in cands],
                                  force_sd_N=s.attempt_force_sd_N, max_attempts=s.max_attempts)
         while True:
@@ -406,11 +448,10 @@ class Session:
                 run.status, run.reason = "failed", f"perception after the attempt: {e}"
                 self.rec.fault = run.reason
                 break
-            point, axis, cands = edge_geometry(rest, edge)
+            point, axis, cands = edge_geometry(rest, edge, self.width)
             schedule.candidates = [(h, a) for h, a, _ in cands]
         if edge == "far" and run.status in ("not_tipped", "unreachable") and not self.rec.fault:
             self.push_over(run, rest, schedule.belief)
         self.out.log("edge", index=index, edge=edge, status=run.status, reason=run.reason)
         if run.status != "tipped":
             self.progress("mode2", f"trial {index:02d} {edge}: {run.status}: {run.reason}")
-        return run

@@ -28,6 +28,8 @@ class SessionDirectory:
             raise FgtipError(f"--out {path}: not writable ({e.strerror or e})") from None
         if os.path.exists(os.path.join(path, "meta.json")):
             raise FgtipError(f"--out {path}: already holds a session (meta.json); give an empty or new directory")
+        if os.listdir(path):
+            raise FgtipError(f"--out {path}: not empty; give an empty or new directory (its files could be read as trials)")
         self._log = os.path.join(path, "session.jsonl")
 
     def file(self, name: str) -> str:
@@ -45,6 +47,14 @@ class SessionDirectory:
 
     def trial(self, index: int, ft, pose, overrides: dict) -> None:
         write_trial(self.path, index, ft, pose, overrides)
+
+    def attempt_push(self, push: Push, info: dict) -> None:
+        """A push without a slip onset (or cut short by a fault): under attempts/, not push_*."""
+        d = self.file("attempts")
+        os.makedirs(d, exist_ok=True)
+        write_ft(os.path.join(d, "push_ft.csv.gz"), push.ft)
+        write_pose(os.path.join(d, "push_pose.csv.gz"), push.pose)
+        write_json(os.path.join(d, "push.json"), json.loads(json.dumps(info, default=_plain)))
 
     def attempt(self, trial_index: int, k: int, ft, pose, info: dict) -> None:
         """An attempt that did not become trial_XX: its streams and what happened, kept."""
