@@ -131,3 +131,19 @@ def test_move_joints_reaches_its_target_and_refuses_one_outside_the_limits():
             robot.move_joints(q, 0.0)
     finally:
         w.close()
+
+
+def test_the_tool_weight_is_identified_from_the_sensor_in_free_space():
+    from fgtip.session.tool_id import identify_tool
+    w = SimWorld()
+    try:
+        ft = SimForceTorque(w, NoiseModel(), seed=3)
+        robot = SimRobot(w, ft, q0=PARK)
+        got = identify_tool(robot, ft, PARK, np.array([0.0, 0.0, 0.0, 1.0]), w.settings.gravity)
+        truth = w.tool_gravity()  # pybullet's masses, for the comparison only
+        assert got.mass == pytest.approx(truth["mass"], rel=0.01)
+        np.testing.assert_allclose(got.com, truth["com"], atol=0.5e-3)
+        assert got.residual_N < 0.02 and got.residual_Nm < 1e-3
+        np.testing.assert_allclose(robot.joint_state().q, PARK, atol=2e-3)  # back at park
+    finally:
+        w.close()

@@ -11,6 +11,7 @@ from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
 from fgtip.session.rig import Rig, ToolCalibration
+from fgtip.session.tool_id import identify_tool
 from fgtip.synth.noise import NoiseModel
 from scenes.cameras import PARK, cell_cameras
 from scenes.cell import object_pose, place, yaw_of
@@ -31,11 +32,13 @@ class SimRig(Rig):
             self.placed = place(w, spec, *pose)
             w.step(300)  # settle on the table
             tool = w.settings.tool
-            weight = w.tool_gravity()  # the tool identification a real cell does once
+            tip_q_sensor = np.array([0.0, 0.0, 0.0, 1.0])
+            # the tool's weight from the sensor itself, as a real cell identifies it (not pybullet's masses)
+            weight = identify_tool(robot, ft, PARK, tip_q_sensor, w.settings.gravity)
             calib = ToolCalibration(
                 flange_T_tool=robot.flange_T_tool, tip_t_sensor=np.array([-tool.finger_length, 0.0, 0.0]),
-                tip_q_sensor=np.array([0.0, 0.0, 0.0, 1.0]), fingertip_radius=tool.tip_radius,
-                mass=weight["mass"], com=np.asarray(weight["com"]), pad_stiffness=tool.pad_stiffness)
+                tip_q_sensor=tip_q_sensor, fingertip_radius=tool.tip_radius,
+                mass=weight.mass, com=weight.com, pad_stiffness=tool.pad_stiffness)
             super().__init__(robot, ft, cell_cameras(w, seed=seed, noise=noise), calib, PARK, w.settings.gravity)
         except BaseException:
             w.close()
