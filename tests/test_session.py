@@ -229,3 +229,19 @@ def test_a_user_urdf_object_that_meets_the_admissibility_table(tmp_path):
     path = _urdf(tmp_path, "carton", 1.2, 0.35, (0.08, 0.12, 0.22), 0.09)
     assert main(["--object", path, "--pose", "0.45,0.02,0.2", "--out", str(tmp_path / "out"), "--quiet"]) == 0
     _check_accuracy(_load(tmp_path / "out" / "report.json"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("poses", ["default", "random"])
+def test_the_issue_bar_four_objects_ten_trials_each(tmp_path, poses):
+    """Issue 6's bar (python -m fgtip.bench session): 40/40 trials complete, the fused estimate
+    within 3 % for m, z_c, mu_t, the truth inside the 95 % interval for >= 90 % of (object,
+    parameter, trial), the flashlight's yaw drift under 2 deg in every press-and-pull."""
+    from fgtip.bench.session import run
+    r = run(trials=10, poses=poses, out=str(tmp_path))
+    for name, row in r["objects"].items():
+        assert row["status"] == "complete" and row["trials_complete"] == 10, name
+        for k in PARAMS:
+            assert abs(row["fused"][k]["rel_err"]) < 0.03, (name, k, row["fused"][k])
+    assert r["coverage_95"] >= 0.90
+    assert r["objects"]["flashlight"]["max_trial_yaw_drift_deg"] < 2.0
