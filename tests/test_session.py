@@ -245,3 +245,30 @@ def test_the_issue_bar_four_objects_ten_trials_each(tmp_path, poses):
             assert abs(row["fused"][k]["rel_err"]) < 0.03, (name, k, row["fused"][k])
     assert r["coverage_95"] >= 0.90
     assert r["objects"]["flashlight"]["max_trial_yaw_drift_deg"] < 2.0
+
+
+def test_the_live_posterior_updates_while_tipping_and_can_end_the_arc_early(box_cell):
+    from dataclasses import replace as dc_replace
+
+    from fgtip.estimator import resolve_priors
+    from fgtip.session.mode2 import AttemptSettings
+    from fgtip.settings import EstimatorSettings
+    from fgtip.streaming import StreamingEstimator
+    from fgtip.trial.reader import parse_meta
+    from fgtip.trial.records import TrialSet
+    rig = box_cell
+    rig.robot.move_joints(rig.park_q, 0.8)
+    rest = perceive(rig.capture())
+    point, axis, cands = edge_geometry(rest, "near")
+    meta = parse_meta("live", {**rig.tool.meta(rig.gravity), "pivot": {"point": point.tolist(), "axis": axis.tolist(),
+                                                                      "sd_m": 0.002},
+                               "x_c": {"mean": rest.x_c_prior[0], "sd": rest.x_c_prior[1]}})
+    streaming = StreamingEstimator(meta, resolve_priors(TrialSet("live", meta, (), None), EstimatorSettings()))
+    arc = plan_longest_arc(point, axis, cands[0][2] + [0, 0, rig.tool.fingertip_radius], rig.tool.flange_T_tool,
+                           rig.park_q, press_orientations(rest.x_O))
+    # z_c's SD is x_c's prior relative SD (~60 %) times z_c: a 0.15 m target is met a few degrees in
+    res = run_attempt(rig, arc, 3.0, 40.0, None, streaming, dc_replace(AttemptSettings(), zc_sd_stop_m=0.15))
+    assert res.outcome == "tipped" and res.stop == "zc_sd"
+    assert math.radians(3.0) < res.theta_reached_rad < math.radians(10.0)
+    sds = [e["z_c"][1] for _, _, e in res.track if e.get("z_c") and e["z_c"][1] is not None]
+    assert len(sds) >= 3 and sds[-1] < 0.15

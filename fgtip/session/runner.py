@@ -358,9 +358,11 @@ class Session:
             "wall_s": res.duration_s})
         if self.recording:
             self.recording.attempt(index, k, res)
+        live = res.track[-1][2].get("z_c") if res.track else None
         self.progress("mode2", f"trial {index:02d} {edge}: {res.outcome} (stop: {res.stop}, peak pull "
-                      f"{res.peak_pull_N:.2f} N, {math.degrees(res.theta_reached_rad):.1f} deg)"
-                      + (f": {res.detail}" if res.detail else ""))
+                      f"{res.peak_pull_N:.2f} N, {math.degrees(res.theta_reached_rad):.1f} deg"
+                      + (f", live z_c {100 * live[0]:.2f} ± {100 * live[1]:.2f} cm" if live and live[0] is not None else "")
+                      + ")" + (f": {res.detail}" if res.detail else ""))
         if res.outcome == "tipped":
             run.status, run.rest = "tipped", rest
             self.out.trial(index, res.ft, res.pose, {
