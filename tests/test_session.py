@@ -198,7 +198,6 @@ def test_a_slab_that_no_press_can_tip_gives_mode_1_only_and_says_so(tmp_path):
     assert "pull" in rep["trials"][0]["reason"]
 
 
-@pytest.mark.slow
 def test_an_object_that_will_not_slide_gives_mu_t_as_a_lower_bound(tmp_path):
     # 8 kg on rubber: sliding it takes 0.9 x 78 N, over the push's 45 N; it tips under a press
     path = _urdf(tmp_path, "anvil", 8.0, 0.9, (0.1, 0.1, 0.3), 0.15)
@@ -237,8 +236,9 @@ def test_the_issue_bar_four_objects_ten_trials_each(tmp_path, poses):
     """Issue 6's bar (python -m fgtip.bench session): 40/40 trials complete, the fused estimate
     within 3 % for m, z_c, mu_t, the truth inside the 95 % interval for >= 90 % of (object,
     parameter, trial), the flashlight's yaw drift under 2 deg in every press-and-pull."""
-    from fgtip.bench.session import run
+    from fgtip.bench.session import report, run
     r = run(trials=10, poses=poses, out=str(tmp_path))
+    print(report(r))  # the bench's table: pytest -rP shows it
     for name, row in r["objects"].items():
         assert row["status"] == "complete" and row["trials_complete"] == 10, name
         for k in PARAMS:

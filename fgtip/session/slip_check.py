@@ -56,7 +56,12 @@ def verdict(theta_cmd: float, v: VisionTilt, s: SlipCheckSettings) -> tuple[str,
 
 class SlipCheck:
     """due(): is a look due at this arc angle; look(): take it. capture() gives the cameras'
-    clouds now."""
+    clouds now.
+
+    A look blocks the servo loop for its capture and registration (0.1-0.6 s): the sim's clock
+    waits with it, so the sim stays deterministic. A real arm's 250 Hz stream cannot wait that
+    long; the hardware rig (issue 7) must run look() on a worker thread and hold the arc, or act
+    on the verdict when it arrives."""
 
     def __init__(self, capture, rest_edge: Perception, flange_T_tool: np.ndarray,
                  s: SlipCheckSettings = SlipCheckSettings()):
