@@ -222,11 +222,25 @@ def test_the_paper_objects_and_yawed_poses(tmp_path, name, pose):
         assert abs(rep["session"]["yaw_drift_deg"]) < 2.0
 
 
+# (name, m [kg], mu_t, size [m], CoM height [m], pose): visible top, reachable, rigid, slides under
+# a low push. pybullet's primitive cylinder is left out: pressed, its contact with the table slid at
+# ~0.6 of the mu_t a push measured (the flashlight's mesh base tips as it should).
+USER_OBJECTS = [("carton", 1.2, 0.35, (0.08, 0.12, 0.22), 0.09, "0.45,0.02,0.2"),
+                ("bottle", 0.5, 0.4, (0.06, 0.07, 0.26), 0.11, "0.43,-0.03,0.0"),
+                # Open: the same narrow, light bottle turned 17 deg rolls onto one corner of its far
+                # edge at ~3.8 deg and slides (the table contacts' loads split 26/74 from the start of
+                # the tip: a lateral load from the finger of ~0.5 N, cause not found); the session
+                # sees the slide, falls back to the x_c prior and m is 5 % off, inside its 95 %.
+                pytest.param("bottle", 0.5, 0.4, (0.06, 0.07, 0.26), 0.11, "0.43,-0.03,-0.3",
+                             marks=pytest.mark.xfail(strict=True, reason="a narrow light object rolls onto a corner "
+                                                                         "of its far edge at a yaw (open)"))]
+
+
 @pytest.mark.slow
-def test_a_user_urdf_object_that_meets_the_admissibility_table(tmp_path):
-    # 1.2 kg, 0.08 x 0.12 x 0.22 m, CoM 9 cm up, mu_t 0.35: visible top, reachable, rigid, slides under a low push
-    path = _urdf(tmp_path, "carton", 1.2, 0.35, (0.08, 0.12, 0.22), 0.09)
-    assert main(["--object", path, "--pose", "0.45,0.02,0.2", "--out", str(tmp_path / "out"), "--quiet"]) == 0
+@pytest.mark.parametrize("name,m,mu,size,com_z,pose", USER_OBJECTS)
+def test_user_urdf_objects_that_meet_the_admissibility_table(tmp_path, name, m, mu, size, com_z, pose):
+    path = _urdf(tmp_path, name, m, mu, size, com_z)
+    assert main(["--object", path, "--pose", pose, "--out", str(tmp_path / "out"), "--quiet"]) == 0
     _check_accuracy(_load(tmp_path / "out" / "report.json"))
 
 
