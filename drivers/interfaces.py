@@ -114,6 +114,9 @@ class ServoCommand:
     target: Pose
     force_direction: np.ndarray | None = None  # shape=(3,)
     force_N: float = 0.0
+    # directions (unit, {B}, orthogonal to force_direction) along which the servo yields to the
+    # contact - regulates the force there to zero - instead of holding the target's position
+    yield_directions: tuple[np.ndarray, ...] = ()
 
 
 class Robot(abc.ABC):

@@ -226,14 +226,9 @@ def test_the_paper_objects_and_yawed_poses(tmp_path, name, pose):
 # a low push. pybullet's primitive cylinder is left out: pressed, its contact with the table slid at
 # ~0.6 of the mu_t a push measured (the flashlight's mesh base tips as it should).
 USER_OBJECTS = [("carton", 1.2, 0.35, (0.08, 0.12, 0.22), 0.09, "0.45,0.02,0.2"),
-                ("bottle", 0.5, 0.4, (0.06, 0.07, 0.26), 0.11, "0.43,-0.03,0.0"),
-                # Open: the same narrow, light bottle turned 17 deg rolls onto one corner of its far
-                # edge at ~3.8 deg and slides (the table contacts' loads split 26/74 from the start of
-                # the tip: a lateral load from the finger of ~0.5 N, cause not found); the session
-                # sees the slide, falls back to the x_c prior and m is 5 % off, inside its 95 %.
-                pytest.param("bottle", 0.5, 0.4, (0.06, 0.07, 0.26), 0.11, "0.43,-0.03,-0.3",
-                             marks=pytest.mark.xfail(strict=True, reason="a narrow light object rolls onto a corner "
-                                                                         "of its far edge at a yaw (open)"))]
+                # narrow and light: turned 17 deg, a finger held stiffly along the edge rolled it onto
+                # one corner of its far edge and slid it (AttemptSettings.yield_along_axis)
+                ("bottle", 0.5, 0.4, (0.06, 0.07, 0.26), 0.11, "0.43,-0.03,-0.3")]
 
 
 @pytest.mark.slow

@@ -88,3 +88,35 @@ def test_unreachable_move_is_refused_before_moving(cell):
     with pytest.raises(UnreachableError, match="beyond the arm's"):
         rob.move_to(above(0.95, 0.0, 0.2), 0.1)
     np.testing.assert_allclose(rob.joint_state().q, q0, atol=1e-3)
+
+
+def test_the_servo_yields_along_a_direction_to_zero_force():
+    """ServoCommand.yield_directions: pressed sideways against a fixed block, the finger gives way
+    until the force along the yield direction is gone; without it, it holds its position."""
+    import pybullet as pb
+    from drivers.interfaces import ServoCommand, matrix_to_pose, pose_to_matrix
+    from drivers.sim.ft_sensor import SimForceTorque
+    from drivers.sim.robot import SimRobot
+    from drivers.sim.world import SimWorld
+    from fgtip.synth.noise import NoiseModel
+    w = SimWorld()
+    try:
+        ft = SimForceTorque(w, NoiseModel.off())
+        robot = SimRobot(w, ft)
+        T = pose_to_matrix(robot.tool_pose())
+        ft.tare()
+        ft.start()
+        block = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.02, 0.02, 0.02], physicsClientId=w.client),
+                                   basePosition=list(T[:3, 3] + [0.0, 0.0295, 0.0]), physicsClientId=w.client)
+        y = np.array([0.0, 1.0, 0.0])
+        for _ in range(500):  # pushed 0.5 mm into the block's side along +y
+            robot.servo(ServoCommand(matrix_to_pose(T)))
+        stiff = -(w.link_pose(w.ft_joint)[:3, :3] @ ft.latest(10).wrench.mean(axis=0)[:3]) @ y
+        for _ in range(750):
+            robot.servo(ServoCommand(matrix_to_pose(T), yield_directions=(y,)))
+        soft = -(w.link_pose(w.ft_joint)[:3, :3] @ ft.latest(10).wrench.mean(axis=0)[:3]) @ y
+        assert stiff > 1.0 and abs(soft) < 0.1 * stiff
+        assert robot.tool_pose().t[1] < T[1, 3]  # it gave way, away from the block
+        pb.removeBody(block, physicsClientId=w.client)
+    finally:
+        w.close()

@@ -32,6 +32,7 @@ class SimRobot(Robot):
             pb.resetJointState(world.robot, i, self._q_cmd[i], physicsClientId=world.client)
         self._command()
         self._offset = 0.0  # admittance offset along the force direction [m]
+        self._yield: dict[int, float] = {}  # offsets along the yield directions [m]
         self.admittance_saturations = 0  # servo periods whose offset hit its limit
         self._last_wrench = np.zeros(6)
         self._steps_per_servo = max(1, int(round(1 / (self.servo_rate_hz * world.settings.timestep_s))))
@@ -148,6 +149,18 @@ class SimRobot(Robot):
             T[:3, 3] += self._offset * d
         else:
             self._offset = 0.0
+        if command.yield_directions and self.sensor is not None:
+            dt = self._steps_per_servo * self.world.settings.timestep_s
+            offsets = []
+            for i, d in enumerate(command.yield_directions):
+                d = np.asarray(d, float) / np.linalg.norm(d)
+                o = self._yield.get(i, 0.0) - ADMITTANCE_M_PER_S_PER_N * self._force_along(d) * dt
+                o = float(np.clip(o, -MAX_ADMITTANCE_OFFSET_M, MAX_ADMITTANCE_OFFSET_M))
+                offsets.append(o)
+                T[:3, 3] += o * d
+            self._yield = dict(enumerate(offsets))
+        else:
+            self._yield = {}
         self._track(self.ik(T, servo=True), self._steps_per_servo)
         return self.tool_pose()
 

@@ -56,6 +56,11 @@ class AttemptSettings:
     stream_every: int = 50  # servo periods between posterior updates (5 Hz)
     zc_sd_stop_m: float | None = None  # end the arc early once the streaming SD of z_c is under this
     zc_stop_from_deg: float = 3.0
+    # Yield along the pivot axis while the arc runs (ServoCommand.yield_directions): the finger
+    # then puts no load along the edge. Held stiffly, it did: on a 0.5 kg bottle 60 mm deep turned
+    # 17 deg the finger's force along the far edge grew with the arc to ~1 N by 4 deg (its motion
+    # stayed in the tipping plane), rolled the bottle onto one corner and slid it.
+    yield_along_axis: bool = True
 
 
 @dataclass
@@ -114,10 +119,11 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
     res = AttemptResult("aborted", press_N or 0.0, 0.0, 0.0, "fault", check.looks if check else [], None, None)
     d = arc.approach_dir
 
-    def cmd(T, force=press_N):
+    def cmd(T, force=press_N, arc_phase=False):
+        yields = (arc.axis,) if arc_phase and s.yield_along_axis else ()
         if press_N is None:
-            return ServoCommand(matrix_to_pose(T))
-        return ServoCommand(matrix_to_pose(T), d, force)
+            return ServoCommand(matrix_to_pose(T), yield_directions=yields)
+        return ServoCommand(matrix_to_pose(T), d, force, yields)
     fed = [0, 0]
 
     def feed():
@@ -158,7 +164,7 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
         outcome, stop, detail = "tipped", "theta_max", ""
         while theta < arc.thetas[-1]:
             theta = min(theta + omega * dt, arc.thetas[-1])
-            robot.servo(cmd(arc.pose_at(theta, T_touch)))
+            robot.servo(cmd(arc.pose_at(theta, T_touch), arc_phase=True))
             w = rec.sample(STATE_PULL)
             step += 1
             if step % s.stream_every == 0:
@@ -200,12 +206,12 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
         if outcome == "tipped":
             while theta > -s.return_below_rad:
                 theta = max(theta - omega * dt, -s.return_below_rad)
-                robot.servo(cmd(arc.pose_at(theta, T_touch)))
+                robot.servo(cmd(arc.pose_at(theta, T_touch), arc_phase=True))
                 rec.sample(STATE_RETURN)
                 if len(rec.pose) % s.stream_every == 0:
                     feed()
             for _ in range(int(s.settle_s / dt)):
-                robot.servo(cmd(arc.pose_at(-s.return_below_rad, T_touch)))
+                robot.servo(cmd(arc.pose_at(-s.return_below_rad, T_touch), arc_phase=True))
                 rec.sample(STATE_RETURN)
         _lift(robot, rec, arc, s)
         res.outcome, res.stop, res.detail = outcome, stop, detail
