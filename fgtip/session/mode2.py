@@ -57,10 +57,12 @@ class AttemptSettings:
     zc_sd_stop_m: float | None = None  # end the arc early once the streaming SD of z_c is under this
     zc_stop_from_deg: float = 3.0
     # Yield along the pivot axis while the arc runs (ServoCommand.yield_directions): the finger
-    # then puts no load along the edge. Held stiffly, it did: on a 0.5 kg bottle 60 mm deep turned
+    # then puts no load along the edge. Held stiffly it does: on a 0.5 kg bottle 60 mm deep turned
     # 17 deg the finger's force along the far edge grew with the arc to ~1 N by 4 deg (its motion
-    # stayed in the tipping plane), rolled the bottle onto one corner and slid it.
-    yield_along_axis: bool = True
+    # stayed in the tipping plane), rolled the bottle onto one corner and slid it; yielding, the
+    # bottle tips. Off by default: yielding lets a round base swirl (the flashlight's m -3.7 %,
+    # theta* +4 %) - the stiff finger is what holds its yaw.
+    yield_along_axis: bool = False
 
 
 @dataclass
