@@ -32,12 +32,15 @@ def _load(path):
         return json.load(f)
 
 
-def _check_accuracy(rep, tol=0.03):
+def _check_accuracy(rep, tol=0.03, z_max=3.0):
+    """The issue's 3 % for m, z_c, mu_t, and each error within z_max SDs. The 95 % interval's
+    share of hits is the bar test's (>= 90 % over objects x parameters x trials): one session's
+    three parameters all inside their 95 % intervals fails by design 1 time in 7."""
     gt = rep["ground_truth"]
     for k in PARAMS:
         e = rep["estimates"][k]
         assert abs(e["mean"] - gt[k]) / gt[k] < tol, (k, e["mean"], gt[k])
-        assert e["ci95"][0] <= gt[k] <= e["ci95"][1], (k, e, gt[k])
+        assert abs(e["mean"] - gt[k]) < z_max * e["sd"], (k, e, gt[k])
 
 
 def test_the_box_session_estimates_within_3_percent_and_the_directory_reproduces_it(tmp_path, capsys):
