@@ -71,7 +71,6 @@ class EdgeRun:
     attempts: list[dict] = field(default_factory=list)
     results: list[AttemptResult] = field(default_factory=list)
     reason: str = ""
-    rest: Perception | None = None  # the perception the tipped attempt started from
     yaw_drift_deg: float | None = None  # the object's true yaw change over this edge (sim): report only
 
 
@@ -364,7 +363,7 @@ class Session:
                       + (f", live z_c {100 * live[0]:.2f} ± {100 * live[1]:.2f} cm" if live and live[0] is not None else "")
                       + ")" + (f": {res.detail}" if res.detail else ""))
         if res.outcome == "tipped":
-            run.status, run.rest = "tipped", rest
+            run.status = "tipped"
             self.out.trial(index, res.ft, res.pose, {
                 "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": s.pivot_sd_m},
                 "edge": edge, "group": run.group, "press_attempts": run.attempts})
