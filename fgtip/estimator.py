@@ -8,7 +8,7 @@ import numpy as np
 from fgtip.errors import DataQualityError
 from fgtip.graph.posterior import Posterior
 from fgtip.graph.problem import ObjectProblem, Priors
-from fgtip.preprocess.push import SlipMeasurement, prepare_push
+from fgtip.preprocess.push import SlipMeasurement, prepare_push, rest_orientation
 from fgtip.preprocess.tip import PreparedTrial, prepare_trial
 from fgtip.settings import EstimatorSettings
 from fgtip.trial.records import Gaussian1, TrialSet
@@ -51,7 +51,8 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
     slip = None
     if ts.push is not None:
         try:
-            slip = prepare_push(ts.push, ts.meta, settings)
+            rest_q = next((q for tr in ts.trials if (q := rest_orientation(tr.pose)) is not None), None)
+            slip = prepare_push(ts.push, ts.meta, settings, base_q_tip=rest_q)
             warnings += list(slip.warnings)
         except DataQualityError as e:
             warnings.append(f"mu_t not estimated: {e}")

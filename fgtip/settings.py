@@ -30,6 +30,7 @@ class EstimatorSettings:
     # Hysteresis (fingertip/pivot friction) as a fraction of the balancing moment m g x_arm: the
     # return phase measures it; without one this prior bounds what it can do to the estimate.
     hysteresis_prior_frac: float = 0.05
+    dwell_speed_frac: float = 0.2  # slower than this fraction of the arc's median speed: a dwell, not fitted
     tilt_smooth_s: float = 0.2  # Savitzky-Golay window on the fingertip path for the tilt [s]
     filter_fit: bool = False  # fit the median+Savitzky-Golay filtered wrench instead of raw
     median_window: int = 5

@@ -24,6 +24,7 @@ from fgtip.graph.problem import ObjectProblem, Priors
 from fgtip.graph.residuals import TipBlock, tilt
 from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
 from fgtip.models.pad_compliance import deflected_tip
+from fgtip.models.phases import rest_mask
 from fgtip.models.tool_gravity import untare_orientation_change
 from fgtip.preprocess.push import SlipMeasurement
 from fgtip.preprocess.tip import SIGMA_TAU_FLOOR, PivotFrame, PreparedTrial, bias_windows
@@ -111,7 +112,7 @@ class StreamingEstimator:
             return False
         upto = self._ft_all[self._ft_all[:, 0] <= P[-1, 0]]
         fr = self._frame(upto)
-        hold = fr.state == STATE_HOLD
+        hold = rest_mask(fr.state)
         if hold.sum() < 10:
             return False
         q_rest = fr.tip_q[hold].mean(axis=0)

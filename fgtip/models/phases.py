@@ -34,3 +34,31 @@ def quiet_runs(force_norm: np.ndarray, threshold: float, min_len: int) -> list[t
                 runs.append((start, i))
             start = None
     return runs
+
+
+def rest_mask(state: np.ndarray) -> np.ndarray:
+    """The rest: the hold run (state 2) just before the first pull. A hold after the pull started
+    (a dwell at the top of the arc, as the public release logs at the reversal) is not the rest:
+    the object is tilted there."""
+    from fgtip.trial.records import STATE_HOLD
+    pulls = np.flatnonzero(state == STATE_PULL)
+    end = int(pulls[0]) if len(pulls) else len(state)
+    out = np.zeros(len(state), bool)
+    runs = [(a, b) for st, a, b in segments(state[:end]) if st == STATE_HOLD]
+    if runs:
+        a, b = runs[-1]
+        out[a:b] = True
+    return out
+
+
+def stationary_mask(t: np.ndarray, q: np.ndarray, moving: np.ndarray, frac: float,
+                    window_s: float = 0.1) -> np.ndarray:
+    """Samples of the moving phases where the fingertip (q: shape=(N, 2) [m]) goes slower than frac
+    of its median speed there, over window_s: a dwell or a reversal, where the table's and the
+    finger's friction can hold any moment between the pull's and the return's."""
+    if moving.sum() < 10:
+        return np.zeros(len(t), bool)
+    v = np.linalg.norm(np.gradient(q, t, axis=0), axis=1)
+    n = max(1, int(round(window_s / float(np.median(np.diff(t))))))
+    v = np.convolve(v, np.ones(n) / n, mode="same")
+    return moving & (v < frac * float(np.median(v[moving])))

@@ -13,7 +13,8 @@ from fgtip.models.filters import median_savgol
 from fgtip.models.slip_onset import find_knee
 from fgtip.preprocess.sync import sync
 from fgtip.settings import EstimatorSettings
-from fgtip.trial.records import STATE_PUSH, ObjectMeta, Push
+from fgtip.models.phases import rest_mask
+from fgtip.trial.records import STATE_PUSH, ObjectMeta, PoseStream, Push
 
 
 F_T_SD_FLOOR = 1e-4  # [N] keeps noise-free (debug) data well conditioned
@@ -33,24 +34,19 @@ class SlipMeasurement:
     warnings: tuple[str, ...] = ()
 
 
-def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings) -> SlipMeasurement:
+def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings,
+                 base_q_tip: np.ndarray | None = None) -> SlipMeasurement:
+    """The slip-onset force of a push. Without a pose stream (push.pose None) the fingertip's
+    orientation is meta.push_base_q_tip, else base_q_tip (the caller's: the first trial's rest)."""
     name = f"{push.source}: push"
-    s = sync(push.ft, push.pose)
-    pushing = s.state == STATE_PUSH
-    if pushing.sum() < 100:
-        raise DataQualityError(f"{name}_pose: state: fewer than 100 samples in the push state (6)")
-    p = s.base_t_tip[pushing]
-    travel = p[-1] - p[0]
-    travel[2] = 0.0
-    if np.linalg.norm(travel) < 1e-3:
-        raise DataQualityError(f"{name}_pose: x,y: the fingertip moved < 1 mm while pushing")
-    u = travel / np.linalg.norm(travel)
-    base_R_sensor, _ = base_pose_sensor(s.base_t_tip, rotation_matrices(s.base_q_tip),
-                                        meta.tip_t_sensor, rotation_matrices(meta.tip_q_sensor)[0])
-    f_obj = -np.einsum("nij,nj->ni", base_R_sensor, s.wrench[:, :3])  # load on the object in {B}
-    ft = f_obj @ u
-    fdown = -f_obj[:, 2]
-    t = s.t
+    if push.pose is not None:
+        t, ft, fdown, pushing, u = _along_push(push, meta, name)
+    else:
+        q = meta.push_base_q_tip if meta.push_base_q_tip is not None else base_q_tip
+        if q is None:
+            raise DataQualityError(f"{name}_ft: no push_pose and no orientation for the sensor (meta.json "
+                                   f"push_base_q_tip, or a trial's rest pose)")
+        t, ft, fdown, pushing, u = _along_force(push, meta, q, name)
     a, b, threshold = contact_run(ft, pushing, settings.quiet_force_N)
     if b - a < 100:
         raise DataQualityError(f"{name}_ft: fx,fy,fz: no contact force above {threshold:.3g} N while pushing")
@@ -92,6 +88,55 @@ def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings) -> S
     return SlipMeasurement(f_t=f_t, f_t_sd=f_t_sd, f_down=float(fdown[plateau].mean()), knee_t=knee.t,
                            direction=u, t=t - t[0], tangential=ft, plateau_slope=float(coef[1]), n_plateau=len(y),
                            warnings=tuple(warnings))
+
+
+def _along_push(push: Push, meta: ObjectMeta, name: str):
+    """(t, tangential force along the fingertip's travel, downward force, pushing mask, direction)."""
+    s = sync(push.ft, push.pose)
+    pushing = s.state == STATE_PUSH
+    if pushing.sum() < 100:
+        raise DataQualityError(f"{name}_pose: state: fewer than 100 samples in the push state (6)")
+    p = s.base_t_tip[pushing]
+    travel = p[-1] - p[0]
+    travel[2] = 0.0
+    if np.linalg.norm(travel) < 1e-3:
+        raise DataQualityError(f"{name}_pose: x,y: the fingertip moved < 1 mm while pushing")
+    u = travel / np.linalg.norm(travel)
+    base_R_sensor, _ = base_pose_sensor(s.base_t_tip, rotation_matrices(s.base_q_tip),
+                                        meta.tip_t_sensor, rotation_matrices(meta.tip_q_sensor)[0])
+    f_obj = -np.einsum("nij,nj->ni", base_R_sensor, s.wrench[:, :3])  # load on the object in {B}
+    return s.t, f_obj @ u, -f_obj[:, 2], pushing, u
+
+
+def _along_force(push: Push, meta: ObjectMeta, base_q_tip: np.ndarray, name: str):
+    """The same from the F/T alone, the sensor's orientation held at base_q_tip: the push direction
+    is the horizontal force's, from the file's first 0.2 s (out of contact) to its strongest fifth."""
+    t, w = push.ft.t, push.ft.wrench
+    if len(t) < 200:
+        raise DataQualityError(f"{name}_ft: fewer than 200 samples")
+    base_R_sensor = rotation_matrices(base_q_tip)[0] @ rotation_matrices(meta.tip_q_sensor)[0]
+    f_obj = -w[:, :3] @ base_R_sensor.T
+    h = f_obj[:, :2]
+    n0 = max(20, int(0.2 / float(np.median(np.diff(t)))))
+    h0 = np.median(h[:n0], axis=0)
+    mag = np.linalg.norm(h - h0, axis=1)
+    top = mag >= np.percentile(mag, 80)
+    d = np.median(h[top], axis=0) - h0
+    if np.linalg.norm(d) < 1e-6:
+        raise DataQualityError(f"{name}_ft: fx,fy: no horizontal force while pushing")
+    u = np.r_[d / np.linalg.norm(d), 0.0]
+    return t, f_obj @ u, -f_obj[:, 2], np.ones(len(t), bool), u
+
+
+def rest_orientation(pose: PoseStream) -> np.ndarray | None:
+    """Mean fingertip orientation (x, y, z, w) over a trial's rest hold, or None without one."""
+    rest = rest_mask(pose.state)
+    if not rest.any():
+        return None
+    q = pose.base_q_tip[rest]
+    q = q * np.sign(q @ q[0])[:, None]
+    m = q.mean(axis=0)
+    return m / np.linalg.norm(m)
 
 
 def contact_run(ft: np.ndarray, pushing: np.ndarray, quiet_force_N: float) -> tuple[int, int, float]:

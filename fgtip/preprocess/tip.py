@@ -10,13 +10,13 @@ from fgtip.errors import DataQualityError
 from fgtip.graph.residuals import TipBlock, tilt
 from fgtip.models.filters import median_savgol
 from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
-from fgtip.models.phases import lifted_mask, quiet_runs, segments
+from fgtip.models.phases import lifted_mask, quiet_runs, rest_mask, segments, stationary_mask
 from fgtip.models.tilt import axis_from_arc, fit_circle
 from fgtip.models.pad_compliance import deflected_tip
 from fgtip.models.tool_gravity import untare_orientation_change
 from fgtip.preprocess.sync import sync
 from fgtip.settings import EstimatorSettings
-from fgtip.trial.records import STATE_HOLD, STATE_PULL, STATE_RETURN, Trial
+from fgtip.trial.records import STATE_PULL, STATE_RETURN, Trial
 
 
 @dataclass(frozen=True)
@@ -152,9 +152,10 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     axis, fr = pivot_frame(trial, settings, warnings)
     if len(fr.t) < 10:
         raise DataQualityError(f"{name}: F/T and pose streams do not overlap in time")
-    hold = fr.state == STATE_HOLD
+    hold = rest_mask(fr.state)
     if hold.sum() < 10:
-        raise DataQualityError(f"{name}: state: no hold phase (state 2) to define the rest pose")
+        raise DataQualityError(f"{name}: state: no hold phase (state 2) before the pull (state 3) to "
+                               f"define the rest pose")
     press_N = -float(fr.force_xz[hold, 1].mean())
     contact_N = float(np.linalg.norm(fr.force_xz[hold].mean(axis=0)))  # a press, or a push on a side face
     if contact_N < settings.min_press_N:
@@ -185,7 +186,10 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     theta, _ = tilt(block_all, delta0)
     sigma_theta = float(np.std(theta[hold]))
     theta_on = max(settings.theta_on_min_rad, settings.theta_on_noise_multiple * sigma_theta)
-    lifted = lifted_mask(theta, fr.state, theta_on)
+    # A dwell at the top (or a pause) inside the pull or return runs: friction holds any moment
+    # there, so those samples leave the moment fit (a dwell logged as hold, state 2, is out already).
+    dwell = stationary_mask(fr.t, tilt_q, moving, settings.dwell_speed_frac)
+    lifted = lifted_mask(theta, fr.state, theta_on) & ~dwell
     n_lift = int(lifted.sum())
     backwards = lifted_mask(-theta, fr.state, theta_on)
     if backwards.sum() > max(n_lift, settings.min_lifted_samples):

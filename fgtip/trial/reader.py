@@ -192,7 +192,8 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
     if d.get("schema") != SCHEMA:
         raise TrialFormatError(f"{path}: schema: expected {SCHEMA!r}, got {d.get('schema')!r}")
     gravity = _num(path, "gravity", d.get("gravity", 9.81), positive=True)
-    radius = _num(path, "fingertip_radius", _require(path, "", d, "fingertip_radius"), nonneg=True)
+    radius = (_num(path, "fingertip_radius", d["fingertip_radius"], nonneg=True)
+              if d.get("fingertip_radius") is not None else None)
     xyz, q = parse_tip_t_sensor(path, _require(path, "", d, "tip_T_sensor"))
     pivot = parse_pivot(path, _require(path, "", d, "pivot"))
     x_c = parse_gaussian(path, "x_c", d["x_c"]) if d.get("x_c") is not None else None
@@ -211,11 +212,17 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
             tool_com = _vec(path, "tool.com", _require(path, "tool", tool, "com"), 3)
         if tool.get("pad_stiffness") is not None:  # a compliant fingertip pad [N/m]
             pad_compliance = 1.0 / _num(path, "tool.pad_stiffness", tool["pad_stiffness"], positive=True)
+    push_q = None
+    if d.get("push_base_q_tip") is not None:
+        push_q = _vec(path, "push_base_q_tip", d["push_base_q_tip"], 4)
+        if abs(np.linalg.norm(push_q) - 1.0) > 1e-3:
+            raise TrialFormatError(f"{path}: push_base_q_tip: not a unit quaternion")
+        push_q = push_q / np.linalg.norm(push_q)
     known = {"schema", "gravity", "fingertip_radius", "tip_T_sensor", "pivot", "x_c", "width",
-             "ground_truth", "object", "tool"}
+             "ground_truth", "object", "tool", "push_base_q_tip"}
     return ObjectMeta(gravity=gravity, fingertip_radius=radius, tip_t_sensor=xyz, tip_q_sensor=q,
                       pivot=pivot, x_c=x_c, width=width, ground_truth=gt, tool_mass=tool_mass, tool_com=tool_com,
-                      pad_compliance=pad_compliance,
+                      pad_compliance=pad_compliance, push_base_q_tip=push_q,
                       object=name, extra={k: v for k, v in d.items() if k not in known})
 
 
@@ -261,13 +268,14 @@ def parse_attempts(path: str, attempts) -> tuple[dict, ...]:
 
 # ---- the directory -----------------------------------------------------------------------
 
-def read_trial_set(directory: str) -> TrialSet:
+def read_trial_set(directory: str, meta_json: dict | None = None) -> TrialSet:
     """Read one object's directory. Format errors raise; a trial whose data are unusable
-    (DataQualityError) is listed in `rejected` so the others can still be estimated."""
+    (DataQualityError) is listed in `rejected` so the others can still be estimated. meta_json
+    stands in for a directory without meta.json (a layout whose cell constants are known)."""
     if not os.path.isdir(directory):
         raise TrialFormatError(f"{directory}: not a directory")
     meta_path = os.path.join(directory, "meta.json")
-    meta = parse_meta(meta_path, load_json(meta_path))
+    meta = parse_meta(meta_path, load_json(meta_path) if meta_json is None else meta_json)
     indices = sorted({int(m.group(1)) for name in os.listdir(directory)
                       if (m := TRIAL_FILE.match(name))})
     pose_only = sorted(n for n in os.listdir(directory) if re.match(r"^trial_\d+_pose\.csv(\.gz)?$", n))
@@ -298,13 +306,16 @@ def read_trial_set(directory: str) -> TrialSet:
     push = None
     push_ft = find_file(directory, "push_ft")
     push_pose = find_file(directory, "push_pose")
-    if (push_ft is None) != (push_pose is None):
-        have, miss = (push_ft, "push_pose") if push_ft else (push_pose, "push_ft")
-        raise TrialFormatError(f"{os.path.join(directory, miss + '.csv')}: missing "
-                               f"(its {os.path.basename(have)} exists)")
+    if push_pose is not None and push_ft is None:
+        raise TrialFormatError(f"{os.path.join(directory, 'push_ft.csv')}: missing "
+                               f"(its {os.path.basename(push_pose)} exists)")
     if push_ft:
         ft, w1 = read_ft(push_ft)
-        pose, w2 = read_pose(push_pose, PUSH_STATES)
+        pose, w2 = read_pose(push_pose, PUSH_STATES) if push_pose else (None, [])
+        if pose is None:  # the public release records the push's F/T only
+            w2 = ["push: no push_pose file: the slip force is taken from the F/T alone (the horizontal "
+                  "force, the sensor's orientation held at " + ("meta.json's push_base_q_tip" if meta.push_base_q_tip
+                                                                 is not None else "the first trial's rest pose") + ")"]
         push = Push(ft=ft, pose=pose, source=directory, warnings=tuple(w1 + w2))
     if not trials and not rejected and push is None:
         raise TrialFormatError(f"{directory}: no trial_XX_ft.csv[.gz] or push_ft.csv[.gz] files")

@@ -56,7 +56,7 @@ class ObjectMeta:
     """meta.json, possibly merged with a trial's overrides."""
 
     gravity: float  # [m/s^2]
-    fingertip_radius: float  # [m]
+    fingertip_radius: float | None  # [m]; optional offline (the estimate does not need it)
     tip_t_sensor: np.ndarray  # shape=(3,) sensor origin in the fingertip frame [m]
     tip_q_sensor: np.ndarray  # shape=(4,) x, y, z, w
     pivot: Pivot
@@ -69,6 +69,9 @@ class ObjectMeta:
     group: int | None = None  # trials of one group (a session trial's near and far edge) are estimated together
     ground_truth: dict | None = None
     object: str | None = None
+    # fingertip orientation in {B} during a push recorded without a pose stream (x, y, z, w);
+    # None: the first trial's rest orientation
+    push_base_q_tip: np.ndarray | None = None
     extra: dict = field(default_factory=dict)  # keys we carry but do not interpret
 
     def with_overrides(self, **kw) -> "ObjectMeta":
@@ -88,8 +91,11 @@ class Trial:
 
 @dataclass(frozen=True)
 class Push:
+    """A Mode 1 push. pose is None when only push_ft was recorded (the public release): the
+    slip force then comes from the F/T alone, with the sensor's orientation assumed constant."""
+
     ft: FtStream
-    pose: PoseStream
+    pose: PoseStream | None
     source: str
     warnings: tuple[str, ...] = ()
 

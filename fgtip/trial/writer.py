@@ -46,8 +46,10 @@ def write_trial(directory: str, index: int, ft: FtStream, pose: PoseStream,
         write_json(os.path.join(directory, f"trial_{index:02d}_meta.json"), overrides)
 
 
-def write_push(directory: str, ft: FtStream, pose: PoseStream, gz: bool = True) -> None:
+def write_push(directory: str, ft: FtStream, pose: PoseStream | None, gz: bool = True) -> None:
+    """push_ft, and push_pose unless the push was recorded without one."""
     os.makedirs(directory, exist_ok=True)
     ext = ".csv.gz" if gz else ".csv"
     write_ft(os.path.join(directory, f"push_ft{ext}"), ft)
-    write_pose(os.path.join(directory, f"push_pose{ext}"), pose)
+    if pose is not None:
+        write_pose(os.path.join(directory, f"push_pose{ext}"), pose)
