@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fgtip.errors import DataQualityError
+from fgtip.graph.object_stage import between_trial_sd, object_posterior, summarize_trial
 from fgtip.graph.posterior import Posterior
 from fgtip.graph.problem import ObjectProblem, Priors
 from fgtip.preprocess.push import SlipMeasurement, prepare_push, rest_orientation
@@ -23,6 +24,8 @@ class Result:
     priors: Priors
     rejected: list[tuple[int, str]] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    summaries: dict = field(default_factory=dict)  # trial index -> TrialSummary (random-effects fusion)
+    between_trial_sd: dict = field(default_factory=dict)  # parameter -> SD of the trials' scatter
 
 
 def resolve_priors(ts: TrialSet, settings: EstimatorSettings, x_c: tuple | None = None,
@@ -75,29 +78,65 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
     prob = ObjectProblem(settings, gravity, priors, slip)
     for p in prepared.values():
         prob.add_trial(p)
-    fused = prob.solve()
+    if settings.fusion == "joint":
+        fused = prob.solve()
+        summaries, gauge, between = {}, {}, {}
+    else:
+        meta = {tr.index: tr.meta for tr in ts.trials}
+        summaries, gauge = {}, {}
+        for idx, p in prepared.items():
+            summaries[idx], gauge[idx] = summarize_trial(p, settings, gravity, meta[idx].fingertip_radius,
+                                                         meta[idx].skid_frac)
+            warnings += [f"trial {idx:02d}: intervals widened: {f}" for f in summaries[idx].discrepancy.flags]
+        fused, pooled = object_posterior(prob, list(summaries.values()), gauge)
+        between = between_trial_sd(fused, pooled, slip)
     if not fused.converged:
         warnings.append(f"the fused solve did not converge in {settings.max_iterations} iterations")
     if not fused.identified:
         warnings.append(identification_warning(prob))
-    singles = per_group(ts, prepared, settings, priors, slip, fused) if per_trial else {}
+    if per_trial:
+        singles = (per_group(ts, prepared, settings, priors, slip, fused) if settings.fusion == "joint"
+                   else per_group_summaries(ts, prepared, settings, priors, slip, fused, summaries, gauge))
+    else:
+        singles = {}
     warnings += consistency_warnings(fused, singles, settings.consistency_sd)
-    return Result(fused, singles, prepared, slip, priors, rejected, warnings)
+    return Result(fused, singles, prepared, slip, priors, rejected, warnings, summaries, between)
+
+
+def _groups(ts: TrialSet, prepared: dict[int, PreparedTrial]) -> list[list[int]]:
+    group_of = {tr.index: tr.meta.group if tr.meta.group is not None else -tr.index
+                for tr in ts.trials if tr.index in prepared}
+    groups: dict[int, list[int]] = {}
+    for idx, g in group_of.items():
+        groups.setdefault(g, []).append(idx)
+    return list(groups.values())
+
+
+def per_group_summaries(ts: TrialSet, prepared, settings, priors, slip, fused: Posterior, summaries,
+                        gauge) -> dict[int, Posterior]:
+    """Each trial's (or group's) own posterior from its own summaries: stage 2 with k = 1."""
+    groups = _groups(ts, prepared)
+    if len(groups) == 1:
+        return {idx: fused for idx in groups[0]}
+    out = {}
+    for members in groups:
+        one = ObjectProblem(settings, ts.meta.gravity, priors, slip)
+        for idx in members:
+            one.add_trial(prepared[idx])
+        post, _ = object_posterior(one, [summaries[i] for i in members], {i: gauge[i] for i in members})
+        out.update({idx: post for idx in members})
+    return out
 
 
 def per_group(ts: TrialSet, prepared: dict[int, PreparedTrial], settings: EstimatorSettings, priors: Priors,
               slip: SlipMeasurement | None, fused: Posterior) -> dict[int, Posterior]:
     """Each trial's own posterior, by trial index: its group's (the trials meta "group" ties
     together, such as a session trial's near and far edge, whose m needs both), or its own."""
-    group_of = {tr.index: tr.meta.group if tr.meta.group is not None else -tr.index
-                for tr in ts.trials if tr.index in prepared}
-    groups: dict[int, list[int]] = {}
-    for idx, g in group_of.items():
-        groups.setdefault(g, []).append(idx)
+    groups = _groups(ts, prepared)
     if len(groups) == 1:
-        return {idx: fused for idx in group_of}
+        return {idx: fused for idx in groups[0]}
     out = {}
-    for members in groups.values():
+    for members in groups:
         one = ObjectProblem(settings, ts.meta.gravity, priors, slip)
         for idx in members:
             one.add_trial(prepared[idx])

@@ -59,6 +59,13 @@ def trial_entry(res: Result, idx: int) -> dict:
     if post is not None and idx in post.nuisance:
         d["nuisance"] = post.nuisance[idx]
         d["noise"] = post.noise[idx]
+    s = res.summaries.get(idx)
+    if s is not None:  # extension: what the trial showed of the model being wrong
+        A, B = s.phi
+        d["discrepancy"] = {
+            "widened": bool(s.discrepancy.flags), "flags": list(s.discrepancy.flags),
+            "sd_rel": {k: {"m_g_x_arm": sa / abs(A), "m_g_z_c": sb / abs(B)}
+                       for k, (sa, sb) in s.discrepancy.parts_sd.items()}}
     return d
 
 
@@ -88,6 +95,8 @@ def build_report(res: Result, ts: TrialSet, driver: str = "offline") -> dict:
         "mode1": None if res.slip is None else {
             "f_t_N": res.slip.f_t, "f_t_sd_N": res.slip.f_t_sd, "f_down_N": res.slip.f_down,
             "slip_onset_s": res.slip.knee_t, "plateau_slope_N_per_s": res.slip.plateau_slope},
+        "fusion": "joint" if not res.summaries else "random_effects",
+        "between_trial_sd": dict(res.between_trial_sd),  # extension: the trials' scatter beyond their own SDs
         "ground_truth": ts.meta.ground_truth,
         "warnings": list(res.warnings),
     }

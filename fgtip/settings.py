@@ -37,6 +37,11 @@ class EstimatorSettings:
     sg_window: int = 51
     sg_order: int = 3
     max_iterations: int = 30
+    # "random_effects": each trial alone, then pooled with a between-trial covariance and each
+    # trial's model discrepancy (fgtip.graph.object_stage); "joint": one graph over all trials
+    fusion: str = "random_effects"
     noise_passes: int = 1  # solve, refit noise scales from residuals, solve again
-    x_c_given_sd: float = 5e-4  # SD [m] used when x_c is given without one (never exact)
+    # x_c given without an SD (never exact): a person locates a real object's CoM from CAD and a
+    # scale, or by balancing it on an edge, to a few millimetres
+    x_c_given_sd: float = 2e-3
     width_given_sd: float = 5e-4

@@ -39,7 +39,7 @@ def test_options_override_meta(obj_dir, tmp_path):
     assert p.returncode == 0, p.stderr
     rep = load_json(out)
     assert rep["x_c_source"] == "given"
-    assert rep["estimates"]["x_c"]["sd"] == pytest.approx(5e-4)  # never exact: the given-SD default
+    assert rep["estimates"]["x_c"]["sd"] == pytest.approx(2e-3)  # never exact: the given-SD default (2 mm)
     p = run_cli("-m", "fgtip.estimate", obj_dir, "--out", str(out), "--x-c", "0.05,0.002")
     rep = load_json(out)
     assert rep["estimates"]["x_c"]["mean"] == pytest.approx(0.05, abs=1e-9) and rep["estimates"]["x_c"]["sd"] == pytest.approx(0.002)

@@ -1,5 +1,5 @@
 """python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session] [--json FILE] [--repeats N]
-[--seeds N] [--trials N] [--poses default|random] [--objects A,B] [--out DIR]
+[--seeds N] [--realism] [--trials N] [--poses default|random] [--objects A,B] [--out DIR]
 
 Benchmarks print figures (and write JSON); they are not timed tests."""
 from __future__ import annotations
@@ -12,6 +12,7 @@ import sys
 # each bench: its module, and how its run() takes the command line (modules load on demand:
 # the sim and perception benches import pybullet and open3d)
 BENCHES = {"estimator": lambda a: {"repeats": a.repeats}, "coverage": lambda a: {"seeds": a.seeds},
+           "realism": lambda a: {"seeds": a.seeds},
            "accuracy": lambda a: {}, "sim": lambda a: {}, "perception": lambda a: {}, "planner": lambda a: {},
            "session": lambda a: {"trials": a.trials, "poses": a.poses, "out": a.out,
                                  **({"objects": tuple(a.objects.split(","))} if a.objects else {})}}
@@ -27,8 +28,14 @@ def main(argv=None) -> int:
     ap.add_argument("--trials", type=int, default=10, help="session: trials per object")
     ap.add_argument("--poses", choices=("default", "random"), default="default", help="session: object poses")
     ap.add_argument("--objects", help="session: a comma-separated subset of box,heart,flashlight,monitor")
+    ap.add_argument("--realism", action="store_true",
+                    help="coverage: on the realistic generator (model error), fgtip next to the baseline")
     ap.add_argument("--out", metavar="DIR", help="session: where the trial directories go (default a temporary one)")
     a = ap.parse_args(argv)
+    if a.realism:
+        if a.which != "coverage":
+            ap.error("--realism goes with the coverage bench")
+        a.which = "realism"
     bench = importlib.import_module(f"fgtip.bench.{a.which}")
     r = bench.run(**BENCHES[a.which](a))
     print(bench.report(r))

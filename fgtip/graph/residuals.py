@@ -105,3 +105,17 @@ def drift_window(dt_tare: float, mean_reading: np.ndarray, drift: np.ndarray,
     """Out-of-contact window: its mean reading (f_x, f_z, tau_y in {O}) is the bias,
     offset + rate * dt."""
     return offset + drift * dt_tare - mean_reading, {"drift": dt_tare * np.eye(3), "offset": np.eye(3)}
+
+
+def amplitudes(phi: np.ndarray, m: float, x_c: float, z_c: float, width: float, far_edge: bool,
+               gravity: float) -> tuple[np.ndarray, dict]:
+    """A trial's (or pooled trials') observed amplitudes phi = (A, B) = (m g x_arm, m g z_c)
+    [N m] against the object's: g (m x_arm, m z_c) - phi, x_arm = x_c or width - x_c."""
+    g = gravity
+    x_arm = width - x_c if far_edge else x_c
+    r = np.array([g * m * x_arm - phi[0], g * m * z_c - phi[1]])
+    J = {"m": np.array([[g * x_arm], [g * z_c]]),
+         "x_c": np.array([[-g * m if far_edge else g * m], [0.0]]),
+         "z_c": np.array([[0.0], [g * m]]),
+         "width": np.array([[g * m if far_edge else 0.0], [0.0]])}
+    return r, J

@@ -12,6 +12,8 @@ The release has no meta.json. Its cell and objects, from its code and data (2026
 - the wrench origin (the distal sensor face) has the fingertip ball's orientation and sits
   0.0866512 m behind the ball centre along the tool's +x: tip_T_sensor = ((-0.0866512, 0, 0), I).
 - F/T about 470 Hz and fingertip pose about 80 Hz, on separate clocks from one time origin.
+- the finger is held world-fixed and relies on its compliant tip rolling: the contact skids by
+  a fraction of r theta in [0, 1] (tool.skid_frac), r assumed 10 mm (the release does not say).
 - x_c is the release's known horizontal CoM distance (its objects.py); ground truth from CAD and a
   scale; mu_t's truth is the release's own push resolved with the scale mass. The monitor's CoM
   is known to about 1 cm, so its x_c carries that SD; the others are "given" (the default SD).
@@ -35,6 +37,11 @@ PIVOT_AXIS = (0.0, -1.0, 0.0)
 PIVOT_SD_M = 5e-3  # hand placement against the nominal edge line
 BALL_TO_WRENCH_ORIGIN_M = 0.0866512  # along the tool's +x, towards the sensor: behind the ball
 GRAVITY = 9.81
+# The finger is world-fixed (the paper's Sec. 2.3) on a compliant fingertip that rolls part of
+# the way: the contact skids along the face by a fraction of r theta, somewhere in [0, 1]. The
+# release does not give the ball's radius; 10 mm is assumed.
+FINGERTIP_RADIUS_M = 0.010
+SKID_FRAC = (0.0, 1.0)
 
 
 # x_c [m] (sd None: given), and the truth: m [kg], z_c [m], mu_t
@@ -46,6 +53,16 @@ OBJECTS = {
 }
 
 
+def cell_meta() -> dict:
+    """The release cell's part of meta.json: frames, the nominal pivot and the finger."""
+    return {
+        "schema": SCHEMA, "gravity": GRAVITY, "fingertip_radius": FINGERTIP_RADIUS_M,
+        "tip_T_sensor": {"xyz": [-BALL_TO_WRENCH_ORIGIN_M, 0.0, 0.0], "qxyzw": [0.0, 0.0, 0.0, 1.0]},
+        "pivot": {"point": list(PIVOT_POINT), "axis": list(PIVOT_AXIS), "sd_m": PIVOT_SD_M},
+        "tool": {"skid_frac": list(SKID_FRAC)},
+    }
+
+
 def release_meta(obj: str) -> dict:
     """meta.json (fgtip.trial/1) for one of the release's objects."""
     if obj not in OBJECTS:
@@ -53,9 +70,7 @@ def release_meta(obj: str) -> dict:
     o = OBJECTS[obj]
     x_c = {"mean": o["x_c"]} if o["x_c_sd"] is None else {"mean": o["x_c"], "sd": o["x_c_sd"]}
     return {
-        "schema": SCHEMA, "object": obj, "gravity": GRAVITY,
-        "tip_T_sensor": {"xyz": [-BALL_TO_WRENCH_ORIGIN_M, 0.0, 0.0], "qxyzw": [0.0, 0.0, 0.0, 1.0]},
-        "pivot": {"point": list(PIVOT_POINT), "axis": list(PIVOT_AXIS), "sd_m": PIVOT_SD_M},
+        **cell_meta(), "object": obj,
         "x_c": x_c,
         "ground_truth": {"m": o["m"], "z_c": o["z_c"], "x_c": o["x_c"], "mu_t": o["mu_t"],
                          "theta_star": math.atan2(o["x_c"], o["z_c"])},

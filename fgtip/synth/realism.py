@@ -11,7 +11,8 @@ What differs from the exact model, per trial:
 - the object stands where it was left: its edge is off the nominal line by placement_sd_m, and
   under the press it creeps along x_O during the pull (pivot_creep_sd_m), and stays there;
 - the finger is world-fixed, so the contact point moves along the top face by f r theta relative
-  to the object (f ~ U(skid_frac)); the ball centre then does not turn rigidly with the object;
+  to the object (f ~ U(skid_frac)); the ball centre then does not turn rigidly with the object
+  and z_c reads a few percent high (the release's README says as much of its world-fixed finger);
 - the top face gives under the load (compliance_m_per_N): ball and contact move with the force;
 - the press lands at a different point (press_point_sd_m) with a different force each trial;
 - fingertip/pivot friction (hysteresis) of a trial-dependent size;
@@ -31,20 +32,20 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from fgtip.importers import press_pull
 from fgtip.synth.dataset import SynthDataset
 from fgtip.synth.generator import TrialSpec, edge_frame, stop_angle
 from fgtip.synth.noise import NoiseModel, sensor_reading
 from fgtip.synth.objects import SynthObject
 from fgtip.trial.writer import write_csv
 from fgtip.trial.records import (
-    FT_COLUMNS, POSE_COLUMNS, SCHEMA, STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream,
+    FT_COLUMNS, POSE_COLUMNS, STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream,
 )
 
-# The release's cell (fgtip.importers.press_pull has the same constants for its meta.json).
-RELEASE_EDGE = (0.61, 0.0, 0.0)  # nominal pivot in {B} [m]; tipping towards the robot, x_O = -x_B
-RELEASE_TIP_T_SENSOR = np.array([-0.0866512, 0.0, 0.0])  # wrench origin behind the ball along the tool's +x
+# The release's cell (fgtip.importers.press_pull): tipping towards the robot, x_O = -x_B.
+RELEASE_EDGE = press_pull.PIVOT_POINT
+RELEASE_TIP_T_SENSOR = np.array([-press_pull.BALL_TO_WRENCH_ORIGIN_M, 0.0, 0.0])
 RELEASE_BASE_R_TIP = Rotation.from_euler("y", 90, degrees=True).as_matrix()  # the tool's +x points down
-RELEASE_PIVOT_SD_M = 5e-3
 FINE_HZ = 2000.0  # the physics' time grid; both clocks sample it
 
 
@@ -60,7 +61,7 @@ class Realism:
     placement_sd_m: float = 1.5e-3  # edge position trial to trial (the release corrects creep of mm)
     pivot_creep_sd_m: float = 5e-4  # edge slides along x_O over the pull under the press
     skid_frac: tuple = (0.0, 1.0)  # contact moves along the face by f r theta, f ~ U
-    fingertip_radius_m: float = 0.010
+    fingertip_radius_m: float = press_pull.FINGERTIP_RADIUS_M
     press_point_sd_m: float = 2e-3  # press location trial to trial
     press_force_rel_sd: float = 0.05
     compliance_m_per_N: tuple = (1e-5, 5e-5)  # top-face deflection along the applied force
@@ -154,7 +155,9 @@ def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, real: R
         t0 += dur
     c = {k: np.concatenate(v) for k, v in cols.items()}
     th = c["theta"]
-    s = skid * r * th  # contact point along the face, towards the edge, relative to the object
+    # the contact point stays under the world-fixed ball: relative to the object it moves along the
+    # face away from the edge, so the ball turns less than the object (z_c reads high, as the release says)
+    s = -skid * r * th
     bx0, bz0 = -a + s, np.full_like(th, H)
     nx, nz = _rot(th, 0.0, 1.0)
     Fu = np.zeros_like(th)
@@ -236,9 +239,9 @@ def synthesize(obj: SynthObject, n_trials: int = 10, seed: int = 0, real: Realis
     if push_truth:
         truth["push"] = push_truth
     q = Rotation.from_matrix(RELEASE_BASE_R_TIP).as_quat()
-    meta = {"schema": SCHEMA, "object": obj.name, "gravity": spec.gravity,
-            "tip_T_sensor": {"xyz": RELEASE_TIP_T_SENSOR.tolist(), "qxyzw": [0.0, 0.0, 0.0, 1.0]},
-            "pivot": {"point": list(RELEASE_EDGE), "axis": [0.0, -1.0, 0.0], "sd_m": RELEASE_PIVOT_SD_M},
+    # the cell as the importer describes the release's (the skid range declared there is the
+    # range drawn here: that term of the bench is judged on its own model)
+    meta = {**press_pull.cell_meta(), "object": obj.name, "gravity": spec.gravity,
             "x_c": {"mean": obj.x_c + rng.normal(0, real.x_c_error_sd_m)},  # given: no SD
             "ground_truth": {"m": obj.m, "z_c": obj.z_c, "x_c": obj.x_c, "mu_t": obj.mu_t, "width": obj.width,
                              "theta_star": math.atan2(obj.x_c, obj.z_c)},

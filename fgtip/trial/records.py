@@ -64,6 +64,9 @@ class ObjectMeta:
     tool_mass: float = 0.0  # [kg] of everything behind the sensor's gauges (tool gravity)
     tool_com: np.ndarray = field(default_factory=lambda: np.zeros(3))  # its CoM in {S} [m]
     pad_compliance: float = 0.0  # [m/N] fingertip pad, 1 / stiffness; 0: a rigid finger
+    # how far the contact skids along the face relative to the object, as fractions (lo, hi) of
+    # r theta (a world-fixed finger); None: the finger turns with the object (no skid term)
+    skid_frac: tuple[float, float] | None = None
     width: Gaussian1 | None = None  # footprint width along x_O [m]
     edge: str = "near"  # "near" | "far": the edge this trial tips over
     group: int | None = None  # trials of one group (a session trial's near and far edge) are estimated together

@@ -1,0 +1,134 @@
+"""Model discrepancy of one trial: what the trial itself shows of the model being wrong, as a
+covariance on the amplitudes it observes, phi = (A, B) = (m g x_arm, m g z_c) [N m].
+
+The moment-balance model is exact only for a rigid object on a fixed edge, a finger that turns
+rigidly with it and a constant hysteresis. A real trial breaks each a little; the noise scale
+fitted to the residuals does not see errors that the parameters absorb. Four terms, each mapped
+onto phi through the linear least-squares fit tau = A cos(theta) - B sin(theta):
+
+- pull vs return (random): a hysteresis that changes with tilt makes the two phases' B differ;
+  the model's B is their mean, so half the difference (beyond its noise) is an error of B;
+- lack of fit (random): smooth structure in the residual against tilt (Legendre P2-P4 per phase,
+  beyond what noise explains) is a missing term; its projection on the model is not seen, so it
+  is taken as one more error of that size, with one effective sample;
+- pivot (random): the arc's circle centre during the pull and during the return differ when the
+  edge creeps under the press; half the difference is an error of the pivot, carried through
+  the lever of the measured force;
+- skid (when the cell declares one: meta.json tool.skid_frac): a world-fixed finger's contact
+  moves along the face by f r theta relative to the object, f in [lo, hi]
+  (fgtip.preprocess.skid corrects the path for the middle); the spread of f is a covariance of
+  the trial, taken to vary from trial to trial like the others.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fgtip.graph import residuals as res
+from fgtip.models.tilt import fit_circle
+from fgtip.preprocess.tip import PreparedTrial
+
+# Widening is reported when a term adds this fraction of the trial's own SD of B or A.
+REPORT_FRACTION = 0.25
+
+
+@dataclass(frozen=True)
+class Discrepancy:
+    """Extra covariance on phi = (A, B) [N m]^2 of one trial."""
+
+    random: np.ndarray  # shape=(2, 2): differs from trial to trial
+    systematic: np.ndarray  # shape=(2, 2): repeats in every trial of the cell
+    parts_sd: dict  # name -> (SD of A, SD of B) [N m] of each term
+    flags: tuple[str, ...] = field(default_factory=tuple)  # why the trial's intervals were widened
+
+
+def _ls(X: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return np.linalg.lstsq(X, y, rcond=None)[0]
+
+
+def _sd_pair(C: np.ndarray) -> tuple[float, float]:
+    return float(math.sqrt(max(C[0, 0], 0.0))), float(math.sqrt(max(C[1, 1], 0.0)))
+
+
+def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_cov: np.ndarray,
+                skid_cov: np.ndarray) -> Discrepancy:
+    """x: the trial's solution (m, x_c, z_c, width, b, delta, drift, offset); sigma_tau [N m] and
+    kappa: the fitted noise scale and autocorrelation time; phi_cov: the trial's own covariance
+    of (A, B), to judge what is worth reporting; skid_cov: the skid range's (stage 1 measures it
+    by a second solve, fgtip.graph.object_stage)."""
+    blk, g = p.block, p.block.gravity
+    r, _ = res.tip_torque(blk, x["m"], x["x_c"], x["z_c"], x.get("width", 0.0), x["b"], x["delta"],
+                          x["drift"], x["offset"])
+    theta, _ = res.tilt(blk, x["delta"])
+    c, s = np.cos(theta), np.sin(theta)
+    X = np.column_stack([c, -s])
+    x_arm = x.get("width", 0.0) - x["x_c"] if blk.far_edge else x["x_c"]
+    phi = np.array([x["m"] * g * x_arm, x["m"] * g * x["z_c"]])
+    y = r + X @ phi  # the measured moment about the fitted pivot, bias and hysteresis removed
+    n = len(y)
+    se2 = sigma_tau ** 2 * kappa
+    XtX_inv = np.linalg.inv(X.T @ X)
+    parts: dict[str, np.ndarray] = {}
+
+    # pull vs return: an extra term sign * c * sin(theta)
+    sign = blk.sign.astype(float)
+    C_pr = np.zeros((2, 2))
+    if p.has_return:
+        Xe = np.column_stack([c, -s, sign * s])
+        coef = _ls(Xe, y)
+        var_c = se2 * np.linalg.inv(Xe.T @ Xe)[2, 2]
+        excess = max(0.0, coef[2] ** 2 - var_c)
+        C_pr[1, 1] = excess
+    parts["pull_vs_return"] = C_pr
+
+    # lack of fit: smooth structure per phase beyond the noise
+    excess_ms, n_used = 0.0, 0
+    for seg in p.segments:
+        if len(seg) < 50:
+            continue
+        th = theta[seg]
+        u = 2 * (th - th.min()) / max(np.ptp(th), 1e-9) - 1
+        L = np.column_stack([np.ones_like(u), u] + [np.polynomial.legendre.Legendre.basis(k)(u) for k in (2, 3, 4)])
+        fit = L @ _ls(L, r[seg])
+        smooth = fit - L[:, :2] @ _ls(L[:, :2], fit)  # the part a constant and a slope do not explain
+        expected = 3 * se2 / len(seg)
+        excess_ms += len(seg) * max(0.0, float(np.mean(smooth ** 2)) - expected)
+        n_used += len(seg)
+    s2 = excess_ms / n_used if n_used else 0.0
+    parts["lack_of_fit"] = s2 * n * XtX_inv
+
+    # pivot: circle centres of the pull and the return arcs
+    C_piv = np.zeros((2, 2))
+    segs = {1: [], -1: []}
+    for seg in p.segments:
+        segs[int(sign[seg[0]])].append(seg)
+    if segs[1] and segs[-1]:
+        centres = []
+        for k in (1, -1):
+            idx = np.concatenate(segs[k])
+            centres.append(fit_circle(np.vstack([blk.tip_q[idx], blk.tip_q_rest[None, :]]))[0])
+        half = 0.5 * (centres[0] - centres[1])
+        fx, fz = blk.force_xz[:, 0], blk.force_xz[:, 1]
+        J = _ls(X, np.column_stack([fz, -fx]))  # d phi / d delta through the moment about the pivot
+        C_piv = J @ np.outer(half, half) @ J.T
+    parts["pivot"] = C_piv
+
+    parts["skid"] = skid_cov
+    # The skid's fraction is taken to vary from trial to trial (how far a compliant pad rolls
+    # depends on the press force and point, which vary): pooled like the rest, its scatter shows in
+    # the trials'. A fraction shared by every trial would not average out (docs/estimation.md).
+    random = parts["pull_vs_return"] + parts["lack_of_fit"] + parts["pivot"] + parts["skid"]
+    own = _sd_pair(phi_cov)
+    flags = []
+    why = {"pull_vs_return": "pull and return disagree beyond the hysteresis model",
+           "lack_of_fit": "the residual has structure against tilt (lack of fit)",
+           "pivot": "the pull's and the return's arcs have different pivots (the edge crept)"}
+    for name, text in why.items():
+        sa, sb = _sd_pair(parts[name])
+        if sa > REPORT_FRACTION * own[0] or sb > REPORT_FRACTION * own[1]:
+            flags.append(f"{text}: +{100 * sb / max(abs(phi[1]), 1e-12):.2f} % of m g z_c, "
+                         f"+{100 * sa / max(abs(phi[0]), 1e-12):.2f} % of m g x_arm (1 SD)")
+    return Discrepancy(random=random, systematic=np.zeros((2, 2)),
+                       parts_sd={k: _sd_pair(v) for k, v in parts.items()}, flags=tuple(flags))

@@ -1,0 +1,158 @@
+"""The random-effects estimate of one object, in two stages.
+
+1. Each trial alone, in its own graph (moment balance, arc, vision pivot, bias windows,
+   hysteresis; no x_c prior, so x_c is the 1 m gauge): its amplitudes phi = (A, B) with the
+   nuisances marginalised, and its model discrepancy (fgtip.graph.discrepancy).
+2. The trials pooled per edge with a between-trial covariance (fgtip.graph.random_effects), then
+   a small graph over the object's variables (m, x_c, z_c, mu_t, width): one factor per edge
+   tying g (m x_arm, m z_c) to the pooled amplitudes, the x_c and width priors (or the gauge), and
+   the Mode 1 slip factor.
+In the linear-Gaussian limit stage 1 + 2 with T = 0 and no discrepancy is the joint graph of
+fgtip.graph.problem (the marginal of a Gaussian is its Schur complement).
+"""
+from __future__ import annotations
+
+import math
+
+import gtsam
+import numpy as np
+
+from fgtip.graph import residuals as res
+from fgtip.graph.covariance import joint_covariance
+from fgtip.graph.discrepancy import discrepancy
+from fgtip.graph.factors import block_factor, prior_factor, read
+from fgtip.graph.gauss_newton import gauss_newton
+from fgtip.graph.keys import object_var
+from fgtip.graph.posterior import Posterior
+from fgtip.graph.problem import GAUGE_SD, ObjectProblem, Priors
+from fgtip.graph.random_effects import Pooled, TrialSummary, pool
+from fgtip.preprocess.skid import without_skid
+from fgtip.preprocess.tip import PreparedTrial
+from fgtip.settings import EstimatorSettings
+
+
+def summarize_trial(p: PreparedTrial, settings: EstimatorSettings, gravity: float,
+                    fingertip_radius: float | None, skid_frac) -> tuple[TrialSummary, Posterior]:
+    """Stage 1: the trial's amplitudes, their covariance and discrepancy; and its gauge posterior
+    (for the nuisances in the report). With a declared skid range [lo, hi] the fingertip path is
+    corrected for its middle, and the range's spread (from a second solve at hi, the effect being
+    linear in f) is a systematic covariance."""
+    skid = skid_frac is not None and bool(fingertip_radius)
+    mid = 0.5 * (skid_frac[0] + skid_frac[1]) if skid else 0.0
+    phi, cov, x, one, post = _gauge_amplitudes(without_skid(p, mid, fingertip_radius or 0.0), settings, gravity)
+    C_skid = np.zeros((2, 2))
+    if skid and skid_frac[1] > skid_frac[0]:
+        phi_hi, *_ = _gauge_amplitudes(without_skid(p, skid_frac[1], fingertip_radius), settings, gravity)
+        d = phi_hi - phi
+        C_skid = np.outer(d, d) / 3.0  # uniform over [lo, hi]: variance of (half-range)^2 / 3
+    disc = discrepancy(one.trials[0], x, one.sigma_tau[p.index], 1.0, cov, C_skid)
+    return TrialSummary(p.index, p.far_edge, phi, cov, disc), post
+
+
+def _gauge_amplitudes(p: PreparedTrial, settings: EstimatorSettings, gravity: float):
+    one = ObjectProblem(settings, gravity, Priors(None, None), None)
+    one.add_trial(p)
+    post = one.solve()
+    x = one.point(one.values, p)
+    i_m, i_z = post.index("m"), post.index("z_c")
+    m, z = x["m"], x["z_c"]
+    x_arm = (x["width"] - x["x_c"]) if p.far_edge else x["x_c"]  # the gauge's: 1 m
+    J = gravity * np.array([[x_arm, 0.0], [z, m]])
+    cov = J @ post.cov[np.ix_([i_m, i_z], [i_m, i_z])] @ J.T
+    return gravity * np.array([m * x_arm, m * z]), cov, x, one, post
+
+
+def object_posterior(prob: ObjectProblem, summaries: list[TrialSummary],
+                     gauge_posts: dict[int, Posterior]) -> tuple[Posterior, list[Pooled]]:
+    """Stage 2 over prob's object variables; prob (with the same trials added) supplies the priors,
+    the slip measurement and what is identified."""
+    g = prob.gravity
+    pooled = [pool([s for s in summaries if s.far_edge == far]) for far in (False, True)
+              if any(s.far_edge == far for s in summaries)]
+    ov = {v.name: v for v in prob.object_vars()}
+    G = gtsam.NonlinearFactorGraph()
+    gauge_x, gauge_w = prob._gauge_x_c_width()
+    if gauge_x is not None:
+        G.add(prior_factor(ov["x_c"], gauge_x, GAUGE_SD))
+    elif prob.priors.x_c is not None:
+        G.add(prior_factor(ov["x_c"], prob.priors.x_c.mean, prob.priors.x_c.sd))
+    if "width" in ov:
+        if gauge_w is not None:
+            G.add(prior_factor(ov["width"], gauge_w, GAUGE_SD))
+        elif prob.priors.width is not None and prob.identified:
+            G.add(prior_factor(ov["width"], prob.priors.width.mean, prob.priors.width.sd))
+    if prob.slip is not None:
+        sm = prob.slip
+        G.add(block_factor([ov["mu_t"], ov["m"]], lambda v, sm=sm: res.slip(sm.f_t, sm.f_down, g, v["mu_t"], v["m"]),
+                           sm.f_t_sd, 1))
+    for pl in pooled:
+        L = np.linalg.cholesky(np.linalg.inv(pl.cov))  # whitening: L' r has unit covariance
+        names = ["m", "x_c", "z_c"] + (["width"] if pl.far_edge else [])
+
+        def fn(v, pl=pl, L=L, names=names):
+            r, J = res.amplitudes(pl.phi, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), pl.far_edge, g)
+            return L.T @ r, {n: L.T @ J[n] for n in names}
+        G.add(block_factor([ov[n] for n in names], fn, 1.0, 2))
+    values = _initial(prob, pooled, ov)
+    out = gauss_newton(G, values, prob.settings.max_iterations)
+    values = out.values
+    names = tuple(ov)
+    cov = joint_covariance(out.linearized, list(ov.values()))["__all__"]
+    mean = np.array([read(values, v) for v in ov.values()])
+    nuisance, noise = {}, {}
+    for gp in gauge_posts.values():
+        nuisance.update(gp.nuisance)
+        noise.update(gp.noise)
+    post = Posterior(names=names, mean=mean, cov=cov, identified=prob.identified, x_c_source=prob.x_c_source,
+                     nuisance=nuisance, noise=noise, iterations=out.iterations, converged=out.converged,
+                     near_defined=prob.near_defined)
+    return post, pooled
+
+
+def _initial(prob: ObjectProblem, pooled: list[Pooled], ov: dict) -> gtsam.Values:
+    g = prob.gravity
+    near = next((p.phi for p in pooled if not p.far_edge), None)
+    far = next((p.phi for p in pooled if p.far_edge), None)
+    gauge_x, gauge_w = prob._gauge_x_c_width()
+    if prob.two_pivots:
+        mg = (near[0] + far[0]) / prob.priors.width.mean
+        x_c = near[0] / mg
+    else:
+        x_c = gauge_x if gauge_x is not None else prob.priors.x_c.mean
+        w = gauge_w if gauge_w is not None else (prob.priors.width.mean if prob.priors.width is not None else None)
+        mg = near[0] / x_c if near is not None else far[0] / (w - x_c)
+    mg = max(mg, 1e-9)
+    B = (near if near is not None else far)[1]
+    v = gtsam.Values()
+    v.insert(ov["m"].key, float(mg / g))
+    v.insert(ov["x_c"].key, float(x_c))
+    v.insert(ov["z_c"].key, float(max(B / mg, 1e-3)))
+    if "mu_t" in ov:
+        sm = prob.slip
+        v.insert(ov["mu_t"].key, float(sm.f_t / (mg + sm.f_down)))
+    if "width" in ov:
+        w = gauge_w if gauge_w is not None else (prob.priors.width.mean if prob.priors.width is not None
+                                                 else far[0] / mg + x_c)
+        v.insert(ov["width"].key, float(w))
+    return v
+
+
+def between_trial_sd(post: Posterior, pooled: list[Pooled], slip) -> dict:
+    """The trials' scatter beyond their own covariances, per parameter (x_c held), by the delta
+    method at the fused estimate: {m, z_c, theta_star, mu_t} for the near edge (else the far)."""
+    if not pooled or not post.identified:
+        return {}
+    pl = next((p for p in pooled if not p.far_edge), pooled[0])
+    if pl.k < 2:
+        return {}
+    v = dict(zip(post.names, post.mean))
+    A, B = pl.phi
+    x_arm = v["width"] - v["x_c"] if pl.far_edge else v["x_c"]
+    gx = A / v["m"] / x_arm  # gravity
+    grads = {"m": np.array([1 / (gx * x_arm), 0.0]),
+             "z_c": np.array([-B * x_arm / A ** 2, x_arm / A]),
+             "theta_star": np.array([B, -A]) / (A * A + B * B)}
+    out = {k: float(math.sqrt(max(gr @ pl.between @ gr, 0.0))) for k, gr in grads.items()}
+    if slip is not None and "mu_t" in v:
+        out["mu_t"] = abs(v["mu_t"] * gx / (v["m"] * gx + slip.f_down)) * out["m"]
+    return out

@@ -1,0 +1,76 @@
+"""Fusing trials with a random-effects model: each trial's amplitudes phi_i = (A_i, B_i) =
+(m g x_arm, m g z_c) [N m] scatter about the object's with a between-trial covariance T that the
+trials themselves estimate, on top of their own (noise + discrepancy) covariance V_i.
+
+- T by the method of moments: the trials' sample covariance less their mean V_i, clipped to
+  positive semi-definite;
+- the pooled phi by weights (V_i + T)^-1, its covariance (sum of weights)^-1, scaled by
+  max(1, q (t_{k-1,0.975} / z_0.975)^2) with q = sum r_i' W_i r_i / (2 (k - 1)) the
+  Hartung-Knapp-Sidik-Jonkman factor: when the trials scatter more than their covariances say,
+  the scatter sets the SD, widened so that a handful of trials gets the Student-t interval's
+  width as a Gaussian SD; never narrower than the model's own;
+- the systematic discrepancy (the same finger every trial) is added after pooling: it does not
+  average out.
+With one trial the pooled covariance is that trial's V + systematic.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from fgtip.graph.discrepancy import Discrepancy
+
+Z975 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class TrialSummary:
+    """What one trial observes, with the nuisances (pivot, bias, hysteresis) marginalised."""
+
+    index: int
+    far_edge: bool
+    phi: np.ndarray  # shape=(2,) (A, B) [N m]
+    cov: np.ndarray  # shape=(2, 2) from the trial's own posterior (noise) [N m]^2
+    discrepancy: Discrepancy
+
+    @property
+    def total_cov(self) -> np.ndarray:
+        return self.cov + self.discrepancy.random + self.discrepancy.systematic
+
+
+@dataclass(frozen=True)
+class Pooled:
+    far_edge: bool
+    phi: np.ndarray  # shape=(2,)
+    cov: np.ndarray  # shape=(2, 2), systematic part included
+    between: np.ndarray  # shape=(2, 2) T: the trials' scatter beyond their own covariances
+    k: int  # trials
+    hksj: float  # q: the trials' scatter over what their covariances say (1 for one trial)
+    scale: float  # applied to the pooled covariance: max(1, q (t_{k-1} / z)^2)
+
+
+def _psd(M: np.ndarray) -> np.ndarray:
+    w, V = np.linalg.eigh(0.5 * (M + M.T))
+    return (V * np.maximum(w, 0.0)) @ V.T
+
+
+def pool(trials: list[TrialSummary]) -> Pooled:
+    """Pool trials over one edge (near or far)."""
+    k = len(trials)
+    sys_cov = np.mean([t.discrepancy.systematic for t in trials], axis=0)
+    V = np.array([t.cov + t.discrepancy.random for t in trials])
+    phi = np.array([t.phi for t in trials])
+    if k == 1:
+        return Pooled(trials[0].far_edge, phi[0], V[0] + sys_cov, np.zeros((2, 2)), 1, 1.0, 1.0)
+    T = _psd(np.cov(phi.T, ddof=1) - V.mean(axis=0))
+    W = np.array([np.linalg.inv(v + T) for v in V])
+    info = W.sum(axis=0)
+    cov = np.linalg.inv(info)
+    mean = cov @ np.einsum("kij,kj->i", W, phi)
+    d = phi - mean
+    q = float(np.einsum("ki,kij,kj->", d, W, d)) / (2 * (k - 1))
+    t_factor = (stats.t.ppf(0.975, k - 1) / Z975) ** 2
+    scale = max(1.0, q * t_factor)  # the scatter's variance with its t interval, or the model's if larger
+    return Pooled(trials[0].far_edge, mean, cov * scale + sys_cov, T, k, q, scale)
