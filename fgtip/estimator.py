@@ -1,13 +1,14 @@
 """Batch estimation of one object's directory: the fused posterior and one per trial."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from fgtip.errors import DataQualityError
 from fgtip.graph.object_stage import between_trial_sd, object_posterior, summarize_trial
 from fgtip.graph.posterior import Posterior
+from fgtip.graph.random_effects import outliers
 from fgtip.graph.problem import ObjectProblem, Priors
 from fgtip.preprocess.push import SlipMeasurement, prepare_push, rest_orientation
 from fgtip.preprocess.tip import PreparedTrial, prepare_trial
@@ -85,8 +86,10 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
         meta = {tr.index: tr.meta for tr in ts.trials}
         summaries, gauge = {}, {}
         for idx, p in prepared.items():
+            tr = next(t for t in ts.trials if t.index == idx)
+            reprepare = lambda c, tr=tr: prepare_trial(replace(tr, meta=replace(tr.meta, pad_compliance=c)), settings)
             summaries[idx], gauge[idx] = summarize_trial(p, settings, gravity, meta[idx].fingertip_radius,
-                                                         meta[idx].skid_frac)
+                                                         meta[idx].skid_frac, meta[idx].pad_compliance_range, reprepare)
             warnings += [f"trial {idx:02d}: intervals widened: {f}" for f in summaries[idx].discrepancy.flags]
         fused, pooled = object_posterior(prob, list(summaries.values()), gauge)
         between = between_trial_sd(fused, pooled, slip)
@@ -99,7 +102,14 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
                    else per_group_summaries(ts, prepared, settings, priors, slip, fused, summaries, gauge))
     else:
         singles = {}
-    warnings += consistency_warnings(fused, singles, settings.consistency_sd)
+    if summaries:  # a trial against the others pooled (leave one out), within its own SD
+        warnings += consistency_warnings(fused, {}, settings.consistency_sd)
+        for edge in (False, True):
+            group = [sm for sm in summaries.values() if sm.far_edge == edge]
+            warnings += [f"trial {idx:02d}: {name} differs from the other trials' by {z:+.1f} SD: inspect it "
+                         f"(finger or table slip, wrong pivot)" for idx, name, z in outliers(group, settings.consistency_sd)]
+    else:
+        warnings += consistency_warnings(fused, singles, settings.consistency_sd)
     return Result(fused, singles, prepared, slip, priors, rejected, warnings, summaries, between)
 
 

@@ -6,6 +6,7 @@ import pytest
 
 from fgtip.estimator import estimate
 from fgtip.report import build_report
+from fgtip.settings import EstimatorSettings
 from fgtip.synth.dataset import synthesize, to_trial_set
 from fgtip.synth.noise import NoiseModel
 from fgtip.synth.objects import OBJECTS
@@ -101,11 +102,20 @@ def test_hysteresis_is_cancelled_by_the_return_phase():
 
 
 def test_trials_fuse_and_each_has_its_own_estimate():
-    ds, res = run("heart", n_trials=3, x_c_prior_sd=5e-5, prior_error=False)
-    assert sorted(res.per_trial) == [1, 2, 3]
-    fused_sd = res.fused.estimate("theta_star").sd
-    single_sd = [p.estimate("theta_star").sd for p in res.per_trial.values()]
-    assert fused_sd < min(single_sd) / 1.4  # ~1/sqrt(3)
+    """One joint graph: three consistent trials shrink the SD by ~1/sqrt(3). Random effects: the
+    fused SD is never below the trials' inverse-variance one (the scatter of three trials can
+    only widen it)."""
+    joint = dataclasses.replace(EstimatorSettings(), fusion="joint")
+    ds = synthesize(OBJECTS["heart"], n_trials=3, seed=0, spec=FAST, x_c_prior_sd=5e-5, prior_error=False)
+    for settings in (joint, EstimatorSettings()):
+        res = estimate(to_trial_set(ds), settings)
+        assert sorted(res.per_trial) == [1, 2, 3]
+        fused_sd = res.fused.estimate("theta_star").sd
+        single_sd = np.array([p.estimate("theta_star").sd for p in res.per_trial.values()])
+        if settings.fusion == "joint":
+            assert fused_sd < min(single_sd) / 1.4
+        else:
+            assert fused_sd >= 0.99 / np.sqrt(np.sum(1 / single_sd ** 2))
 
 
 def test_outliers_are_down_weighted():
@@ -213,7 +223,11 @@ def test_a_group_of_a_near_and_a_far_trial_is_estimated_together():
     for post in (res.per_trial[1], res.per_trial[3]):
         assert post.identified and post.x_c_source == "two_pivots"
         e = post.estimate("m")
-        assert abs(e.mean - gt["m"]) < 4 * e.sd and e.sd > res.fused.estimate("m").sd
+        # (random effects: two pairs' scatter is estimated with a Student t of 2 degrees of
+        # freedom, so the fused SD need not be below one pair's, as it is in the joint graph)
+        assert abs(e.mean - gt["m"]) < 4 * e.sd
+    joint = estimate(to_trial_set(ds), dataclasses.replace(EstimatorSettings(), fusion="joint"))
+    assert joint.per_trial[1].estimate("m").sd > joint.fused.estimate("m").sd
     rep = build_report(res, to_trial_set(ds))
     assert rep["trials"][0]["estimates"]["m"] == rep["trials"][1]["estimates"]["m"]
     # without groups a far trial alone says m is not identified

@@ -17,7 +17,11 @@ onto phi through the linear least-squares fit tau = A cos(theta) - B sin(theta):
 - skid (when the cell declares one: meta.json tool.skid_frac): a world-fixed finger's contact
   moves along the face by f r theta relative to the object, f in [lo, hi]
   (fgtip.preprocess.skid corrects the path for the middle); the spread of f is a covariance of
-  the trial, taken to vary from trial to trial like the others.
+  the trial, taken to vary from trial to trial like the others;
+- compliance (systematic, when the cell gives the pad's compliance as a range: meta.json
+  tool.pad_compliance_m_per_N): the ball sits off the rigid point by the load times the
+  compliance; the fit takes the middle, the range's spread repeats in every trial (the same tip
+  and object), so it does not average out when fused.
 """
 from __future__ import annotations
 
@@ -27,11 +31,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fgtip.graph import residuals as res
+from fgtip.graph.noise_scale import integrated_autocorrelation_time
 from fgtip.models.tilt import fit_circle
 from fgtip.preprocess.tip import PreparedTrial
 
 # Widening is reported when a term adds this fraction of the trial's own SD of B or A.
 REPORT_FRACTION = 0.25
+CHI2_999 = {1: 10.83, 2: 13.82, 3: 16.27}  # chi-square quantiles at 0.999 by degrees of freedom
 
 
 @dataclass(frozen=True)
@@ -53,11 +59,12 @@ def _sd_pair(C: np.ndarray) -> tuple[float, float]:
 
 
 def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_cov: np.ndarray,
-                skid_cov: np.ndarray) -> Discrepancy:
+                skid_cov: np.ndarray, compliance_cov: np.ndarray) -> Discrepancy:
     """x: the trial's solution (m, x_c, z_c, width, b, delta, drift, offset); sigma_tau [N m] and
     kappa: the fitted noise scale and autocorrelation time; phi_cov: the trial's own covariance
     of (A, B), to judge what is worth reporting; skid_cov: the skid range's (stage 1 measures it
-    by a second solve, fgtip.graph.object_stage)."""
+    by a second solve, fgtip.graph.object_stage) and compliance_cov the declared pad compliance
+    range's (the same every trial)."""
     blk, g = p.block, p.block.gravity
     r, _ = res.tip_torque(blk, x["m"], x["x_c"], x["z_c"], x.get("width", 0.0), x["b"], x["delta"],
                           x["drift"], x["offset"])
@@ -72,6 +79,8 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_c
     XtX_inv = np.linalg.inv(X.T @ X)
     parts: dict[str, np.ndarray] = {}
 
+    # Each term counts only when the trial shows it beyond its noise (chi-square at p < 0.001):
+    # noise alone would otherwise widen every trial by its own chance fluctuations.
     # pull vs return: an extra term sign * c * sin(theta)
     sign = blk.sign.astype(float)
     C_pr = np.zeros((2, 2))
@@ -79,24 +88,25 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_c
         Xe = np.column_stack([c, -s, sign * s])
         coef = _ls(Xe, y)
         var_c = se2 * np.linalg.inv(Xe.T @ Xe)[2, 2]
-        excess = max(0.0, coef[2] ** 2 - var_c)
-        C_pr[1, 1] = excess
+        if coef[2] ** 2 > CHI2_999[1] * var_c:
+            C_pr[1, 1] = coef[2] ** 2
     parts["pull_vs_return"] = C_pr
 
-    # lack of fit: smooth structure per phase beyond the noise
-    excess_ms, n_used = 0.0, 0
+    # lack of fit: smooth structure per phase (Legendre P2-P4 in tilt) beyond the noise
+    ms, n_used = 0.0, 0
     for seg in p.segments:
         if len(seg) < 50:
             continue
         th = theta[seg]
         u = 2 * (th - th.min()) / max(np.ptp(th), 1e-9) - 1
-        L = np.column_stack([np.ones_like(u), u] + [np.polynomial.legendre.Legendre.basis(k)(u) for k in (2, 3, 4)])
-        fit = L @ _ls(L, r[seg])
-        smooth = fit - L[:, :2] @ _ls(L[:, :2], fit)  # the part a constant and a slope do not explain
-        expected = 3 * se2 / len(seg)
-        excess_ms += len(seg) * max(0.0, float(np.mean(smooth ** 2)) - expected)
+        L = np.column_stack([np.polynomial.legendre.Legendre.basis(k)(u) for k in range(5)])
+        coef = _ls(L, r[seg])
+        cov_coef = se2 * np.linalg.inv(L.T @ L)[2:, 2:]
+        chi2 = float(coef[2:] @ np.linalg.solve(cov_coef, coef[2:]))
+        if chi2 > CHI2_999[3]:
+            ms += float(np.sum((L[:, 2:] @ coef[2:]) ** 2))
         n_used += len(seg)
-    s2 = excess_ms / n_used if n_used else 0.0
+    s2 = ms / n_used if n_used else 0.0
     parts["lack_of_fit"] = s2 * n * XtX_inv
 
     # pivot: circle centres of the pull and the return arcs
@@ -105,17 +115,26 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_c
     for seg in p.segments:
         segs[int(sign[seg[0]])].append(seg)
     if segs[1] and segs[-1]:
-        centres = []
+        centres, covs = [], []
         for k in (1, -1):
-            idx = np.concatenate(segs[k])
-            centres.append(fit_circle(np.vstack([blk.tip_q[idx], blk.tip_q_rest[None, :]]))[0])
+            pts = np.vstack([blk.tip_q[np.concatenate(segs[k])], blk.tip_q_rest[None, :]])
+            centre, radius = fit_circle(pts)
+            u = pts - centre
+            Ja = np.column_stack([-u / np.linalg.norm(u, axis=1)[:, None], -np.ones(len(u))])
+            resid = np.linalg.norm(u, axis=1) - radius
+            centres.append(centre)
+            # the path is smoothed (Savitzky-Golay): its residuals are correlated, count that
+            kappa_a = integrated_autocorrelation_time(resid[:-1])
+            covs.append(max(float(np.var(resid)), 1e-14) * kappa_a * np.linalg.inv(Ja.T @ Ja)[:2, :2])
         half = 0.5 * (centres[0] - centres[1])
-        fx, fz = blk.force_xz[:, 0], blk.force_xz[:, 1]
-        J = _ls(X, np.column_stack([fz, -fx]))  # d phi / d delta through the moment about the pivot
-        C_piv = J @ np.outer(half, half) @ J.T
+        if half @ np.linalg.solve(0.25 * (covs[0] + covs[1]), half) > CHI2_999[2]:
+            fx, fz = blk.force_xz[:, 0], blk.force_xz[:, 1]
+            J = _ls(X, np.column_stack([fz, -fx]))  # d phi / d delta through the moment about the pivot
+            C_piv = J @ np.outer(half, half) @ J.T
     parts["pivot"] = C_piv
 
     parts["skid"] = skid_cov
+    parts["compliance"] = compliance_cov
     # The skid's fraction is taken to vary from trial to trial (how far a compliant pad rolls
     # depends on the press force and point, which vary): pooled like the rest, its scatter shows in
     # the trials'. A fraction shared by every trial would not average out (docs/estimation.md).
@@ -130,5 +149,5 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_c
         if sa > REPORT_FRACTION * own[0] or sb > REPORT_FRACTION * own[1]:
             flags.append(f"{text}: +{100 * sb / max(abs(phi[1]), 1e-12):.2f} % of m g z_c, "
                          f"+{100 * sa / max(abs(phi[0]), 1e-12):.2f} % of m g x_arm (1 SD)")
-    return Discrepancy(random=random, systematic=np.zeros((2, 2)),
+    return Discrepancy(random=random, systematic=compliance_cov,
                        parts_sd={k: _sd_pair(v) for k, v in parts.items()}, flags=tuple(flags))

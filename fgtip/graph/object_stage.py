@@ -32,20 +32,26 @@ from fgtip.settings import EstimatorSettings
 
 
 def summarize_trial(p: PreparedTrial, settings: EstimatorSettings, gravity: float,
-                    fingertip_radius: float | None, skid_frac) -> tuple[TrialSummary, Posterior]:
+                    fingertip_radius: float | None = None, skid_frac=None, compliance_range=None,
+                    reprepare=None) -> tuple[TrialSummary, Posterior]:
     """Stage 1: the trial's amplitudes, their covariance and discrepancy; and its gauge posterior
-    (for the nuisances in the report). With a declared skid range [lo, hi] the fingertip path is
-    corrected for its middle, and the range's spread (from a second solve at hi, the effect being
-    linear in f) is a systematic covariance."""
+    (for the nuisances in the report). A cell quantity known only within a range (the skid
+    fraction; the pad compliance, with reprepare(compliance) -> PreparedTrial) is taken at its
+    middle, and its spread comes from a second solve at the range's top (the effect being close
+    to linear over it): the skid's varies from trial to trial, the compliance's repeats."""
     skid = skid_frac is not None and bool(fingertip_radius)
     mid = 0.5 * (skid_frac[0] + skid_frac[1]) if skid else 0.0
     phi, cov, x, one, post = _gauge_amplitudes(without_skid(p, mid, fingertip_radius or 0.0), settings, gravity)
-    C_skid = np.zeros((2, 2))
-    if skid and skid_frac[1] > skid_frac[0]:
-        phi_hi, *_ = _gauge_amplitudes(without_skid(p, skid_frac[1], fingertip_radius), settings, gravity)
-        d = phi_hi - phi
-        C_skid = np.outer(d, d) / 3.0  # uniform over [lo, hi]: variance of (half-range)^2 / 3
-    disc = discrepancy(one.trials[0], x, one.sigma_tau[p.index], 1.0, cov, C_skid)
+
+    def spread(q: PreparedTrial) -> np.ndarray:  # uniform over [lo, hi]: (half-range)^2 / 3
+        d = _gauge_amplitudes(q, settings, gravity)[0] - phi
+        return np.outer(d, d) / 3.0
+    C_skid = spread(without_skid(p, skid_frac[1], fingertip_radius)) if skid and skid_frac[1] > skid_frac[0] \
+        else np.zeros((2, 2))
+    C_comp = np.zeros((2, 2))
+    if compliance_range is not None and reprepare is not None and compliance_range[1] > compliance_range[0]:
+        C_comp = spread(without_skid(reprepare(compliance_range[1]), mid, fingertip_radius or 0.0))
+    disc = discrepancy(one.trials[0], x, one.sigma_tau[p.index], 1.0, cov, C_skid, C_comp)
     return TrialSummary(p.index, p.far_edge, phi, cov, disc), post
 
 

@@ -5,7 +5,7 @@ trials themselves estimate, on top of their own (noise + discrepancy) covariance
 - T by the method of moments: the trials' sample covariance less their mean V_i, clipped to
   positive semi-definite;
 - the pooled phi by weights (V_i + T)^-1, its covariance (sum of weights)^-1, scaled by
-  max(1, q (t_{k-1,0.975} / z_0.975)^2) with q = sum r_i' W_i r_i / (2 (k - 1)) the
+  max(1, q (t_{2(k-1),0.975} / z_0.975)^2) with q = sum r_i' W_i r_i / (2 (k - 1)) the
   Hartung-Knapp-Sidik-Jonkman factor: when the trials scatter more than their covariances say,
   the scatter sets the SD, widened so that a handful of trials gets the Student-t interval's
   width as a Gaussian SD; never narrower than the model's own;
@@ -48,7 +48,7 @@ class Pooled:
     between: np.ndarray  # shape=(2, 2) T: the trials' scatter beyond their own covariances
     k: int  # trials
     hksj: float  # q: the trials' scatter over what their covariances say (1 for one trial)
-    scale: float  # applied to the pooled covariance: max(1, q (t_{k-1} / z)^2)
+    scale: float  # applied to the pooled covariance: max(1, q (t_{2(k-1)} / z)^2)
 
 
 def _psd(M: np.ndarray) -> np.ndarray:
@@ -71,6 +71,26 @@ def pool(trials: list[TrialSummary]) -> Pooled:
     mean = cov @ np.einsum("kij,kj->i", W, phi)
     d = phi - mean
     q = float(np.einsum("ki,kij,kj->", d, W, d)) / (2 * (k - 1))
-    t_factor = (stats.t.ppf(0.975, k - 1) / Z975) ** 2
+    t_factor = (stats.t.ppf(0.975, 2 * (k - 1)) / Z975) ** 2  # q has 2 (k - 1) degrees of freedom
     scale = max(1.0, q * t_factor)  # the scatter's variance with its t interval, or the model's if larger
     return Pooled(trials[0].far_edge, mean, cov * scale + sys_cov, T, k, q, scale)
+
+
+def outliers(trials: list[TrialSummary], k_sd: float) -> list[tuple[int, str, float]]:
+    """Trials whose theta* or B = m g z_c differ from the others' pooled estimate (leave one
+    out) by more than k_sd combined SDs: (trial index, name, z)."""
+    out = []
+    if len(trials) < 3:
+        return out
+    for i, t in enumerate(trials):
+        rest = pool(trials[:i] + trials[i + 1:])
+        C = t.cov + t.discrepancy.random + rest.cov
+        A, B = t.phi
+        gA, gB = rest.phi
+        g = np.array([B, -A]) / (A * A + B * B)  # d atan2(A, B)
+        z_theta = (np.arctan2(A, B) - np.arctan2(gA, gB)) / np.sqrt(g @ C @ g)
+        z_B = (B - gB) / np.sqrt(C[1, 1])
+        for name, z in (("theta_star", z_theta), ("m_g_z_c", z_B)):
+            if abs(z) > k_sd:
+                out.append((t.index, name, float(z)))
+    return out

@@ -13,7 +13,8 @@ The release has no meta.json. Its cell and objects, from its code and data (2026
   0.0866512 m behind the ball centre along the tool's +x: tip_T_sensor = ((-0.0866512, 0, 0), I).
 - F/T about 470 Hz and fingertip pose about 80 Hz, on separate clocks from one time origin.
 - the finger is held world-fixed and relies on its compliant tip rolling: the contact skids by
-  a fraction of r theta in [0, 1] (tool.skid_frac), r assumed 10 mm (the release does not say).
+  a fraction of r theta in [0, 1] (tool.skid_frac), r assumed 10 mm (the release does not say);
+  tip and faces give by 1e-5 to 5e-5 m/N (tool.pad_compliance_m_per_N, assumed).
 - x_c is the release's known horizontal CoM distance (its objects.py); ground truth from CAD and a
   scale; mu_t's truth is the release's own push resolved with the scale mass. The monitor's CoM
   is known to about 1 cm, so its x_c carries that SD; the others are "given" (the default SD).
@@ -42,6 +43,9 @@ GRAVITY = 9.81
 # release does not give the ball's radius; 10 mm is assumed.
 FINGERTIP_RADIUS_M = 0.010
 SKID_FRAC = (0.0, 1.0)
+# The compliant fingertip and the objects' faces give under the load; neither stiffness is in the
+# release: 2e4-1e5 N/m (a silicone tip, a thin acrylic or printed face) is assumed.
+PAD_COMPLIANCE_M_PER_N = (1e-5, 5e-5)
 
 
 # x_c [m] (sd None: given), and the truth: m [kg], z_c [m], mu_t
@@ -59,7 +63,7 @@ def cell_meta() -> dict:
         "schema": SCHEMA, "gravity": GRAVITY, "fingertip_radius": FINGERTIP_RADIUS_M,
         "tip_T_sensor": {"xyz": [-BALL_TO_WRENCH_ORIGIN_M, 0.0, 0.0], "qxyzw": [0.0, 0.0, 0.0, 1.0]},
         "pivot": {"point": list(PIVOT_POINT), "axis": list(PIVOT_AXIS), "sd_m": PIVOT_SD_M},
-        "tool": {"skid_frac": list(SKID_FRAC)},
+        "tool": {"skid_frac": list(SKID_FRAC), "pad_compliance_m_per_N": list(PAD_COMPLIANCE_M_PER_N)},
     }
 
 

@@ -17,15 +17,20 @@ from fgtip.preprocess.tip import PreparedTrial
 
 def without_skid(p: PreparedTrial, frac: float, radius: float) -> PreparedTrial:
     """p with its fingertip samples (tilt regressors and arc points) corrected for a skid of
-    frac * radius * theta; theta from the uncorrected path about the initial pivot."""
+    frac * radius * theta, theta about the initial pivot."""
     if frac == 0.0:
         return p
 
     def corrected(q: np.ndarray) -> np.ndarray:
-        u = q - p.delta0
-        theta = np.arctan2(u[:, 0], u[:, 1]) - np.arctan2(*(p.block.tip_q_rest - p.delta0))
-        face = np.column_stack([np.cos(theta), -np.sin(theta)])  # x_O turned with the object
-        return q + (frac * radius * theta)[:, None] * face
+        # the skid is f r theta of the object's tilt, which the corrected path gives: iterate (a
+        # short arc's circle fit turns a 0.03 mm spiral into a 0.7 mm pivot error)
+        out = q
+        for _ in range(4):
+            u = out - p.delta0
+            theta = np.arctan2(u[:, 0], u[:, 1]) - np.arctan2(*(p.block.tip_q_rest - p.delta0))
+            face = np.column_stack([np.cos(theta), -np.sin(theta)])  # x_O turned with the object
+            out = q + (frac * radius * theta)[:, None] * face
+        return out
     block = replace(p.block, tip_q=corrected(p.block.tip_q))
     return replace(p, block=block, arc_points=corrected(p.arc_points))
 

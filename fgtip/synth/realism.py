@@ -13,7 +13,8 @@ What differs from the exact model, per trial:
 - the finger is world-fixed, so the contact point moves along the top face by f r theta relative
   to the object (f ~ U(skid_frac)); the ball centre then does not turn rigidly with the object
   and z_c reads a few percent high (the release's README says as much of its world-fixed finger);
-- the top face gives under the load (compliance_m_per_N): ball and contact move with the force;
+- tip and top face give under the load (compliance_m_per_N, one value per object): ball and
+  contact move with the force;
 - the press lands at a different point (press_point_sd_m) with a different force each trial;
 - fingertip/pivot friction (hysteresis) of a trial-dependent size;
 - the dwell at the top is logged as hold (state 2), as the release does: 1, 2, 3, 2, 4, 5;
@@ -64,7 +65,7 @@ class Realism:
     fingertip_radius_m: float = press_pull.FINGERTIP_RADIUS_M
     press_point_sd_m: float = 2e-3  # press location trial to trial
     press_force_rel_sd: float = 0.05
-    compliance_m_per_N: tuple = (1e-5, 5e-5)  # top-face deflection along the applied force
+    compliance_m_per_N: tuple = press_pull.PAD_COMPLIANCE_M_PER_N  # tip and top face give along the load, per object
     hysteresis_frac: tuple = (0.01, 0.04)  # fingertip/pivot friction, fraction of m g x_arm
     torque_offset_frac: tuple = (0.004, 0.044)  # offset left in the data, fraction of m g x_c
     force_offset_sd_N: float = 0.05
@@ -111,8 +112,9 @@ def _rot(theta, x, z):
 
 
 def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, real: Realism, rng,
-                   edge: str = "near") -> tuple[FtStream, PoseStream, dict]:
-    """One press-and-pull in the release's cell. Returns (ft, pose, truth of this trial)."""
+                   edge: str = "near", comp: float | None = None) -> tuple[FtStream, PoseStream, dict]:
+    """One press-and-pull in the release's cell; comp: the object's compliance [m/N] (drawn if
+    None). Returns (ft, pose, truth of this trial)."""
     g, H, r = spec.gravity, obj.top_height, real.fingertip_radius_m
     a = max(0.004, spec.press_a + rng.normal(0, real.press_point_sd_m))
     Fp = spec.press_N * max(0.5, 1 + rng.normal(0, real.press_force_rel_sd))
@@ -120,7 +122,7 @@ def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, real: R
     b = rng.uniform(*real.hysteresis_frac) * obj.m * g * x_arm
     skid = rng.uniform(*real.skid_frac)
     creep = rng.normal(0, real.pivot_creep_sd_m)
-    comp = rng.uniform(*real.compliance_m_per_N)
+    comp = rng.uniform(*real.compliance_m_per_N) if comp is None else comp
     placement = rng.normal(0, real.placement_sd_m)
     omega = spec.speed / math.hypot(a, H + r)
     th_max = stop_angle(x_arm, obj.z_c, spec.eta)
@@ -232,15 +234,16 @@ def synthesize(obj: SynthObject, n_trials: int = 10, seed: int = 0, real: Realis
     rng = np.random.default_rng(seed)
     push_ft, push_truth = simulate_push(obj, spec, noise, real, rng) if push else (None, None)
     trials, truth = [], {}
+    comp = rng.uniform(*real.compliance_m_per_N)  # the object's faces and the tip: the same every trial
     for i in range(n_trials):
-        ft, pose, tr = simulate_trial(obj, spec, noise, real, rng)
+        ft, pose, tr = simulate_trial(obj, spec, noise, real, rng, comp=comp)
         trials.append((i + 1, ft, pose, {}))
         truth[i + 1] = tr
     if push_truth:
         truth["push"] = push_truth
     q = Rotation.from_matrix(RELEASE_BASE_R_TIP).as_quat()
-    # the cell as the importer describes the release's (the skid range declared there is the
-    # range drawn here: that term of the bench is judged on its own model)
+    # the cell as the importer describes the release's (the skid and compliance ranges declared
+    # there are the ranges drawn here: those terms of the bench are judged on their own model)
     meta = {**press_pull.cell_meta(), "object": obj.name, "gravity": spec.gravity,
             "x_c": {"mean": obj.x_c + rng.normal(0, real.x_c_error_sd_m)},  # given: no SD
             "ground_truth": {"m": obj.m, "z_c": obj.z_c, "x_c": obj.x_c, "mu_t": obj.mu_t, "width": obj.width,

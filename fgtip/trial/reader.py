@@ -204,7 +204,7 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
     name = d.get("object")
     if name is not None and not isinstance(name, str):
         raise TrialFormatError(f"{path}: object: expected a name (string), got {name!r}")
-    tool_mass, tool_com, pad_compliance, skid = 0.0, np.zeros(3), 0.0, None
+    tool_mass, tool_com, pad_compliance, skid, comp_range = 0.0, np.zeros(3), 0.0, None, None
     if d.get("tool") is not None:  # optional: the tool's weight and its fingertip pad (extension)
         tool = _obj(path, "tool", d["tool"])
         if tool.get("mass") is not None:  # for trials whose orientation changes after the tare
@@ -212,6 +212,13 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
             tool_com = _vec(path, "tool.com", _require(path, "tool", tool, "com"), 3)
         if tool.get("pad_stiffness") is not None:  # a compliant fingertip pad [N/m]
             pad_compliance = 1.0 / _num(path, "tool.pad_stiffness", tool["pad_stiffness"], positive=True)
+        if tool.get("pad_compliance_m_per_N") is not None:  # known within a range [m/N]
+            if tool.get("pad_stiffness") is not None:
+                raise TrialFormatError(f"{path}: tool.pad_compliance_m_per_N: give it or tool.pad_stiffness, not both")
+            lo, hi = _vec(path, "tool.pad_compliance_m_per_N", tool["pad_compliance_m_per_N"], 2)
+            if not 0 <= lo <= hi:
+                raise TrialFormatError(f"{path}: tool.pad_compliance_m_per_N: expected 0 <= lo <= hi, got {[lo, hi]}")
+            pad_compliance, comp_range = 0.5 * (lo + hi), (float(lo), float(hi))
         if tool.get("skid_frac") is not None:  # a world-fixed finger's skid, fractions of r theta
             lo, hi = _vec(path, "tool.skid_frac", tool["skid_frac"], 2)
             if not 0 <= lo <= hi <= 1:
@@ -230,6 +237,7 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
     return ObjectMeta(gravity=gravity, fingertip_radius=radius, tip_t_sensor=xyz, tip_q_sensor=q,
                       pivot=pivot, x_c=x_c, width=width, ground_truth=gt, tool_mass=tool_mass, tool_com=tool_com,
                       pad_compliance=pad_compliance, push_base_q_tip=push_q, skid_frac=skid,
+                      pad_compliance_range=comp_range,
                       object=name, extra={k: v for k, v in d.items() if k not in known})
 
 

@@ -64,6 +64,9 @@ class ObjectMeta:
     tool_mass: float = 0.0  # [kg] of everything behind the sensor's gauges (tool gravity)
     tool_com: np.ndarray = field(default_factory=lambda: np.zeros(3))  # its CoM in {S} [m]
     pad_compliance: float = 0.0  # [m/N] fingertip pad, 1 / stiffness; 0: a rigid finger
+    # a compliance known only within (lo, hi) [m/N] (pad and top face): pad_compliance is its
+    # middle, and the estimate carries the range's spread
+    pad_compliance_range: tuple[float, float] | None = None
     # how far the contact skids along the face relative to the object, as fractions (lo, hi) of
     # r theta (a world-fixed finger); None: the finger turns with the object (no skid term)
     skid_frac: tuple[float, float] | None = None
