@@ -12,8 +12,8 @@ onto phi through the linear least-squares fit tau = A cos(theta) - B sin(theta):
   beyond what noise explains) is a missing term; its projection on the model is not seen, so it
   is taken as one more error of that size, with one effective sample;
 - pivot (random): the arc's circle centre during the pull and during the return differ when the
-  edge creeps under the press; half the difference is an error of the pivot, carried through
-  the lever of the measured force;
+  edge creeps under the press; the trial refitted about each (moment and tilt) gives two phi,
+  and half their difference is an error of phi;
 - skid (when the cell declares one: meta.json tool.skid_frac): a world-fixed finger's contact
   moves along the face by f r theta relative to the object, f in [lo, hi]
   (fgtip.preprocess.skid corrects the path for the middle); the spread of f is a covariance of
@@ -32,7 +32,6 @@ import numpy as np
 
 from fgtip.graph import residuals as res
 from fgtip.graph.noise_scale import integrated_autocorrelation_time
-from fgtip.models.tilt import fit_circle
 from fgtip.preprocess.tip import PreparedTrial
 
 # Widening is reported when a term adds this fraction of the trial's own SD of B or A.
@@ -115,22 +114,36 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_c
     for seg in p.segments:
         segs[int(sign[seg[0]])].append(seg)
     if segs[1] and segs[-1]:
+        # each phase's pivot with the trial's arc radius held (a short arc's free circle fit is
+        # ill-conditioned along the radius: a 0.03 mm spiral moves its centre by 0.7 mm)
+        R_fit = float(np.linalg.norm(blk.tip_q_rest - x["delta"]))
         centres, covs = [], []
         for k in (1, -1):
-            pts = np.vstack([blk.tip_q[np.concatenate(segs[k])], blk.tip_q_rest[None, :]])
-            centre, radius = fit_circle(pts)
-            u = pts - centre
-            Ja = np.column_stack([-u / np.linalg.norm(u, axis=1)[:, None], -np.ones(len(u))])
-            resid = np.linalg.norm(u, axis=1) - radius
-            centres.append(centre)
-            # the path is smoothed (Savitzky-Golay): its residuals are correlated, count that
-            kappa_a = integrated_autocorrelation_time(resid[:-1])
-            covs.append(max(float(np.var(resid)), 1e-14) * kappa_a * np.linalg.inv(Ja.T @ Ja)[:2, :2])
+            pts = blk.tip_q[np.concatenate(segs[k])]
+            ctr = np.array(x["delta"], float)
+            for _ in range(5):
+                u = pts - ctr
+                dist = np.linalg.norm(u, axis=1)
+                Ja = -u / dist[:, None]
+                ctr = ctr - _ls(Ja, dist - R_fit)
+            u = pts - ctr
+            dist = np.linalg.norm(u, axis=1)
+            Ja = -u / dist[:, None]
+            resid = dist - R_fit
+            kappa_a = integrated_autocorrelation_time(resid)  # the path is smoothed: correlated
+            centres.append(ctr)
+            covs.append(max(float(np.var(resid)), 1e-14) * kappa_a * np.linalg.inv(Ja.T @ Ja))
         half = 0.5 * (centres[0] - centres[1])
         if half @ np.linalg.solve(0.25 * (covs[0] + covs[1]), half) > CHI2_999[2]:
+            # what each phase's pivot makes of the whole trial: moment and tilt about it
             fx, fz = blk.force_xz[:, 0], blk.force_xz[:, 1]
-            J = _ls(X, np.column_stack([fz, -fx]))  # d phi / d delta through the moment about the pivot
-            C_piv = J @ np.outer(half, half) @ J.T
+            phis = []
+            for ctr in centres:
+                d = ctr - x["delta"]
+                th_c, _ = res.tilt(blk, ctr)
+                phis.append(_ls(np.column_stack([np.cos(th_c), -np.sin(th_c)]), y - d[1] * fx + d[0] * fz))
+            dphi = 0.5 * (phis[0] - phis[1])
+            C_piv = np.outer(dphi, dphi)
     parts["pivot"] = C_piv
 
     parts["skid"] = skid_cov

@@ -41,16 +41,18 @@ def summarize_trial(p: PreparedTrial, settings: EstimatorSettings, gravity: floa
     to linear over it): the skid's varies from trial to trial, the compliance's repeats."""
     skid = skid_frac is not None and bool(fingertip_radius)
     mid = 0.5 * (skid_frac[0] + skid_frac[1]) if skid else 0.0
-    phi, cov, x, one, post = _gauge_amplitudes(without_skid(p, mid, fingertip_radius or 0.0), settings, gravity)
+    r_tip = fingertip_radius or 0.0
+    base = without_skid(p, mid, r_tip)
+    phi, cov, x, one, post = _gauge_amplitudes(base, settings, gravity)
 
     def spread(q: PreparedTrial) -> np.ndarray:  # uniform over [lo, hi]: (half-range)^2 / 3
         d = _gauge_amplitudes(q, settings, gravity)[0] - phi
         return np.outer(d, d) / 3.0
-    C_skid = spread(without_skid(p, skid_frac[1], fingertip_radius)) if skid and skid_frac[1] > skid_frac[0] \
+    C_skid = spread(without_skid(p, skid_frac[1], r_tip)) if skid and skid_frac[1] > skid_frac[0] \
         else np.zeros((2, 2))
     C_comp = np.zeros((2, 2))
     if compliance_range is not None and reprepare is not None and compliance_range[1] > compliance_range[0]:
-        C_comp = spread(without_skid(reprepare(compliance_range[1]), mid, fingertip_radius or 0.0))
+        C_comp = spread(without_skid(reprepare(compliance_range[1]), mid, r_tip))
     disc = discrepancy(one.trials[0], x, one.sigma_tau[p.index], 1.0, cov, C_skid, C_comp)
     return TrialSummary(p.index, p.far_edge, phi, cov, disc), post
 

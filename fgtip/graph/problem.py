@@ -214,7 +214,7 @@ class ObjectProblem:
         """Vision pivot, bias priors and out-of-contact windows, hysteresis prior."""
         s = self.settings
         tv = self.trial_vars(p)
-        G.add(prior_factor(tv["delta"], np.zeros(2), p.pivot_sd))
+        G.add(prior_factor(tv["delta"], np.zeros(2), [p.pivot_sd, p.pivot_sd if p.pivot_sd_z is None else p.pivot_sd_z]))
         G.add(prior_factor(tv["drift"], np.zeros(3), [s.drift_prior_force_N_per_s,
                                                       s.drift_prior_force_N_per_s,
                                                       s.drift_prior_torque_Nm_per_s]))

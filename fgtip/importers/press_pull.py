@@ -36,6 +36,7 @@ LAYOUT = "press-pull-tipping"
 PIVOT_POINT = (0.61, 0.0, 0.0)  # [m] in {B}
 PIVOT_AXIS = (0.0, -1.0, 0.0)
 PIVOT_SD_M = 5e-3  # hand placement against the nominal edge line
+PIVOT_SD_Z_M = 5e-4  # the edge is on the table plane; a short arc alone leaves its height to mm
 BALL_TO_WRENCH_ORIGIN_M = 0.0866512  # along the tool's +x, towards the sensor: behind the ball
 GRAVITY = 9.81
 # The finger is world-fixed (the paper's Sec. 2.3) on a compliant fingertip that rolls part of
@@ -62,7 +63,7 @@ def cell_meta() -> dict:
     return {
         "schema": SCHEMA, "gravity": GRAVITY, "fingertip_radius": FINGERTIP_RADIUS_M,
         "tip_T_sensor": {"xyz": [-BALL_TO_WRENCH_ORIGIN_M, 0.0, 0.0], "qxyzw": [0.0, 0.0, 0.0, 1.0]},
-        "pivot": {"point": list(PIVOT_POINT), "axis": list(PIVOT_AXIS), "sd_m": PIVOT_SD_M},
+        "pivot": {"point": list(PIVOT_POINT), "axis": list(PIVOT_AXIS), "sd_m": PIVOT_SD_M, "sd_z_m": PIVOT_SD_Z_M},
         "tool": {"skid_frac": list(SKID_FRAC), "pad_compliance_m_per_N": list(PAD_COMPLIANCE_M_PER_N)},
     }
 

@@ -52,7 +52,7 @@ class PreparedTrial:
     segments: tuple[np.ndarray, ...]  # index arrays into block: contiguous pull / return runs
     far_edge: bool
     has_return: bool
-    pivot_sd: float
+    pivot_sd: float  # [m] the vision pivot's SD along x_O (and z_O unless pivot_sd_z)
     delta0: np.ndarray
     radius0: float
     sigma_tau0: float  # [N m] torque noise at rest (hold phase)
@@ -65,6 +65,7 @@ class PreparedTrial:
     frame_axis: np.ndarray  # y_O used (vision axis, or refined from the arc)
     vision_point: np.ndarray  # the vision pivot point in {B}, origin of {O}
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    pivot_sd_z: float | None = None  # [m] vertical; None: pivot_sd
 
 
 # Floors keep noise-free (debug) data well conditioned: far below any real sensor's noise.
@@ -222,7 +223,7 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     resid = np.linalg.norm(arc_points - delta0, axis=1) - radius0
     prepared = PreparedTrial(
         index=trial.index, block=block, arc_points=arc_points, bias_windows=tuple(windows),
-        segments=segs, far_edge=far_edge, has_return=has_return, pivot_sd=trial.meta.pivot.sd_m,
+        segments=segs, far_edge=far_edge, has_return=has_return, pivot_sd=trial.meta.pivot.sd_m, pivot_sd_z=trial.meta.pivot.sd_xz[1],
         delta0=delta0, radius0=radius0, sigma_tau0=sigma_tau0,
         sigma_arc0=float(max(np.std(resid), SIGMA_ARC_FLOOR)), theta_on=theta_on, max_tilt=float(theta[lifted].max()),
         press_N=press_N, duration_s=float(fr.t[-1] - fr.t[0]), frame=fr, frame_axis=axis,

@@ -60,7 +60,10 @@ class Realism:
     dwell_s: float = 0.5  # hold at the reversal (state 2)
     dwell_state: int = STATE_HOLD  # how the dwell is logged (the release: hold)
     placement_sd_m: float = 1.5e-3  # edge position trial to trial (the release corrects creep of mm)
-    pivot_creep_sd_m: float = 5e-4  # edge slides along x_O over the pull under the press
+    # The edge slides along x_O over the pull under the press. Whatever its sign it pulls z_c low
+    # here (0.5 mm: theta* +0.3 to +0.6 deg on the box); the paper's z_c errors are all high or
+    # nil, so creep is at most a fraction of a millimetre.
+    pivot_creep_sd_m: float = 2e-4
     skid_frac: tuple = (0.0, 1.0)  # contact moves along the face by f r theta, f ~ U
     fingertip_radius_m: float = press_pull.FINGERTIP_RADIUS_M
     press_point_sd_m: float = 2e-3  # press location trial to trial

@@ -156,7 +156,8 @@ def parse_pivot(src: str, value) -> Pivot:
         raise TrialFormatError(f"{src}: pivot.axis: not horizontal ({math.degrees(tilt):.1f} deg "
                                f"from the table plane; at most {math.degrees(MAX_AXIS_TILT_RAD):.0f})")
     sd = _num(src, "pivot.sd_m", _require(src, "pivot", d, "sd_m"), positive=True)
-    return Pivot(point=point, axis=axis, sd_m=sd)
+    sd_z = _num(src, "pivot.sd_z_m", d["sd_z_m"], positive=True) if d.get("sd_z_m") is not None else None
+    return Pivot(point=point, axis=axis, sd_m=sd, sd_z_m=sd_z)
 
 
 def parse_gaussian(src: str, field: str, value, positive_mean=True) -> Gaussian1:

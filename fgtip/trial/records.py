@@ -43,6 +43,11 @@ class Pivot:
     point: np.ndarray  # shape=(3,) [m]
     axis: np.ndarray  # shape=(3,) unit
     sd_m: float  # [m] per horizontal/vertical offset component in the tipping plane
+    sd_z_m: float | None = None  # [m] the vertical one when it is known better (the table plane); None: sd_m
+
+    @property
+    def sd_xz(self) -> tuple[float, float]:
+        return self.sd_m, self.sd_m if self.sd_z_m is None else self.sd_z_m
 
 
 @dataclass(frozen=True)
