@@ -23,3 +23,15 @@ def test_planner_bench_writes_the_issue_s_keys():
     assert len(r["objects"]) == 12 and r["force_limit_violations"] == 0
     assert all(f <= r["F_max_N"] for o in r["objects"] for f in o["planner"]["forces"])
     assert math.isfinite(r["planner_mean_attempts"]) and "paper rule" in planner.report(r)
+
+
+def test_realism_coverage_bench_writes_the_issue_s_keys(tmp_path):
+    """Two seeds through the CLI: the JSON has the issue's keys, fractions in [0, 1]."""
+    out = tmp_path / "r.json"
+    p = run_cli("-m", "fgtip.bench", "coverage", "--realism", "--seeds", "2", "--json", str(out))
+    assert p.returncode == 0, p.stderr
+    r = load_json(out)
+    assert r["seeds"] == 2
+    for key in ("single", "fused10", "baseline_single", "baseline_fused10"):
+        assert set(r[key]) == {"m", "z_c", "mu_t", "theta_star"} and all(0 <= c <= 1 for c in r[key].values())
+    assert "baseline" in p.stdout

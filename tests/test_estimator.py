@@ -206,9 +206,9 @@ def test_a_disagreeing_trial_is_flagged():
     ds = synthesize(OBJECTS["heart"], n_trials=3, seed=1, spec=FAST, prior_error=False)
     heavier = synthesize(dataclasses.replace(OBJECTS["heart"], z_c=0.115), n_trials=3, seed=1, spec=FAST)
     ds2 = dataclasses.replace(ds, trials=ds.trials[:2] + heavier.trials[2:])
-    flagged = [w for w in estimate(to_trial_set(ds2)).warnings if "differs from the fused estimate" in w]
+    flagged = [w for w in estimate(to_trial_set(ds2)).warnings if "differs from the other trials'" in w]
     assert any(w.startswith("trial 03") for w in flagged)
-    assert not any("differs from the fused" in w for w in estimate(to_trial_set(ds)).warnings)
+    assert not any("differs from the other" in w for w in estimate(to_trial_set(ds)).warnings)
 
 
 def test_a_group_of_a_near_and_a_far_trial_is_estimated_together():

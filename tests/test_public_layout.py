@@ -156,3 +156,46 @@ def test_fingertip_radius_is_optional(tmp_path):
     assert read_trial_set(d).meta.fingertip_radius is None
     p = run_cli("-m", "fgtip.estimate", d, "--quiet")
     assert p.returncode == 0, p.stderr
+
+
+def test_a_declared_skid_is_taken_out_of_the_fingertip_path():
+    """Noise-free exact physics but for a rigid ball's full skid (f = 1): undeclared, z_c reads
+    high by percent; declared as tool.skid_frac [1, 1], the estimate is the truth's."""
+    from fgtip.synth.objects import OBJECTS
+    obj = OBJECTS["box"]
+    real = dataclasses.replace(realism.Realism.off(), skid_frac=(1.0, 1.0))
+    ds = realism.synthesize(obj, n_trials=1, seed=0, real=real, noise=NoiseModel.off())
+    ds.meta["tool"] = {}
+    plain = estimate(to_trial_set(ds), per_trial=False).fused.estimate("z_c").mean
+    ds.meta["tool"] = {"skid_frac": [1.0, 1.0]}
+    fixed = estimate(to_trial_set(ds), per_trial=False).fused.estimate("z_c").mean
+    x_c_err = ds.meta["x_c"]["mean"] / obj.x_c  # the given x_c (exact here) sets z_c's scale
+    assert plain / (obj.z_c * x_c_err) - 1 > 0.02
+    assert fixed == pytest.approx(obj.z_c * x_c_err, rel=2e-3)
+
+
+def test_a_skid_range_needs_the_fingertip_radius(tmp_path):
+    from tests.helpers import make_dir
+    d = make_dir(tmp_path / "d")
+    meta = load_json(os.path.join(d, "meta.json"))
+    meta.pop("fingertip_radius")
+    meta["tool"] = {"skid_frac": [0, 1]}
+    with open(os.path.join(d, "meta.json"), "w") as f:
+        json.dump(meta, f)
+    p = run_cli("-m", "fgtip.estimate", d)
+    assert p.returncode == 2 and "fingertip_radius: missing (tool.skid_frac needs it)" in p.stderr
+
+
+def test_exact_trials_are_seldom_widened_and_realistic_ones_say_why():
+    """The discrepancy terms count only beyond the noise: exact-model trials (noise on) are
+    rarely widened; the report carries each trial's discrepancy and the between-trial SDs."""
+    from fgtip.report import build_report
+    from fgtip.synth.dataset import synthesize
+    from fgtip.synth.objects import OBJECTS
+    ds = synthesize(OBJECTS["heart"], n_trials=6, seed=4, prior_error=False)
+    res = estimate(to_trial_set(ds))
+    widened = sum(bool(s.discrepancy.flags) for s in res.summaries.values())
+    assert widened <= 1
+    rep = build_report(res, to_trial_set(ds))
+    assert rep["fusion"] == "random_effects" and set(rep["between_trial_sd"]) >= {"m", "z_c", "theta_star"}
+    assert all("discrepancy" in t and set(t["discrepancy"]) == {"widened", "flags", "sd_rel"} for t in rep["trials"])

@@ -3,7 +3,7 @@ covariance on the amplitudes it observes, phi = (A, B) = (m g x_arm, m g z_c) [N
 
 The moment-balance model is exact only for a rigid object on a fixed edge, a finger that turns
 rigidly with it and a constant hysteresis. A real trial breaks each a little; the noise scale
-fitted to the residuals does not see errors that the parameters absorb. Four terms, each mapped
+fitted to the residuals does not see errors that the parameters absorb. The terms, each mapped
 onto phi through the linear least-squares fit tau = A cos(theta) - B sin(theta):
 
 - pull vs return (random): a hysteresis that changes with tilt makes the two phases' B differ;
@@ -14,6 +14,8 @@ onto phi through the linear least-squares fit tau = A cos(theta) - B sin(theta):
 - pivot (random): the arc's circle centre during the pull and during the return differ when the
   edge creeps under the press; the trial refitted about each (moment and tilt) gives two phi,
   and half their difference is an error of phi;
+- vision pivot (random): the arc's pivot far from the vision pivot (beyond vision's SD): one of
+  them is wrong; half the difference of phi about each;
 - skid (when the cell declares one: meta.json tool.skid_frac): a world-fixed finger's contact
   moves along the face by f r theta relative to the object, f in [lo, hi]
   (fgtip.preprocess.skid corrects the path for the middle); the spread of f is a covariance of
@@ -146,17 +148,31 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_c
             C_piv = np.outer(dphi, dphi)
     parts["pivot"] = C_piv
 
+    # the arc's pivot against vision's: far apart, one of them is wrong (vision, or the object slid
+    # between the rest and the arc); half the difference of phi about each is an error of phi
+    C_vis = np.zeros((2, 2))
+    sd_v = np.array([p.pivot_sd, p.pivot_sd if p.pivot_sd_z is None else p.pivot_sd_z])
+    dv = np.asarray(x["delta"], float)
+    if float(np.sum((dv / sd_v) ** 2)) > CHI2_999[2]:
+        fx, fz = blk.force_xz[:, 0], blk.force_xz[:, 1]
+        th_v, _ = res.tilt(blk, np.zeros(2))
+        phi_v = _ls(np.column_stack([np.cos(th_v), -np.sin(th_v)]), y + dv[1] * fx - dv[0] * fz)
+        half = 0.5 * (phi - phi_v)
+        C_vis = np.outer(half, half)
+    parts["vision_pivot"] = C_vis
+
     parts["skid"] = skid_cov
     parts["compliance"] = compliance_cov
     # The skid's fraction is taken to vary from trial to trial (how far a compliant pad rolls
     # depends on the press force and point, which vary): pooled like the rest, its scatter shows in
     # the trials'. A fraction shared by every trial would not average out (docs/estimation.md).
-    random = parts["pull_vs_return"] + parts["lack_of_fit"] + parts["pivot"] + parts["skid"]
+    random = parts["pull_vs_return"] + parts["lack_of_fit"] + parts["pivot"] + parts["vision_pivot"] + parts["skid"]
     own = _sd_pair(phi_cov)
     flags = []
     why = {"pull_vs_return": "pull and return disagree beyond the hysteresis model",
            "lack_of_fit": "the residual has structure against tilt (lack of fit)",
-           "pivot": "the pull's and the return's arcs have different pivots (the edge crept)"}
+           "pivot": "the pull's and the return's arcs have different pivots (the edge crept)",
+           "vision_pivot": "the arc's pivot is far from the vision pivot (vision error, or the object slid)"}
     for name, text in why.items():
         sa, sb = _sd_pair(parts[name])
         if sa > REPORT_FRACTION * own[0] or sb > REPORT_FRACTION * own[1]:

@@ -50,6 +50,8 @@ def prepare_push(push: Push, meta: ObjectMeta, settings: EstimatorSettings,
     a, b, threshold = contact_run(ft, pushing, settings.quiet_force_N)
     if b - a < 100:
         raise DataQualityError(f"{name}_ft: fx,fy,fz: no contact force above {threshold:.3g} N while pushing")
+    if push.pose is None:  # no retract state marks the release: end where the force leaves the plateau
+        b = release_start(ft, a, b)
     warnings = list(push.warnings)
     windows = out_of_contact_windows(t, ft, a, b)
     if not windows:
@@ -137,6 +139,17 @@ def rest_orientation(pose: PoseStream) -> np.ndarray | None:
     q = q * np.sign(q @ q[0])[:, None]
     m = q.mean(axis=0)
     return m / np.linalg.norm(m)
+
+
+def release_start(ft: np.ndarray, a: int, b: int, frac: float = 0.9) -> int:
+    """The last sample of the contact run [a, b) whose smoothed force is still within frac of the
+    sliding level (the median of the run's middle half): without a pose stream the run would
+    take in the release ramp, whose falling force biased the sliding level low by 1-2 %."""
+    smooth = median_savgol(ft[a:b], median_window=5, sg_window=25, sg_order=2)
+    n = b - a
+    level = float(np.median(smooth[n // 4: 3 * n // 4]))
+    keep = np.flatnonzero(smooth >= frac * level)
+    return a + int(keep[-1]) + 1 if len(keep) else b
 
 
 def contact_run(ft: np.ndarray, pushing: np.ndarray, quiet_force_N: float) -> tuple[int, int, float]:

@@ -5,7 +5,7 @@ It is a separate mode (python -m fgtip.synth OBJECT --realism ...), not a change
 generator: the exact one checks that the estimator is right on its own model; this one checks
 that the posterior stays honest when the model is wrong. Every magnitude is a documented field of
 `Realism`, drawn per trial (or per object) from the range given there; the ranges come from what
-the public release and the paper show of a real cell (docs/realism.md gives the sources).
+the public release and the paper show of a real cell (docs/estimation.md gives the sources).
 
 What differs from the exact model, per trial:
 - the object stands where it was left: its edge is off the nominal line by placement_sd_m, and
