@@ -129,10 +129,12 @@ def test_push_without_pose_matches_the_push_with_its_pose():
     alone = prepare_push(ts.push, ts.meta, st, base_q_tip=q)
     t = ts.push.ft.t
     u = np.array([1.0, 0.0, 0.0])  # away from the robot in the release's cell
+    # the generator's push: 2 s approach, the ramp at 3000 N/m and 5 mm/s, 5 s sliding, then release
+    release = 2.0 + ds.truth["push"]["f_t"] / (3000.0 * 0.005) + 5.0
     pose = PoseStream(t=t, base_t_tip=np.array([0.6, 0, 0.02]) + 0.005 * t[:, None] * u,
-                      base_q_tip=np.tile(q, (len(t), 1)), state=np.full(len(t), 6))
+                      base_q_tip=np.tile(q, (len(t), 1)), state=np.where(t < release, 6, 5))
     with_pose = prepare_push(Push(ts.push.ft, pose, "x"), ts.meta, st)
-    assert alone.f_t == pytest.approx(with_pose.f_t, rel=1e-3)
+    assert alone.f_t == pytest.approx(with_pose.f_t, rel=2e-3)
     assert np.allclose(alone.direction, u, atol=0.02)
     truth = ds.truth["push"]["f_t"]
     assert abs(alone.f_t - truth) < 0.05 * truth

@@ -20,11 +20,11 @@ import numpy as np
 from fgtip.graph import residuals as res
 from fgtip.graph.covariance import joint_covariance
 from fgtip.graph.discrepancy import discrepancy
-from fgtip.graph.factors import block_factor, prior_factor, read
+from fgtip.graph.factors import block_factor, read
 from fgtip.graph.gauss_newton import gauss_newton
 from fgtip.graph.keys import object_var
 from fgtip.graph.posterior import Posterior
-from fgtip.graph.problem import GAUGE_SD, ObjectProblem, Priors
+from fgtip.graph.problem import ObjectProblem, Priors
 from fgtip.graph.random_effects import Pooled, TrialSummary, pool
 from fgtip.preprocess.skid import without_skid
 from fgtip.preprocess.tip import PreparedTrial
@@ -79,20 +79,7 @@ def object_posterior(prob: ObjectProblem, summaries: list[TrialSummary],
               if any(s.far_edge == far for s in summaries)]
     ov = {v.name: v for v in prob.object_vars()}
     G = gtsam.NonlinearFactorGraph()
-    gauge_x, gauge_w = prob._gauge_x_c_width()
-    if gauge_x is not None:
-        G.add(prior_factor(ov["x_c"], gauge_x, GAUGE_SD))
-    elif prob.priors.x_c is not None:
-        G.add(prior_factor(ov["x_c"], prob.priors.x_c.mean, prob.priors.x_c.sd))
-    if "width" in ov:
-        if gauge_w is not None:
-            G.add(prior_factor(ov["width"], gauge_w, GAUGE_SD))
-        elif prob.priors.width is not None and prob.identified:
-            G.add(prior_factor(ov["width"], prob.priors.width.mean, prob.priors.width.sd))
-    if prob.slip is not None:
-        sm = prob.slip
-        G.add(block_factor([ov["mu_t"], ov["m"]], lambda v, sm=sm: res.slip(sm.f_t, sm.f_down, g, v["mu_t"], v["m"]),
-                           sm.f_t_sd, 1))
+    prob.add_object_factors(G, ov)
     for pl in pooled:
         L = np.linalg.cholesky(np.linalg.inv(pl.cov))  # whitening: L' r has unit covariance
         names = ["m", "x_c", "z_c"] + (["width"] if pl.far_edge else [])

@@ -161,6 +161,15 @@ class ObjectProblem:
     def graph(self) -> gtsam.NonlinearFactorGraph:
         G = gtsam.NonlinearFactorGraph()
         ov = {v.name: v for v in self.object_vars()}
+        self.add_object_factors(G, ov)
+        for p in self.trials:
+            self._add_trial_factors(G, p, ov)
+        for f in self.extra_factors:
+            G.add(f)
+        return G
+
+    def add_object_factors(self, G, ov: dict[str, Var]) -> None:
+        """The x_c and width priors (or the gauge) and the Mode 1 slip factor."""
         gauge_x, gauge_w = self._gauge_x_c_width()
         if gauge_x is not None:
             G.add(prior_factor(ov["x_c"], gauge_x, GAUGE_SD))
@@ -176,11 +185,6 @@ class ObjectProblem:
             G.add(block_factor([ov["mu_t"], ov["m"]],
                                lambda v, sm=sm: res.slip(sm.f_t, sm.f_down, g, v["mu_t"], v["m"]),
                                sm.f_t_sd, 1))
-        for p in self.trials:
-            self._add_trial_factors(G, p, ov)
-        for f in self.extra_factors:
-            G.add(f)
-        return G
 
     def _add_trial_factors(self, G, p: PreparedTrial, ov: dict[str, Var]) -> None:
         self.add_sample_factors(G, p, ov)
