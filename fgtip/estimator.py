@@ -98,8 +98,7 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
     if not fused.identified:
         warnings.append(identification_warning(prob))
     if per_trial:
-        singles = (per_group(ts, prepared, settings, priors, slip, fused) if settings.fusion == "joint"
-                   else per_group_summaries(ts, prepared, settings, priors, slip, fused, summaries, gauge))
+        singles = per_group(ts, prepared, settings, priors, slip, fused, summaries, gauge)
     else:
         singles = {}
     if summaries:  # a trial against the others pooled (leave one out), within its own SD
@@ -122,26 +121,12 @@ def _groups(ts: TrialSet, prepared: dict[int, PreparedTrial]) -> list[list[int]]
     return list(groups.values())
 
 
-def per_group_summaries(ts: TrialSet, prepared, settings, priors, slip, fused: Posterior, summaries,
-                        gauge) -> dict[int, Posterior]:
-    """Each trial's (or group's) own posterior from its own summaries: stage 2 with k = 1."""
-    groups = _groups(ts, prepared)
-    if len(groups) == 1:
-        return {idx: fused for idx in groups[0]}
-    out = {}
-    for members in groups:
-        one = ObjectProblem(settings, ts.meta.gravity, priors, slip)
-        for idx in members:
-            one.add_trial(prepared[idx])
-        post, _ = object_posterior(one, [summaries[i] for i in members], {i: gauge[i] for i in members})
-        out.update({idx: post for idx in members})
-    return out
-
-
 def per_group(ts: TrialSet, prepared: dict[int, PreparedTrial], settings: EstimatorSettings, priors: Priors,
-              slip: SlipMeasurement | None, fused: Posterior) -> dict[int, Posterior]:
+              slip: SlipMeasurement | None, fused: Posterior, summaries: dict | None = None,
+              gauge: dict | None = None) -> dict[int, Posterior]:
     """Each trial's own posterior, by trial index: its group's (the trials meta "group" ties
-    together, such as a session trial's near and far edge, whose m needs both), or its own."""
+    together, such as a session trial's near and far edge, whose m needs both), or its own. With
+    summaries (the random-effects fusion) it is the object stage over the group's own."""
     groups = _groups(ts, prepared)
     if len(groups) == 1:
         return {idx: fused for idx in groups[0]}
@@ -150,7 +135,8 @@ def per_group(ts: TrialSet, prepared: dict[int, PreparedTrial], settings: Estima
         one = ObjectProblem(settings, ts.meta.gravity, priors, slip)
         for idx in members:
             one.add_trial(prepared[idx])
-        post = one.solve()
+        post = (object_posterior(one, [summaries[i] for i in members], {i: gauge[i] for i in members})[0]
+                if summaries else one.solve())
         out.update({idx: post for idx in members})
     return out
 

@@ -197,9 +197,11 @@ def test_slid_object_or_bad_vision_pivot_is_flagged():
     piv["point"] = [piv["point"][0] + 0.02, piv["point"][1], piv["point"][2]]  # 20 mm = 10 SD off
     ds2 = dataclasses.replace(ds, trials=(ds.trials[0], (idx, ft, pose, dict(ov, pivot=piv))))
     res = estimate(to_trial_set(ds2))
-    flagged = [w for w in res.warnings if "from the vision pivot" in w]
+    flagged = [w for w in res.warnings if "mm from the vision pivot" in w]
     assert len(flagged) == 1 and flagged[0].startswith("trial 02")
-    assert not any("from the vision pivot" in w for w in estimate(to_trial_set(ds)).warnings)
+    widened = [w for w in res.warnings if "intervals widened" in w and "vision pivot" in w]
+    assert len(widened) == 1 and widened[0].startswith("trial 02")
+    assert not any("vision pivot" in w for w in estimate(to_trial_set(ds)).warnings)
 
 
 def test_a_disagreeing_trial_is_flagged():
