@@ -14,8 +14,9 @@ onto phi through the linear least-squares fit tau = A cos(theta) - B sin(theta):
 - pivot (random): the arc's circle centre during the pull and during the return differ when the
   edge creeps under the press; the trial refitted about each (moment and tilt) gives two phi,
   and half their difference is an error of phi;
-- vision pivot (random): the arc's pivot far from the vision pivot (beyond vision's SD): one of
-  them is wrong; half the difference of phi about each;
+- vision pivot (random): the arc's pivot more than 4 vision SDs from the vision pivot (the
+  arc locates the pivot far better, so only then): one of them is wrong, vision or the model
+  (the object slid); half the difference of phi about each;
 - skid (when the cell declares one: meta.json tool.skid_frac): a world-fixed finger's contact
   moves along the face by f r theta relative to the object, f in [lo, hi]
   (fgtip.preprocess.skid corrects the path for the middle); the spread of f is a covariance of
@@ -39,6 +40,7 @@ from fgtip.preprocess.tip import PreparedTrial
 # Widening is reported when a term adds this fraction of the trial's own SD of B or A.
 REPORT_FRACTION = 0.25
 CHI2_999 = {1: 10.83, 2: 13.82, 3: 16.27}  # chi-square quantiles at 0.999 by degrees of freedom
+VISION_SD = 4.0  # the arc's pivot this many vision SDs off (the warning's): vision or the model is wrong
 
 
 @dataclass(frozen=True)
@@ -153,7 +155,7 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_c
     C_vis = np.zeros((2, 2))
     sd_v = np.array([p.pivot_sd, p.pivot_sd if p.pivot_sd_z is None else p.pivot_sd_z])
     dv = np.asarray(x["delta"], float)
-    if float(np.sum((dv / sd_v) ** 2)) > CHI2_999[2]:
+    if float(np.sum((dv / sd_v) ** 2)) > VISION_SD ** 2:  # the arc is the better pivot: only far off
         fx, fz = blk.force_xz[:, 0], blk.force_xz[:, 1]
         th_v, _ = res.tilt(blk, np.zeros(2))
         phi_v = _ls(np.column_stack([np.cos(th_v), -np.sin(th_v)]), y + dv[1] * fx - dv[0] * fz)
