@@ -1,6 +1,5 @@
 """The random-effects pooling and the amplitude factor of the object stage."""
 import numpy as np
-import pytest
 
 from fgtip.graph.discrepancy import Discrepancy
 from fgtip.graph.random_effects import TrialSummary, pool

@@ -22,7 +22,6 @@ from fgtip.graph.covariance import joint_covariance
 from fgtip.graph.discrepancy import discrepancy
 from fgtip.graph.factors import block_factor, read
 from fgtip.graph.gauss_newton import gauss_newton
-from fgtip.graph.keys import object_var
 from fgtip.graph.posterior import Posterior
 from fgtip.graph.problem import ObjectProblem, Priors
 from fgtip.graph.random_effects import Pooled, TrialSummary, pool

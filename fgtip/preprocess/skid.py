@@ -11,7 +11,6 @@ from dataclasses import replace
 
 import numpy as np
 
-
 from fgtip.preprocess.tip import PreparedTrial
 
 
@@ -33,6 +32,3 @@ def without_skid(p: PreparedTrial, frac: float, radius: float) -> PreparedTrial:
         return out
     block = replace(p.block, tip_q=corrected(p.block.tip_q))
     return replace(p, block=block, arc_points=corrected(p.arc_points))
-
-
-
