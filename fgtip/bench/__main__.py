@@ -12,7 +12,7 @@ import sys
 # each bench: its module, and how its run() takes the command line (modules load on demand:
 # the sim and perception benches import pybullet and open3d)
 BENCHES = {"estimator": lambda a: {"repeats": a.repeats}, "coverage": lambda a: {"seeds": a.seeds},
-           "realism": lambda a: {"seeds": a.seeds},
+           "realism": lambda a: {"seeds": a.seeds, "first_seed": a.first_seed},
            "accuracy": lambda a: {}, "sim": lambda a: {}, "perception": lambda a: {}, "planner": lambda a: {},
            "session": lambda a: {"trials": a.trials, "poses": a.poses, "out": a.out,
                                  **({"objects": tuple(a.objects.split(","))} if a.objects else {})}}
@@ -28,6 +28,7 @@ def main(argv=None) -> int:
     ap.add_argument("--trials", type=int, default=10, help="session: trials per object")
     ap.add_argument("--poses", choices=("default", "random"), default="default", help="session: object poses")
     ap.add_argument("--objects", help="session: a comma-separated subset of box,heart,flashlight,monitor")
+    ap.add_argument("--first-seed", type=int, default=0, help="coverage --realism: the first seed (an independent set)")
     ap.add_argument("--realism", action="store_true",
                     help="coverage: on the realistic generator (model error), fgtip next to the baseline")
     ap.add_argument("--out", metavar="DIR", help="session: where the trial directories go (default a temporary one)")

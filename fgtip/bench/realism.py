@@ -49,11 +49,11 @@ def one_seed(seed: int) -> dict:
     return out
 
 
-def run(seeds: int = 200, workers: int | None = None) -> dict:
+def run(seeds: int = 200, first_seed: int = 0, workers: int | None = None) -> dict:
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as ex:
-        rows = list(ex.map(one_seed, range(seeds)))
-    r = {"seeds": seeds, "trials_per_seed": TRIALS, "seconds": time.perf_counter() - t0}
+        rows = list(ex.map(one_seed, range(first_seed, first_seed + seeds)))
+    r = {"seeds": seeds, "first_seed": first_seed, "trials_per_seed": TRIALS, "seconds": time.perf_counter() - t0}
     for key in ("single", "fused10", "baseline_single", "baseline_fused10"):
         r[key] = {p: float(np.mean([row[key][p]["hit"] for row in rows])) for p in PARAMS}
     r["per_object"] = {}
