@@ -61,10 +61,10 @@ def _sd_pair(C: np.ndarray) -> tuple[float, float]:
     return float(math.sqrt(max(C[0, 0], 0.0))), float(math.sqrt(max(C[1, 1], 0.0)))
 
 
-def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_cov: np.ndarray,
+def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, phi_cov: np.ndarray,
                 skid_cov: np.ndarray, compliance_cov: np.ndarray) -> Discrepancy:
-    """x: the trial's solution (m, x_c, z_c, width, b, delta, drift, offset); sigma_tau [N m] and
-    kappa: the fitted noise scale and autocorrelation time; phi_cov: the trial's own covariance
+    """x: the trial's solution (m, x_c, z_c, width, b, delta, drift, offset); sigma_tau [N m]: the
+    fitted noise scale (its autocorrelation time included); phi_cov: the trial's own covariance
     of (A, B), to judge what is worth reporting; skid_cov: the skid range's (stage 1 measures it
     by a second solve, fgtip.graph.object_stage) and compliance_cov the declared pad compliance
     range's (the same every trial)."""
@@ -78,7 +78,7 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_c
     phi = np.array([x["m"] * g * x_arm, x["m"] * g * x["z_c"]])
     y = r + X @ phi  # the measured moment about the fitted pivot, bias and hysteresis removed
     n = len(y)
-    se2 = sigma_tau ** 2 * kappa
+    se2 = sigma_tau ** 2
     XtX_inv = np.linalg.inv(X.T @ X)
     parts: dict[str, np.ndarray] = {}
 
@@ -125,15 +125,11 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, kappa: float, phi_c
         for k in (1, -1):
             pts = blk.tip_q[np.concatenate(segs[k])]
             ctr = np.array(x["delta"], float)
-            for _ in range(5):
-                u = pts - ctr
-                dist = np.linalg.norm(u, axis=1)
-                Ja = -u / dist[:, None]
-                ctr = ctr - _ls(Ja, dist - R_fit)
-            u = pts - ctr
-            dist = np.linalg.norm(u, axis=1)
-            Ja = -u / dist[:, None]
-            resid = dist - R_fit
+            for _ in range(5):  # Gauss-Newton on the arc residual with the radius held
+                resid, J = res.arc(pts, ctr, R_fit)
+                ctr = ctr - _ls(J["delta"], resid)
+            resid, J = res.arc(pts, ctr, R_fit)
+            Ja = J["delta"]
             kappa_a = integrated_autocorrelation_time(resid)  # the path is smoothed: correlated
             centres.append(ctr)
             covs.append(max(float(np.var(resid)), 1e-14) * kappa_a * np.linalg.inv(Ja.T @ Ja))

@@ -52,7 +52,7 @@ def summarize_trial(p: PreparedTrial, settings: EstimatorSettings, gravity: floa
     C_comp = np.zeros((2, 2))
     if compliance_range is not None and reprepare is not None and compliance_range[1] > compliance_range[0]:
         C_comp = spread(without_skid(reprepare(compliance_range[1]), mid, r_tip))
-    disc = discrepancy(one.trials[0], x, one.sigma_tau[p.index], 1.0, cov, C_skid, C_comp)
+    disc = discrepancy(one.trials[0], x, one.sigma_tau[p.index], cov, C_skid, C_comp)
     return TrialSummary(p.index, p.far_edge, phi, cov, disc), post
 
 
