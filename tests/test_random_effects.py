@@ -59,3 +59,22 @@ def test_amplitude_jacobian_matches_finite_differences():
             xp = dict(x, **{k: x[k] + h})
             rp, _ = amplitudes(phi, xp["m"], xp["x_c"], xp["z_c"], xp["width"], far, 9.81)
             assert np.allclose((rp - r) / h, J[k][:, 0], atol=1e-5), (far, k)
+
+
+def _with_uniform(i, d_random, d_systematic, V=np.diag([1e-4, 1e-4])):
+    ur, us = np.atleast_2d(d_random), np.atleast_2d(d_systematic)
+    disc = Discrepancy(ur.T @ ur / 3, us.T @ us / 3, {}, uniform_random=ur, uniform_systematic=us)
+    return TrialSummary(i, False, np.array([1.0, 2.0]), V, disc)
+
+
+def test_one_trial_keeps_its_uniform_terms():
+    p = pool([_with_uniform(1, [0.01, 0.02], [0.0, 0.03])])
+    assert np.allclose(p.uniform, [[0.01, 0.02], [0.0, 0.03]])
+
+
+def test_pooled_trials_keep_only_the_systematic_uniform_term():
+    """The skid (random) averages into a Gaussian; the compliance's u is the same every trial,
+    so with equal trials the pooled phi moves by the whole d u."""
+    p = pool([_with_uniform(i, [0.01, 0.02], [0.0, 0.03]) for i in range(10)])
+    assert np.allclose(p.uniform, [[0.0, 0.03]])
+    assert p.cov[1, 1] >= 0.03 ** 2 / 3

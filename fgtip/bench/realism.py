@@ -44,7 +44,8 @@ def one_seed(seed: int) -> dict:
             row = {}
             for p in PARAMS:
                 e = r.fused.estimate(p)
-                row[p] = {"mean": e.mean, "sd": e.sd, "truth": gt[p], "hit": bool(abs(e.mean - gt[p]) <= 1.959964 * e.sd)}
+                lo, hi = e.ci95
+                row[p] = {"mean": e.mean, "sd": e.sd, "ci95": [lo, hi], "truth": gt[p], "hit": bool(lo <= gt[p] <= hi)}
             out[label + kind] = row
     return out
 

@@ -19,12 +19,12 @@ onto phi through the linear least-squares fit tau = A cos(theta) - B sin(theta):
   (the object slid); half the difference of phi about each;
 - skid (when the cell declares one: meta.json tool.skid_frac): a world-fixed finger's contact
   moves along the face by f r theta relative to the object, f in [lo, hi]
-  (fgtip.preprocess.skid corrects the path for the middle); the spread of f is a covariance of
-  the trial, taken to vary from trial to trial like the others;
+  (fgtip.preprocess.skid corrects the path for the middle); the spread of f is a uniform error
+  of the trial (fgtip.graph.interval), taken to vary from trial to trial like the others;
 - compliance (systematic, when the cell gives the pad's compliance as a range: meta.json
   tool.pad_compliance_m_per_N): the ball sits off the rigid point by the load times the
-  compliance; the fit takes the middle, the range's spread repeats in every trial (the same tip
-  and object), so it does not average out when fused.
+  compliance; the fit takes the middle, the range's spread (uniform) repeats in every trial (the
+  same tip and object), so it does not average out when fused.
 """
 from __future__ import annotations
 
@@ -51,6 +51,10 @@ class Discrepancy:
     systematic: np.ndarray  # shape=(2, 2): repeats in every trial of the cell
     parts_sd: dict  # name -> (SD of A, SD of B) [N m] of each term
     flags: tuple[str, ...] = field(default_factory=tuple)  # why the trial's intervals were widened
+    # Uniform terms (fgtip.graph.interval): rows d [N m], the error d u with u ~ U(-1, 1); their
+    # d d' / 3 is already in random (uniform_random) or systematic (uniform_systematic).
+    uniform_random: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    uniform_systematic: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
 
 def _ls(X: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -62,12 +66,16 @@ def _sd_pair(C: np.ndarray) -> tuple[float, float]:
 
 
 def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, phi_cov: np.ndarray,
-                skid_cov: np.ndarray, compliance_cov: np.ndarray) -> Discrepancy:
+                skid_dir: np.ndarray | None = None, compliance_dir: np.ndarray | None = None) -> Discrepancy:
     """x: the trial's solution (m, x_c, z_c, width, b, delta, drift, offset); sigma_tau [N m]: the
     fitted noise scale (its autocorrelation time included); phi_cov: the trial's own covariance
-    of (A, B), to judge what is worth reporting; skid_cov: the skid range's (stage 1 measures it
-    by a second solve, fgtip.graph.object_stage) and compliance_cov the declared pad compliance
-    range's (the same every trial)."""
+    of (A, B), to judge what is worth reporting; skid_dir, compliance_dir [N m]: the change of
+    phi from the middle of the declared skid range, or pad compliance range (the same every
+    trial), to its top (stage 1 measures each by a second solve, fgtip.graph.object_stage): a
+    uniform error d u, u ~ U(-1, 1)."""
+    u_skid = np.zeros((0, 2)) if skid_dir is None else np.asarray(skid_dir, float).reshape(1, 2)
+    u_comp = np.zeros((0, 2)) if compliance_dir is None else np.asarray(compliance_dir, float).reshape(1, 2)
+    skid_cov, compliance_cov = u_skid.T @ u_skid / 3.0, u_comp.T @ u_comp / 3.0
     blk, g = p.block, p.block.gravity
     r, _ = res.tip_torque(blk, x["m"], x["x_c"], x["z_c"], x.get("width", 0.0), x["b"], x["delta"],
                           x["drift"], x["offset"])
@@ -177,4 +185,5 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, phi_cov: np.ndarray
             flags.append(f"{text}: +{100 * sb / max(abs(phi[1]), 1e-12):.2f} % of m g z_c, "
                          f"+{100 * sa / max(abs(phi[0]), 1e-12):.2f} % of m g x_arm (1 SD)")
     return Discrepancy(random=random, systematic=compliance_cov,
-                       parts_sd={k: _sd_pair(v) for k, v in parts.items()}, flags=tuple(flags))
+                       parts_sd={k: _sd_pair(v) for k, v in parts.items()}, flags=tuple(flags),
+                       uniform_random=u_skid, uniform_systematic=u_comp)

@@ -44,15 +44,13 @@ def summarize_trial(p: PreparedTrial, settings: EstimatorSettings, gravity: floa
     base = without_skid(p, mid, r_tip)
     phi, cov, x, one, post = _gauge_amplitudes(base, settings, gravity)
 
-    def spread(q: PreparedTrial) -> np.ndarray:  # uniform over [lo, hi]: (half-range)^2 / 3
-        d = _gauge_amplitudes(q, settings, gravity)[0] - phi
-        return np.outer(d, d) / 3.0
-    C_skid = spread(without_skid(p, skid_frac[1], r_tip)) if skid and skid_frac[1] > skid_frac[0] \
-        else np.zeros((2, 2))
-    C_comp = np.zeros((2, 2))
+    def half_range(q: PreparedTrial) -> np.ndarray:  # phi at the range's top less at its middle
+        return _gauge_amplitudes(q, settings, gravity)[0] - phi
+    d_skid = half_range(without_skid(p, skid_frac[1], r_tip)) if skid and skid_frac[1] > skid_frac[0] else None
+    d_comp = None
     if compliance_range is not None and reprepare is not None and compliance_range[1] > compliance_range[0]:
-        C_comp = spread(without_skid(reprepare(compliance_range[1]), mid, r_tip))
-    disc = discrepancy(one.trials[0], x, one.sigma_tau[p.index], cov, C_skid, C_comp)
+        d_comp = half_range(without_skid(reprepare(compliance_range[1]), mid, r_tip))
+    disc = discrepancy(one.trials[0], x, one.sigma_tau[p.index], cov, d_skid, d_comp)
     return TrialSummary(p.index, p.far_edge, phi, cov, disc), post
 
 
@@ -93,14 +91,30 @@ def object_posterior(prob: ObjectProblem, summaries: list[TrialSummary],
     names = tuple(ov)
     cov = joint_covariance(out.linearized, list(ov.values()))["__all__"]
     mean = np.array([read(values, v) for v in ov.values()])
+    uniform = _uniform_in_params(pooled, dict(zip(names, mean)), cov, names, g)
     nuisance, noise = {}, {}
     for gp in gauge_posts.values():
         nuisance.update(gp.nuisance)
         noise.update(gp.noise)
     post = Posterior(names=names, mean=mean, cov=cov, identified=prob.identified, x_c_source=prob.x_c_source,
                      nuisance=nuisance, noise=noise, iterations=out.iterations, converged=out.converged,
-                     near_defined=prob.near_defined)
+                     near_defined=prob.near_defined, uniform=uniform)
     return post, pooled
+
+
+def _uniform_in_params(pooled: list[Pooled], v: dict, cov: np.ndarray, names: tuple, g: float) -> np.ndarray:
+    """The pooled amplitudes' uniform rows d carried to the object's variables: the solve's
+    estimate moves by cov J' W d when phi moves by d (J the amplitude factor's Jacobian, W its
+    information), since cov is the inverse of the whole information."""
+    rows = []
+    for pl in pooled:
+        if not len(pl.uniform):
+            continue
+        _, J = res.amplitudes(pl.phi, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), pl.far_edge, g)
+        Jf = np.column_stack([J[n][:, 0] if n in J else np.zeros(2) for n in names])
+        K = cov @ Jf.T @ np.linalg.inv(pl.cov)
+        rows += [K @ d for d in pl.uniform]
+    return np.array(rows).reshape(-1, len(names))
 
 
 def _initial(prob: ObjectProblem, pooled: list[Pooled], ov: dict) -> gtsam.Values:

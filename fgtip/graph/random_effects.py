@@ -10,19 +10,21 @@ trials themselves estimate, on top of their own (noise + discrepancy) covariance
   the scatter sets the SD, widened so that a handful of trials gets the Student-t interval's
   width as a Gaussian SD; never narrower than the model's own;
 - the systematic discrepancy (the same finger every trial) is added after pooling: it does not
-  average out.
+  average out. Its uniform terms (a declared range, fgtip.graph.interval) stay uniform: the
+  same u in every trial moves the pooled phi by (sum W_i)^-1 sum W_i d_i u;
+- a trial's uniform terms that vary from trial to trial (the skid) are Gaussian once pooled
+  (averaged, and in the scatter); with one trial they stay uniform.
 With one trial the pooled covariance is that trial's V + systematic.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import stats
 
 from fgtip.graph.discrepancy import Discrepancy
-
-Z975 = 1.959963984540054
+from fgtip.graph.interval import Z95
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,8 @@ class Pooled:
     k: int  # trials
     hksj: float  # q: the trials' scatter over what their covariances say (1 for one trial)
     scale: float  # applied to the pooled covariance: max(1, q (t_{2(k-1)} / z)^2)
+    uniform: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # rows d [N m]: error d u,
+    # u ~ U(-1, 1), already in cov
 
 
 def _psd(M: np.ndarray) -> np.ndarray:
@@ -59,11 +63,12 @@ def _psd(M: np.ndarray) -> np.ndarray:
 def pool(trials: list[TrialSummary]) -> Pooled:
     """Pool trials over one edge (near or far)."""
     k = len(trials)
-    sys_cov = np.mean([t.discrepancy.systematic for t in trials], axis=0)
     V = np.array([t.cov + t.discrepancy.random for t in trials])
     phi = np.array([t.phi for t in trials])
     if k == 1:
-        return Pooled(trials[0].far_edge, phi[0], V[0] + sys_cov, np.zeros((2, 2)), 1, 1.0, 1.0)
+        dc = trials[0].discrepancy
+        return Pooled(trials[0].far_edge, phi[0], V[0] + dc.systematic, np.zeros((2, 2)), 1, 1.0, 1.0,
+                      np.vstack([dc.uniform_random, dc.uniform_systematic]))
     T = _psd(np.cov(phi.T, ddof=1) - V.mean(axis=0))
     W = np.array([np.linalg.inv(v + T) for v in V])
     info = W.sum(axis=0)
@@ -71,9 +76,21 @@ def pool(trials: list[TrialSummary]) -> Pooled:
     mean = cov @ np.einsum("kij,kj->i", W, phi)
     d = phi - mean
     q = float(np.einsum("ki,kij,kj->", d, W, d)) / (2 * (k - 1))
-    t_factor = (stats.t.ppf(0.975, 2 * (k - 1)) / Z975) ** 2  # q has 2 (k - 1) degrees of freedom
+    t_factor = (stats.t.ppf(0.975, 2 * (k - 1)) / Z95) ** 2  # q has 2 (k - 1) degrees of freedom
     scale = max(1.0, q * t_factor)  # the scatter's variance with its t interval, or the model's if larger
-    return Pooled(trials[0].far_edge, mean, cov * scale + sys_cov, T, k, q, scale)
+    sys_cov, u_sys = _systematic(trials, W, cov)
+    return Pooled(trials[0].far_edge, mean, cov * scale + sys_cov, T, k, q, scale, u_sys)
+
+
+def _systematic(trials: list[TrialSummary], W: np.ndarray, cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The systematic covariance of the pooled phi and its uniform rows: what is not uniform
+    averaged over the trials; each uniform term with the same u in every trial, weighted."""
+    D = [t.discrepancy.uniform_systematic for t in trials]
+    rest = np.mean([t.discrepancy.systematic - d.T @ d / 3.0 for t, d in zip(trials, D)], axis=0)
+    if len({d.shape for d in D}) != 1:  # trials declaring different ranges: no common u
+        return np.mean([t.discrepancy.systematic for t in trials], axis=0), np.zeros((0, 2))
+    u = np.einsum("ij,kjl,knl->ni", cov, W, np.array(D)) if D[0].size else np.zeros((0, 2))
+    return rest + u.T @ u / 3.0, u
 
 
 def outliers(trials: list[TrialSummary], k_sd: float) -> list[tuple[int, str, float]]:
