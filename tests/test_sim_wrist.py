@@ -9,6 +9,7 @@ from drivers.interfaces import ServoCommand
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot, matrix_to_pose
 from drivers.sim.world import SimWorld
+from fgtip.models.tool_gravity import gravity_wrench_in_sensor
 from fgtip.synth.noise import NoiseModel
 
 DOWN = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])  # flange x (the finger) along -z_B
@@ -127,3 +128,44 @@ def test_the_servo_yields_along_a_direction_to_zero_force():
         pb.removeBody(block, physicsClientId=w.client)
     finally:
         w.close()
+
+
+def test_out_of_contact_the_sensor_carries_the_tools_weight(cell):
+    """At a turned wrist the load is the tool's weight at its CoM (tool_gravity), in {S}."""
+    w, ft, rob = cell
+    T = np.eye(4)
+    T[:3, :3] = DOWN @ np.array([[np.cos(0.4), 0, np.sin(0.4)], [0, 1, 0], [-np.sin(0.4), 0, np.cos(0.4)]])
+    T[:3, 3] = (0.42, 0.05, 0.25)
+    rob.move_to(matrix_to_pose(T), 0.1)
+    tool = w.tool_gravity()
+    R_BS = w.link_pose(w.ft_joint)[:3, :3]
+    expected = gravity_wrench_in_sensor(R_BS.T[None], tool["mass"], np.asarray(tool["com"]), 9.81)[0]
+    np.testing.assert_allclose(w.tool_load(), expected, atol=2e-3)
+
+
+def test_a_frictionless_press_on_a_slanted_face_reads_the_contact_force_and_its_moment(cell):
+    """The pad's three springs all load (the face's normal is off every pad axis); with no
+    friction the contact force is its normal force alone, which getContactPoints reports
+    unambiguously. The moment is about {S} from the contact point."""
+    w, ft, rob = cell
+    target = above(0.45, 0.0, 0.15)
+    rob.move_to(target, 0.1)
+    c = w.client
+    col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.05, 0.05, 0.05], physicsClientId=c)
+    face = pb.getQuaternionFromEuler([0.25, -0.35, 0.0])
+    centre = np.array([0.45, 0.0, 0.15]) - 0.0605 * np.array(pb.getMatrixFromQuaternion(face)).reshape(3, 3)[:, 2]
+    block = pb.createMultiBody(0, col, basePosition=centre.tolist(), baseOrientation=face, physicsClientId=c)
+    pb.changeDynamics(w.robot, w.tip_link, lateralFriction=0.0, physicsClientId=c)
+    pb.changeDynamics(block, -1, lateralFriction=0.0, physicsClientId=c)
+    press = np.array([0, 0, -1.0])
+    for _ in range(600):
+        rob.servo(ServoCommand(target, press, 8.0))
+    cps = pb.getContactPoints(w.robot, block, linkIndexA=w.tip_link, physicsClientId=c)
+    f_on_tip = sum(cp[9] * np.array(cp[7]) for cp in cps)  # normal force on A (the tip), along B -> A
+    S = w.link_pose(w.ft_joint)
+    tool = w.tool_gravity()
+    weight_S = gravity_wrench_in_sensor(S[:3, :3].T[None], tool["mass"], np.asarray(tool["com"]), 9.81)[0]
+    p = sum(cp[9] * np.array(cp[5]) for cp in cps) / sum(cp[9] for cp in cps)
+    expected = np.concatenate([S[:3, :3].T @ f_on_tip, S[:3, :3].T @ np.cross(p - S[:3, 3], f_on_tip)]) + weight_S
+    assert np.linalg.norm(f_on_tip[:2]) > 2.0  # a real lateral load, not only the press
+    np.testing.assert_allclose(w.tool_load(), expected, atol=2e-3)

@@ -1,4 +1,4 @@
-"""The wrist F/T sensor of the sim cell at 500 Hz: the fixed joint's reaction, with the noise,
+"""The wrist F/T sensor of the sim cell at 500 Hz: the load the tool carries, with the noise,
 drift, quantisation and saturation of a Net F/T (parameters: fgtip.synth.noise.NoiseModel)."""
 from __future__ import annotations
 
@@ -31,11 +31,11 @@ class SimForceTorque(ForceTorqueSensor):
         world.every(rate_hz, self._sample)
 
     def _raw(self) -> np.ndarray:
-        """What the gauges see: the load the environment applies to the tool (minus the
-        reaction), plus drift and white noise; quantised and clipped like the DAQ output."""
+        """What the gauges see: the load the environment and gravity apply to the tool
+        (SimWorld.tool_load), plus drift and white noise; quantised and clipped like the DAQ output."""
         if not len(self._white):
             self._white = self.rng.normal(size=(500, 6)) * self._sd
-        w = -self.world.reaction_wrench() + self._rate * self.world.time + self._white[0]
+        w = self.world.tool_load() + self._rate * self.world.time + self._white[0]
         self._white = self._white[1:]
         w = np.where(self._quantised, np.round(w / self._res_or_1) * self._res_or_1, w)
         if np.any(np.abs(w) >= self._lim):

@@ -11,6 +11,8 @@ import pybullet as pb
 
 from drivers.sim.irb120_urdf import ToolGeometry, irb120_urdf
 
+PAD_MAX_FORCE_N = 200.0  # the pad springs' force limit (their PD motors')
+
 
 @dataclass(frozen=True)
 class WorldSettings:
@@ -57,8 +59,11 @@ class SimWorld:
         pb.setJointMotorControlArray(self.robot, pad, pb.VELOCITY_CONTROL, forces=[0.0] * 3, physicsClientId=c)
         pb.setJointMotorControlArray(self.robot, pad, pb.PD_CONTROL, targetPositions=[0.0] * 3,
                                      targetVelocities=[0.0] * 3, positionGains=[t.pad_stiffness] * 3,
-                                     velocityGains=[t.pad_damping] * 3, forces=[200.0] * 3, physicsClientId=c)
-        pb.enableJointForceTorqueSensor(self.robot, self.ft_joint, True, physicsClientId=c)
+                                     velocityGains=[t.pad_damping] * 3, forces=[PAD_MAX_FORCE_N] * 3, physicsClientId=c)
+        self._pad = pad
+        self._tool_masses = np.array([pb.getDynamicsInfo(self.robot, i, physicsClientId=c)[0] for i in self._tool_links])
+        m_pad = self._tool_masses[-3:]  # pad_x, pad_y, fingertip
+        self._pad_mass_below = np.array([m_pad.sum(), m_pad[1:].sum(), m_pad[2]])
         # DESIGN: without a friction anchor the sphere contact drags the object sideways (~2 N)
         pb.changeDynamics(self.robot, self.tip_link, frictionAnchor=1, contactStiffness=2e4, contactDamping=200,
                           physicsClientId=c)
@@ -79,10 +84,38 @@ class SimWorld:
                 if self._step % period == 0:
                     fn(self)
 
-    def reaction_wrench(self) -> np.ndarray:
-        """Wrench the flange (parent) applies on the sensor and everything behind it, in {S},
-        about its origin. shape=(6,)."""
-        return np.array(pb.getJointState(self.robot, self.ft_joint, physicsClientId=self.client)[2])
+    def tool_load(self) -> np.ndarray:
+        """The quasi-static load the environment and gravity apply to the sensor's side of the
+        tool (sensor body, finger, pad, tip), in {S} about its origin, shape=(6,) [N, N m]: what a
+        real F/T's gauges carry, the tool's weight included (its inertia left out: the arm moves
+        at mm/s while it touches).
+
+        The contact load comes from the pad's springs, which carry it: each spring joint's force
+        along its axis balances the contact force and the weight of the links below it (the pad
+        taken as quasi-static: 40 g moving a few um). It acts at the contact point. Not the fixed
+        joint's reaction (getJointState): with cone friction (needed for an isotropic mu_t)
+        Bullet's joint feedback misses part of the friction impulse - in a far-edge press it
+        read up to 0.1 N and 14 mN m about the pivot off the contact forces that hold the object
+        in equilibrium, which biased m g z_c by -24 % (docs/decisions/sim-ft-from-pad-springs.md)."""
+        c, t = self.client, self.settings.tool
+        states = pb.getJointStates(self.robot, self._pad, physicsClientId=c)
+        links = pb.getLinkStates(self.robot, self._tool_links, computeForwardKinematics=True, physicsClientId=c)
+        S = self.link_pose(self.ft_joint)
+        R_t = np.array(pb.getMatrixFromQuaternion(links[2][5])).reshape(3, 3)  # tool_point: the pad's axes
+        g = np.array([0.0, 0.0, -self.settings.gravity])
+        spring = np.clip([-t.pad_stiffness * q - t.pad_damping * v for q, v, *_ in states], -PAD_MAX_FORCE_N, PAD_MAX_FORCE_N)
+        below = self._pad_mass_below * (R_t.T @ g)  # weight of the links below each spring, along its axis
+        f_contact = R_t @ -(spring + below)  # on the tip, {B}
+        cps = pb.getContactPoints(bodyA=self.robot, linkIndexA=self.tip_link, physicsClientId=c)
+        n = sum(cp[9] for cp in cps)
+        p_contact = (sum(cp[9] * np.array(cp[5]) for cp in cps) / n) if n > 0 else np.array(links[-1][0])
+        p_s = S[:3, 3]
+        coms = np.array([ls[0] for ls in links])
+        weights = self._tool_masses[:, None] * g
+        force = f_contact + weights.sum(axis=0)
+        moment = np.cross(p_contact - p_s, f_contact) + np.cross(coms - p_s, weights).sum(axis=0)
+        R_s = S[:3, :3]
+        return np.concatenate([R_s.T @ force, R_s.T @ moment])
 
     def link_pose(self, link: int) -> np.ndarray:
         s = pb.getLinkState(self.robot, link, computeForwardKinematics=True, physicsClientId=self.client)
