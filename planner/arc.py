@@ -32,6 +32,10 @@ class ArcSettings:
     # joint 5 kept this far from 0, the wrist singularity (joints 4 and 6 aligned): near it the
     # servo's step needs joint 4 faster than rated, between waypoints the rate check passes
     wrist_margin_deg: float = 10.0
+    # every waypoint this far inside the joint limits: the servo's press and yield move the target
+    # by millimetres, and a step past a limit sends the IK to the other wrist branch (a 180 deg
+    # turn of joint 4 in one period: a random box's far edge planned at joint 4's -160 deg)
+    limit_margin_deg: float = 3.0
     # Turn the finger with the object (the paper's alternative to a world-fixed finger): a rigid
     # ball then stays put on the top face instead of skidding ~r theta across it, which biased z_c
     # by a few percent in the sim (DESIGN.md); the wrist's turn after the tare is the tool
@@ -118,7 +122,7 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
     thetas = np.r_[np.arange(0.0, theta_max, step), theta_max]
     dt = radius * np.diff(thetas) / s.speed_m_s
     failures = []
-    for R in orientations:
+    for R, seed in ((R, seed) for R in orientations for seed in (q_seed, wrist_flipped(q_seed))):
         start = np.eye(4)
         start[:3, :3], start[:3, 3] = R, contact
         up = np.eye(4)
@@ -126,14 +130,17 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
         retract = up.copy()
         retract[:3, 3] = contact - s.retract_m * approach_dir
         try:
-            q_up = K.inverse(up, flange_T_tool, q_seed)
-            K.inverse(retract, flange_T_tool, q_up)
+            q_up = K.inverse(up, flange_T_tool, seed)
+            _check_limits(q_up, None, s)
+            _check_limits(K.inverse(retract, flange_T_tool, q_up), None, s)
             poses = np.array([_on_arc(pivot_point, axis, start, t, s.turn_with_object) for t in thetas])
             qs = [K.inverse(poses[0], flange_T_tool, q_up)]
             _check_wrist(qs[0], 0.0, s)
+            _check_limits(qs[0], 0.0, s)
             for i, T in enumerate(poses[1:], start=1):
                 q = K.inverse(T, flange_T_tool, qs[-1])
                 _check_wrist(q, thetas[i], s)
+                _check_limits(q, thetas[i], s)
                 rate = np.abs(q - qs[-1]) / dt[i - 1]
                 if np.any(rate > s.speed_margin * K.MAX_SPEED):
                     j = int(np.argmax(rate / K.MAX_SPEED))
@@ -141,7 +148,8 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
                                    f"{math.degrees(thetas[i]):.0f} deg of the arc (a wrist flip)")
                 qs.append(q)
         except (K.IKError, ArcError) as e:
-            failures.append(f"finger tilted {_tilt_deg(R):.0f} deg: {e}")
+            branch = "" if seed is q_seed else ", the other wrist branch"
+            failures.append(f"finger tilted {_tilt_deg(R):.0f} deg{branch}: {e}")
             continue
         return ArcPlan(pivot_point, axis, thetas, poses, np.array(qs), np.r_[0.0, np.cumsum(dt)], radius, up, retract,
                        q_up, s.turn_with_object, approach_dir)
@@ -152,6 +160,27 @@ def _check_wrist(q: np.ndarray, theta: float, s: ArcSettings) -> None:
     if abs(math.degrees(q[4])) < s.wrist_margin_deg:
         raise ArcError(f"joint 5 at {math.degrees(q[4]):.1f} deg at {math.degrees(theta):.0f} deg of the arc: "
                        f"within {s.wrist_margin_deg:.0f} deg of the wrist singularity")
+
+
+def wrist_flipped(q: np.ndarray) -> np.ndarray:
+    """The same flange pose on the IRB120's other wrist branch (axes 4 and 6 about x, 5 about y,
+    meeting in a point: Rx(a + pi) Ry(-b) Rx(c + pi) = Rx(a) Ry(b) Rx(c)), joint 4 and 6 turned by
+    half a turn in the direction that stays inside their limits."""
+    q = np.asarray(q, float).copy()
+    for j in (3, 5):
+        q[j] += math.pi if q[j] + math.pi <= K.UPPER[j] else -math.pi
+    q[4] = -q[4]
+    return q
+
+
+def _check_limits(q: np.ndarray, theta: float | None, s: ArcSettings) -> None:
+    m = math.radians(s.limit_margin_deg)
+    for j in range(6):
+        if not K.LOWER[j] + m <= q[j] <= K.UPPER[j] - m:
+            where = "at the approach" if theta is None else f"at {math.degrees(theta):.0f} deg of the arc"
+            raise ArcError(f"joint {j + 1} at {math.degrees(q[j]):.1f} deg {where}: within "
+                           f"{s.limit_margin_deg:.0f} deg of its limit ({math.degrees(K.LOWER[j]):.0f}.."
+                           f"{math.degrees(K.UPPER[j]):.0f})")
 
 
 def _tilt_deg(R: np.ndarray) -> float:

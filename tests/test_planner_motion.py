@@ -7,7 +7,7 @@ import pytest
 
 from drivers.sim.irb120_urdf import ToolGeometry
 from fgtip.models.irb120 import LOWER, MAX_SPEED, UPPER, tool_pose
-from planner.arc import ArcError, ArcSettings, EtaStop, plan_arc, plan_longest_arc, press_orientations
+from planner.arc import ArcError, ArcSettings, EtaStop, plan_arc, plan_longest_arc, press_orientations, wrist_flipped
 from planner.push_plan import plan_push, tip_away_force
 from scenes.cameras import PARK
 
@@ -116,3 +116,23 @@ def test_push_plan_stops_below_the_tip_away_force_with_its_chance():
     tips = tip_away_force(m[first], 0.03, 0.10)
     assert high.stop_force_N < 45.0
     assert np.mean(tips < high.stop_force_N) == pytest.approx(0.05, abs=0.01)  # its epsilon
+
+def test_the_other_wrist_branch_reaches_the_same_pose():
+    q = np.radians([-2.4, 42.1, -29.2, -160.0, -39.4, -30.5])
+    q2 = wrist_flipped(q)
+    assert abs(q2[3] - q[3]) == pytest.approx(math.pi) and q2[4] == pytest.approx(-q[4])
+    np.testing.assert_allclose(tool_pose(q2, T_TIP), tool_pose(q, T_TIP), atol=1e-12)
+
+
+def test_an_arc_planned_at_a_joint_limit_takes_the_other_wrist_branch():
+    """A random box's far edge: the arm's nearest branch had joint 4 at its -160 deg limit, and the
+    servo's first step past it flipped the wrist. The plan keeps every joint 3 deg inside."""
+    q = np.radians([-2.4, 42.1, -29.2, -159.5, -39.4, -30.5])
+    T = tool_pose(q, T_TIP)
+    contact = T[:3, 3]
+    pivot = contact - np.array([0.0, 0.0, contact[2]]) + 0.02 * np.array([1.0, 0.0, 0.0])
+    axis = np.array([0.0, 1.0, 0.0])
+    arc = plan_arc(pivot, axis, contact, T_TIP, q, [T[:3, :3]], theta_max_rad=math.radians(5))
+    margin = math.radians(ArcSettings().limit_margin_deg)
+    assert np.all(arc.q >= LOWER + margin) and np.all(arc.q <= UPPER - margin)
+    assert abs(arc.q[0, 3] - q[3]) > 2.0  # the other branch, not a nudge

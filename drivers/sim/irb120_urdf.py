@@ -34,6 +34,11 @@ class ToolGeometry:
     pad_stiffness: float = 1e4  # [N/m] per axis
     pad_damping: float = 25.0  # [N s/m], ~0.7 of critical for the tip's mass
     pad_travel: float = 0.008  # [m] the pad's end stops
+    # The tip's contact, in series with the pad: stiff beside it (at 2e4 N/m a 30 N press sank
+    # the ball 1.4 mm into the face, docs/decisions/sim-ft-from-pad-springs.md); its damping
+    # ~3.6x critical for the tip's mass.
+    tip_contact_stiffness: float = 1e5  # [N/m]
+    tip_contact_damping: float = 400.0  # [N s/m]
 
     def flange_T_sensor(self) -> np.ndarray:
         """The F/T frame {S} at the sensor's tool face, axes as the flange's."""
@@ -110,7 +115,7 @@ def irb120_urdf(tool: ToolGeometry = ToolGeometry(), tip_friction: float = 6.0) 
                    f'<axis xyz="{j.axis[0]} {j.axis[1]} {j.axis[2]}"/>'
                    f'<limit lower="{j.lower:.6f}" upper="{j.upper:.6f}" effort="100" velocity="4.4"/></joint>\n')
     t = tool
-    # Its inertial sits at the {S} origin so that the reaction wrench is taken about {S}.
+    # Its inertial sits at the {S} origin: the sensor body's weight acts there.
     out.append(_link("ft_sensor", "cylinder", (t.sensor_radius, t.sensor_thickness),
                      (-t.sensor_thickness / 2, 0, 0), (0, 1.5708, 0), t.sensor_mass, "0.6 0.6 0.6 1",
                      inertial_xyz=(0, 0, 0)))
@@ -122,7 +127,7 @@ def irb120_urdf(tool: ToolGeometry = ToolGeometry(), tip_friction: float = 6.0) 
     out.append('  <joint name="finger_joint" type="fixed"><parent link="ft_sensor"/><child link="finger"/>'
                '<origin xyz="0 0 0" rpy="0 0 0"/></joint>\n')
     contact = (f'<contact><lateral_friction value="{tip_friction}"/><friction_anchor/>'
-               f'<stiffness value="20000"/><damping value="200"/></contact>\n    ')
+               f'<stiffness value="{t.tip_contact_stiffness:g}"/><damping value="{t.tip_contact_damping:g}"/></contact>\n    ')
     out.append(_link("tool_point", "sphere", (0.001,), (0, 0, 0), (0, 0, 0), 1e-3, "0.1 0.1 0.1 1"))
     out.append('  <joint name="tool_joint" type="fixed"><parent link="finger"/><child link="tool_point"/>'
                f'<origin xyz="{t.finger_length} 0 0" rpy="0 0 0"/></joint>\n')

@@ -64,9 +64,9 @@ class SimWorld:
         self._tool_masses = np.array([pb.getDynamicsInfo(self.robot, i, physicsClientId=c)[0] for i in self._tool_links])
         m_pad = self._tool_masses[-3:]  # pad_x, pad_y, fingertip
         self._pad_mass_below = np.array([m_pad.sum(), m_pad[1:].sum(), m_pad[2]])
-        # DESIGN: without a friction anchor the sphere contact drags the object sideways (~2 N)
-        pb.changeDynamics(self.robot, self.tip_link, frictionAnchor=1, contactStiffness=2e4, contactDamping=200,
-                          physicsClientId=c)
+        # without a friction anchor the sphere contact drags the object sideways (~2 N)
+        pb.changeDynamics(self.robot, self.tip_link, frictionAnchor=1, contactStiffness=t.tip_contact_stiffness,
+                          contactDamping=t.tip_contact_damping, physicsClientId=c)
         self.time = 0.0
         self._callbacks: list[tuple[int, callable]] = []
         self._step = 0
@@ -108,7 +108,9 @@ class SimWorld:
         f_contact = R_t @ -(spring + below)  # on the tip, {B}
         cps = pb.getContactPoints(bodyA=self.robot, linkIndexA=self.tip_link, physicsClientId=c)
         n = sum(cp[9] for cp in cps)
-        p_contact = (sum(cp[9] * np.array(cp[5]) for cp in cps) / n) if n > 0 else np.array(links[-1][0])
+        # on the object's surface: the soft contact lets the ball sink ~1 mm into it, and the
+        # object turns about the point it is pushed at (a 12 N pull over 1.4 mm is 17 mN m)
+        p_contact = (sum(cp[9] * np.array(cp[6]) for cp in cps) / n) if n > 0 else np.array(links[-1][0])
         p_s = S[:3, 3]
         coms = np.array([ls[0] for ls in links])
         weights = self._tool_masses[:, None] * g
