@@ -153,7 +153,8 @@ def test_a_frictionless_press_on_a_slanted_face_reads_the_contact_force_and_its_
     c = w.client
     col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.05, 0.05, 0.05], physicsClientId=c)
     face = pb.getQuaternionFromEuler([0.25, -0.35, 0.0])
-    centre = np.array([0.45, 0.0, 0.15]) - 0.0605 * np.array(pb.getMatrixFromQuaternion(face)).reshape(3, 3)[:, 2]
+    normal = np.array(pb.getMatrixFromQuaternion(face)).reshape(3, 3)[:, 2]
+    centre = np.array([0.45, 0.0, 0.15]) - 0.0605 * normal
     block = pb.createMultiBody(0, col, basePosition=centre.tolist(), baseOrientation=face, physicsClientId=c)
     pb.changeDynamics(w.robot, w.tip_link, lateralFriction=0.0, physicsClientId=c)
     pb.changeDynamics(block, -1, lateralFriction=0.0, physicsClientId=c)

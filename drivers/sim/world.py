@@ -92,7 +92,7 @@ class SimWorld:
 
         The contact load comes from the pad's springs, which carry it: each spring joint's force
         along its axis balances the contact force and the weight of the links below it (the pad
-        taken as quasi-static: 40 g moving a few um). It acts at the contact point. Not the fixed
+        taken as quasi-static: 40 g moving a few um), at the contact point on the object. Not the fixed
         joint's reaction (getJointState): with cone friction (needed for an isotropic mu_t)
         Bullet's joint feedback misses part of the friction impulse - in a far-edge press it
         read up to 0.1 N and 14 mN m about the pivot off the contact forces that hold the object
@@ -100,10 +100,10 @@ class SimWorld:
         c, t = self.client, self.settings.tool
         states = pb.getJointStates(self.robot, self._pad, physicsClientId=c)
         links = pb.getLinkStates(self.robot, self._tool_links, computeForwardKinematics=True, physicsClientId=c)
-        S = self.link_pose(self.ft_joint)
         R_t = np.array(pb.getMatrixFromQuaternion(links[2][5])).reshape(3, 3)  # tool_point: the pad's axes
         g = np.array([0.0, 0.0, -self.settings.gravity])
-        spring = np.clip([-t.pad_stiffness * q - t.pad_damping * v for q, v, *_ in states], -PAD_MAX_FORCE_N, PAD_MAX_FORCE_N)
+        spring = np.clip([-t.pad_stiffness * q - t.pad_damping * v for q, v, *_ in states],
+                         -PAD_MAX_FORCE_N, PAD_MAX_FORCE_N)
         below = self._pad_mass_below * (R_t.T @ g)  # weight of the links below each spring, along its axis
         f_contact = R_t @ -(spring + below)  # on the tip, {B}
         cps = pb.getContactPoints(bodyA=self.robot, linkIndexA=self.tip_link, physicsClientId=c)
@@ -111,12 +111,12 @@ class SimWorld:
         # on the object's surface: the soft contact lets the ball sink ~1 mm into it, and the
         # object turns about the point it is pushed at (a 12 N pull over 1.4 mm is 17 mN m)
         p_contact = (sum(cp[9] * np.array(cp[6]) for cp in cps) / n) if n > 0 else np.array(links[-1][0])
-        p_s = S[:3, 3]
+        p_s = np.array(links[0][4])  # {S}: the sensor link's frame
         coms = np.array([ls[0] for ls in links])
         weights = self._tool_masses[:, None] * g
         force = f_contact + weights.sum(axis=0)
         moment = np.cross(p_contact - p_s, f_contact) + np.cross(coms - p_s, weights).sum(axis=0)
-        R_s = S[:3, :3]
+        R_s = np.array(pb.getMatrixFromQuaternion(links[0][5])).reshape(3, 3)
         return np.concatenate([R_s.T @ force, R_s.T @ moment])
 
     def link_pose(self, link: int) -> np.ndarray:
