@@ -11,8 +11,8 @@ import sys
 
 # each bench: its module, and how its run() takes the command line (modules load on demand:
 # the sim and perception benches import pybullet and open3d)
-BENCHES = {"estimator": lambda a: {"repeats": a.repeats}, "coverage": lambda a: {"seeds": a.seeds},
-           "realism": lambda a: {"seeds": a.seeds, "first_seed": a.first_seed},
+BENCHES = {"estimator": lambda a: {"repeats": a.repeats}, "coverage": lambda a: {"seeds": a.seeds or 200},
+           "realism": lambda a: {"seeds": a.seeds or 400, "first_seed": a.first_seed},
            "accuracy": lambda a: {}, "sim": lambda a: {}, "perception": lambda a: {}, "planner": lambda a: {},
            "session": lambda a: {"trials": a.trials, "poses": a.poses, "out": a.out,
                                  **({"objects": tuple(a.objects.split(","))} if a.objects else {})}}
@@ -24,7 +24,8 @@ def main(argv=None) -> int:
     ap.add_argument("which", nargs="?", default="estimator", choices=list(BENCHES))
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--repeats", type=int, default=7)
-    ap.add_argument("--seeds", type=int, default=200, help="coverage: seeded trials per object")
+    ap.add_argument("--seeds", type=int, help="coverage: seeded trials per object (default 200); --realism: seeded "
+                    "objects (default 400: at 200 a coverage of 0.95 moves by +-1.5 %% from seed to seed)")
     ap.add_argument("--trials", type=int, default=10, help="session: trials per object")
     ap.add_argument("--poses", choices=("default", "random"), default="default", help="session: object poses")
     ap.add_argument("--objects", help="session: a comma-separated subset of box,heart,flashlight,monitor")

@@ -1,4 +1,4 @@
-"""Coverage under model error (python -m fgtip.bench coverage --realism [--seeds N]).
+"""Coverage under model error (python -m fgtip.bench coverage --realism [--seeds N, default 400]).
 
 Seeded objects of the realistic generator (fgtip.synth.realism: the public release's cell and
 layout, with pivot creep, finger skid, object compliance, a torque offset left in the data, the
@@ -50,7 +50,7 @@ def one_seed(seed: int) -> dict:
     return out
 
 
-def run(seeds: int = 200, first_seed: int = 0, workers: int | None = None) -> dict:
+def run(seeds: int = 400, first_seed: int = 0, workers: int | None = None) -> dict:
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as ex:
         rows = list(ex.map(one_seed, range(first_seed, first_seed + seeds)))
