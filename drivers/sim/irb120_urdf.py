@@ -34,11 +34,11 @@ class ToolGeometry:
     pad_stiffness: float = 1e4  # [N/m] per axis
     pad_damping: float = 25.0  # [N s/m], ~0.7 of critical for the tip's mass
     pad_travel: float = 0.008  # [m] the pad's end stops
-    # The tip's contact, in series with the pad: stiff beside it (at 2e4 N/m a 30 N press sank
-    # the ball 1.4 mm into the face, docs/decisions/sim-ft-from-pad-springs.md); its damping
-    # ~3.6x critical for the tip's mass.
-    tip_contact_stiffness: float = 1e5  # [N/m]
-    tip_contact_damping: float = 400.0  # [N s/m]
+    # The tip's contact, in series with the pad. A 2.5 kg box's 30 N press sinks the ball 1.4 mm
+    # into the face at this stiffness (z_c -3.7 %); 1e5 N/m fixed that box but put light boxes'
+    # z_c 3-4 % high (docs/decisions/sim-ft-from-pad-springs.md), so it stays until that is understood.
+    tip_contact_stiffness: float = 2e4  # [N/m]
+    tip_contact_damping: float = 200.0  # [N s/m]
 
     def flange_T_sensor(self) -> np.ndarray:
         """The F/T frame {S} at the sensor's tool face, axes as the flange's."""
