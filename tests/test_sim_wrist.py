@@ -146,7 +146,7 @@ def test_out_of_contact_the_sensor_carries_the_tools_weight(cell):
 def test_a_frictionless_press_on_a_slanted_face_reads_the_contact_force_and_its_moment(cell):
     """The pad's three springs all load (the face's normal is off every pad axis); with no
     friction the contact force is its normal force alone, which getContactPoints reports
-    unambiguously. The moment is about {S} from the contact point."""
+    unambiguously. The moment is about {S} from the contact point on the ball."""
     w, ft, rob = cell
     target = above(0.45, 0.0, 0.15)
     rob.move_to(target, 0.1)
@@ -166,7 +166,7 @@ def test_a_frictionless_press_on_a_slanted_face_reads_the_contact_force_and_its_
     S = w.link_pose(w.ft_joint)
     tool = w.tool_gravity()
     weight_S = gravity_wrench_in_sensor(S[:3, :3].T[None], tool["mass"], np.asarray(tool["com"]), 9.81)[0]
-    p = sum(cp[9] * np.array(cp[6]) for cp in cps) / sum(cp[9] for cp in cps)
+    p = sum(cp[9] * np.array(cp[5]) for cp in cps) / sum(cp[9] for cp in cps)
     expected = np.concatenate([S[:3, :3].T @ f_on_tip, S[:3, :3].T @ np.cross(p - S[:3, 3], f_on_tip)]) + weight_S
     assert np.linalg.norm(f_on_tip[:2]) > 2.0  # a real lateral load, not only the press
     np.testing.assert_allclose(w.tool_load(), expected, atol=2e-3)

@@ -92,7 +92,7 @@ class SimWorld:
 
         The contact load comes from the pad's springs, which carry it: each spring joint's force
         along its axis balances the contact force and the weight of the links below it (the pad
-        taken as quasi-static: 40 g moving a few um), at the contact point on the object. Not the fixed
+        taken as quasi-static: 40 g moving a few um), at the contact point on the ball. Not the fixed
         joint's reaction (getJointState): with cone friction (needed for an isotropic mu_t)
         Bullet's joint feedback misses part of the friction impulse - in a far-edge press it
         read up to 0.1 N and 14 mN m about the pivot off the contact forces that hold the object
@@ -108,9 +108,9 @@ class SimWorld:
         f_contact = R_t @ -(spring + below)  # on the tip, {B}
         cps = pb.getContactPoints(bodyA=self.robot, linkIndexA=self.tip_link, physicsClientId=c)
         n = sum(cp[9] for cp in cps)
-        # on the object's surface: the soft contact lets the ball sink ~1 mm into it, and the
-        # object turns about the point it is pushed at (a 12 N pull over 1.4 mm is 17 mN m)
-        p_contact = (sum(cp[9] * np.array(cp[6]) for cp in cps) / n) if n > 0 else np.array(links[-1][0])
+        # on the ball's surface, where the tool is loaded (the soft contact puts the object's
+        # point up to ~1 mm away; taking that one instead put light boxes' z_c 6-13 % high)
+        p_contact = (sum(cp[9] * np.array(cp[5]) for cp in cps) / n) if n > 0 else np.array(links[-1][0])
         p_s = np.array(links[0][4])  # {S}: the sensor link's frame
         coms = np.array([ls[0] for ls in links])
         weights = self._tool_masses[:, None] * g
