@@ -136,15 +136,13 @@ class SimWorld:
         """{"mass", "com"} of everything the wrist sensor carries (sensor body, finger, pad, tip;
         the pad at rest), CoM in {S}: what a tool identification on the real cell would give."""
         c = self.client
-        links = self._tool_links
-        masses = [pb.getDynamicsInfo(self.robot, i, physicsClientId=c)[0] for i in links]
         S_inv = np.linalg.inv(self.link_pose(self.ft_joint))
         coms = []
-        for i in links:
+        for i in self._tool_links:
             s = pb.getLinkState(self.robot, i, computeForwardKinematics=True, physicsClientId=c)
             coms.append((S_inv @ np.r_[s[0], 1.0])[:3])  # link CoM (inertial frame origin) in {S}
-        m = float(sum(masses))
-        return {"mass": m, "com": (np.array(masses) @ np.array(coms) / m).tolist()}
+        m = float(self._tool_masses.sum())
+        return {"mass": m, "com": (self._tool_masses @ np.array(coms) / m).tolist()}
 
     def close(self) -> None:
         if pb.isConnected(self.client):

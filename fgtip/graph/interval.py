@@ -56,4 +56,3 @@ def half_width(sd: float, half_widths=(), level: float = 0.95) -> float:
         return z * sd
     hi = z * sd + sum(a)  # the Gaussian's quantile plus every bound: at least level
     return float(optimize.brentq(lambda h: coverage(h, sd, a) - level, 0.0, hi, xtol=1e-12 * hi))
-
