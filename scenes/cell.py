@@ -47,9 +47,10 @@ def place(world: SimWorld, spec: ObjectSpec, x: float, y: float, yaw: float) -> 
         for name, text in spec.meshes.items():
             with open(os.path.join(d, name), "w") as f:
                 f.write(text)
-        path = os.path.join(d, spec.name + ".urdf")
-        with open(path, "w") as f:
-            f.write(spec.urdf)
+        path = spec.source or os.path.join(d, spec.name + ".urdf")  # a user's URDF finds its meshes beside it
+        if spec.source is None:
+            with open(path, "w") as f:
+                f.write(spec.urdf)
         try:
             body = pb.loadURDF(path, basePosition=[x, y, 0.0], baseOrientation=Rotation.from_matrix(R).as_quat(),
                                flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=world.client)

@@ -13,6 +13,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from fgtip.errors import FgtipError
 
@@ -33,6 +34,7 @@ class ObjectSpec:
     top_height: float
     width: float
     near_edge_x: float  # x_P of the near edge [m]
+    source: str | None = None  # the URDF file it was read from (its meshes resolve beside it); None: written here
 
     def truth(self) -> dict:
         return {"m": self.m, "z_c": self.z_c, "x_c": self.x_c, "mu_t": self.mu_t,
@@ -162,7 +164,8 @@ PAPER = {"box": box, "heart": heart, "flashlight": flashlight, "monitor": monito
 def load_spec(name_or_path: str) -> ObjectSpec:
     """A paper object by name, or a single-body URDF whose <inertial> gives m and the CoM and
     whose <contact><lateral_friction> gives mu_t; its near edge is its collision footprint's
-    +x extent."""
+    +x extent. Collision shapes: box, cylinder, sphere, or a mesh file (read with trimesh,
+    relative to the URDF's directory)."""
     if name_or_path in PAPER:
         return PAPER[name_or_path]()
     if not name_or_path.endswith(".urdf"):
@@ -192,32 +195,62 @@ def load_spec(name_or_path: str) -> ObjectSpec:
         text = f.read()
     near = xs[1]
     return ObjectSpec(os.path.splitext(os.path.basename(name_or_path))[0], text, {}, m, near - com[0], com[2], mu,
-                      zs[1], xs[1] - xs[0], near)
+                      zs[1], xs[1] - xs[0], near, source=os.path.abspath(name_or_path))
 
 
 def _collision_extent(path, link) -> tuple[tuple[float, float], tuple[float, float]]:
-    """x and z extents of the link's box/cylinder/sphere collision shapes."""
-    xs, zs = [], []
-    for c in link.findall("collision"):
-        o = c.find("origin")
-        xyz = _numbers(path, "collision/origin@xyz", o.get("xyz", "0 0 0") if o is not None else "0 0 0", 3)
-        g = c.find("geometry")
-        if g is not None and g.find("box") is not None:
-            hx, _, hz = _numbers(path, "collision/box@size", g.find("box").get("size"), 3, positive=True) / 2
-        elif g is not None and g.find("cylinder") is not None:
-            cyl = g.find("cylinder")
-            hx = _number(path, "collision/cylinder@radius", cyl.get("radius"), positive=True)
-            hz = _number(path, "collision/cylinder@length", cyl.get("length"), positive=True) / 2
-        elif g is not None and g.find("sphere") is not None:
-            hx = hz = _number(path, "collision/sphere@radius", g.find("sphere").get("radius"), positive=True)
-        else:
-            raise ObjectError(f"{path}: collision geometry other than box, cylinder or sphere: give a paper object "
-                              f"or primitive shapes")
-        xs += [xyz[0] - hx, xyz[0] + hx]
-        zs += [xyz[2] - hz, xyz[2] + hz]
-    if not xs:
+    """x and z extents of the link's collision shapes (each with its origin's xyz and rpy)."""
+    pts = [_collision_points(path, c) for c in link.findall("collision")]
+    if not pts:
         raise ObjectError(f"{path}: no <collision> geometry")
-    return (min(xs), max(xs)), (min(zs), max(zs))
+    p = np.vstack(pts)
+    return (float(p[:, 0].min()), float(p[:, 0].max())), (float(p[:, 2].min()), float(p[:, 2].max()))
+
+
+def _collision_points(path, c) -> np.ndarray:
+    """Points whose hull is the collision shape, in the link frame, shape=(N, 3) [m]."""
+    g = c.find("geometry")
+    box, cyl, sph, mesh = (g.find(k) if g is not None else None for k in ("box", "cylinder", "sphere", "mesh"))
+    if box is not None:
+        h = _numbers(path, "collision/box@size", box.get("size"), 3, positive=True) / 2
+        p = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+    elif cyl is not None:
+        r = _number(path, "collision/cylinder@radius", cyl.get("radius"), positive=True)
+        hz = _number(path, "collision/cylinder@length", cyl.get("length"), positive=True) / 2
+        a = np.linspace(0, 2 * math.pi, 64, endpoint=False)
+        ring = np.column_stack([r * np.cos(a), r * np.sin(a)])
+        p = np.vstack([np.column_stack([ring, np.full(64, z)]) for z in (-hz, hz)])
+    elif sph is not None:
+        r = _number(path, "collision/sphere@radius", sph.get("radius"), positive=True)
+        p = np.vstack([np.eye(3), -np.eye(3)]) * r  # the extents of a sphere turn with nothing
+    elif mesh is not None:
+        p = _mesh_vertices(path, mesh)
+    else:
+        raise ObjectError(f"{path}: a <collision> without a box, cylinder, sphere or mesh geometry")
+    o = c.find("origin")
+    xyz = _numbers(path, "collision/origin@xyz", o.get("xyz", "0 0 0") if o is not None else "0 0 0", 3)
+    rpy = _numbers(path, "collision/origin@rpy", o.get("rpy", "0 0 0") if o is not None else "0 0 0", 3)
+    return p @ Rotation.from_euler("xyz", rpy).as_matrix().T + xyz
+
+
+def _mesh_vertices(path, mesh) -> np.ndarray:
+    import trimesh
+    name = mesh.get("filename")
+    if not name:
+        raise ObjectError(f"{path}: collision/mesh@filename: missing")
+    file = os.path.join(os.path.dirname(os.path.abspath(path)), name.removeprefix("file://"))
+    if name.startswith("package://"):
+        raise ObjectError(f"{path}: collision/mesh@filename: {name}: package:// paths are not resolved; "
+                          f"give the mesh relative to the URDF")
+    try:
+        m = trimesh.load(file, force="mesh")
+    except (OSError, ValueError) as e:
+        raise ObjectError(f"{path}: collision/mesh {name}: unreadable ({e})") from None
+    if len(m.vertices) < 4:
+        raise ObjectError(f"{path}: collision/mesh {name}: no solid in it ({len(m.vertices)} vertices)")
+    scale = mesh.get("scale")
+    s = _numbers(path, "collision/mesh@scale", scale, 3, positive=True) if scale else np.ones(3)
+    return np.asarray(m.vertices) * s
 
 
 def _number(path: str, field: str, text, positive: bool = False) -> float:

@@ -1,14 +1,20 @@
-"""Objects nobody tuned for: single-body box URDFs with the CoM anywhere inside, and the eight
-random boxes of issue 21 as data.
+"""Objects nobody tuned for: single-body URDFs (boxes, and prisms over a convex hexagon as an
+OBJ mesh) with the CoM anywhere inside, the eight random boxes of issue 21 as data, and a seeded
+draw of more (`draw`) for `python -m fgtip.bench random`.
 
-A box is W (along the tipping direction, x_P) x D (along the edge) x H, its frame {P} at the
-footprint's centre on the table (as the paper objects'), the near edge at x_P = +W/2, the CoM
-x_c in from it and z_c up, at y = 0; the inertia a uniform box's about the CoM. The session
-places it with its near edge at x = 0.40 m at yaw 0 when the pose's x is 0.40 + W/2.
+An object is W (along the tipping direction, x_P) x D (along the edge) x H, its frame {P} at the
+footprint's bounding-box centre on the table (as the paper objects'), the near edge at
+x_P = +W/2, the CoM x_c in from it and z_c up, at y = 0. The inertia is the shape's at uniform
+density about its own centroid, carried to the CoM unchanged (any such tensor is physical). The
+session places it with its near edge at x = 0.40 m at yaw 0 when the pose's x is 0.40 + W/2.
 """
 from __future__ import annotations
 
+import math
+import os
 from dataclasses import dataclass
+
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -45,6 +51,107 @@ class BoxCase:
         """The session's --pose X,Y,YAW."""
         return ",".join(f"{v:g}" for v in self.pose)
 
+    def truth(self) -> dict:
+        return {"m": self.m, "x_c": self.x_c, "z_c": self.z_c, "mu_t": self.mu_t}
+
+    def write(self, out: str) -> str:
+        """The URDF in out; returns its path."""
+        path = os.path.join(out, f"{self.name}.urdf")
+        with open(path, "w") as f:
+            f.write(self.urdf())
+        return path
+
+
+@dataclass(frozen=True)
+class PrismCase(BoxCase):
+    """A vertical prism over a convex hexagon symmetric about y_P, as an OBJ collision and visual
+    mesh: the near edge a straight side of length near_frac D at x_P = +W/2, the far side one of
+    far_frac D at -W/2, the full depth D at x_P = x_mid (the two side vertices)."""
+
+    near_frac: float = 1.0  # (0, 1]
+    far_frac: float = 1.0  # (0, 1]
+    x_mid: float = 0.0  # [m] in (-W/2, W/2)
+
+    def outline(self) -> np.ndarray:
+        """The hexagon, counter-clockwise from the near edge's -y end, shape=(6, 2) [m]."""
+        W, D = self.W, self.D
+        return np.array([[W / 2, -self.near_frac * D / 2], [W / 2, self.near_frac * D / 2], [self.x_mid, D / 2],
+                         [-W / 2, self.far_frac * D / 2], [-W / 2, -self.far_frac * D / 2], [self.x_mid, -D / 2]])
+
+    def mesh(self):
+        """The prism as a trimesh.Trimesh (watertight, outward normals)."""
+        import trimesh
+        o = self.outline()
+        n = len(o)
+        v = np.vstack([np.column_stack([o, np.zeros(n)]), np.column_stack([o, np.full(n, self.H)])])
+        fan = [[0, k + 1, k] for k in range(1, n - 1)]  # the bottom, seen from below; convex: a fan
+        sides = [f for k in range(n) for f in ([k, (k + 1) % n, n + (k + 1) % n], [k, n + (k + 1) % n, n + k])]
+        mesh = trimesh.Trimesh(v, fan + [[n + a, n + c, n + b] for a, b, c in fan] + sides, process=True)
+        if not (mesh.is_watertight and mesh.volume > 0):
+            raise ValueError(f"{self.name}: the prism's mesh is not a closed outward solid")
+        return mesh
+
+    def urdf(self, mesh_file: str | None = None) -> str:
+        if not (0 < self.x_c < self.W and 0 < self.z_c < self.H):
+            raise ValueError(f"{self.name}: the CoM (x_c {self.x_c}, z_c {self.z_c}) is outside the prism")
+        mesh_file = mesh_file or f"{self.name}.obj"
+        mesh = self.mesh()
+        I = self.m * mesh.moment_inertia / mesh.volume  # uniform density, about its centroid, in {P}'s axes
+        geom = f'<geometry><mesh filename="{mesh_file}"/></geometry>'
+        return (f'<?xml version="1.0"?><robot name="{self.name}"><link name="body">'
+                f'<contact><lateral_friction value="{self.mu_t}"/><rolling_friction value="0"/>'
+                f'<spinning_friction value="0.001"/></contact>'
+                f'<inertial><origin xyz="{self.W / 2 - self.x_c:.6f} 0 {self.z_c:.6f}"/><mass value="{self.m}"/>'
+                f'<inertia ixx="{I[0, 0]:.6g}" iyy="{I[1, 1]:.6g}" izz="{I[2, 2]:.6g}" ixy="{I[0, 1]:.6g}" '
+                f'ixz="{I[0, 2]:.6g}" iyz="{I[1, 2]:.6g}"/></inertial>'
+                f'<visual>{geom}</visual><collision>{geom}</collision></link></robot>')
+
+    def write(self, out: str) -> str:
+        """The URDF and its OBJ in out; returns the URDF's path."""
+        self.mesh().export(os.path.join(out, f"{self.name}.obj"))
+        return super().write(out)
+
+
+@dataclass(frozen=True)
+class Ranges:
+    """What `draw` draws from, uniformly: issue 21's ranges (its eight boxes lie inside them)."""
+
+    W: tuple = (0.08, 0.16)  # [m]
+    D: tuple = (0.06, 0.17)  # [m]
+    H: tuple = (0.12, 0.34)  # [m]
+    m: tuple = (0.2, 2.6)  # [kg]
+    x_c_frac: tuple = (0.3, 0.7)  # x_c / W
+    z_c_frac: tuple = (0.25, 0.6)  # z_c / H
+    mu_t: tuple = (0.17, 0.57)
+    y: tuple = (-0.04, 0.04)  # [m] {P}'s y in {B}; x is 0.40 + W/2 (the near edge at 0.40 m)
+    yaw: tuple = (-0.3, 0.3)  # [rad]
+    prism_share: float = 0.5  # of the objects drawn
+    near_frac: tuple = (0.6, 1.0)  # prism sides, fractions of D
+    far_frac: tuple = (0.3, 1.0)
+    x_mid_frac: tuple = (-0.25, 0.25)  # prism side vertices' x_P / W
+    near_edge_x: float = 0.40  # [m]
+
+
+def draw(n: int, seed: int, ranges: Ranges = Ranges()) -> list[BoxCase]:
+    """n objects from `ranges`, reproducible from seed: object i is named rand{seed}_{i:02d}
+    and runs its session with --seed 1000 seed + i."""
+    rng = np.random.default_rng(seed)
+    u = lambda r: float(rng.uniform(*r))  # noqa: E731
+    out = []
+    for i in range(n):
+        W, D, H = u(ranges.W), u(ranges.D), u(ranges.H)
+        base = dict(name=f"rand{seed}_{i:02d}", W=round(W, 4), D=round(D, 4), H=round(H, 4), m=round(u(ranges.m), 3),
+                    x_c=round(u(ranges.x_c_frac) * W, 4), z_c=round(u(ranges.z_c_frac) * H, 4),
+                    mu_t=round(u(ranges.mu_t), 3),
+                    pose=(round(ranges.near_edge_x + W / 2, 4), round(u(ranges.y), 4), round(u(ranges.yaw), 3)),
+                    seed=1000 * seed + i)
+        if rng.uniform() < ranges.prism_share:
+            out.append(PrismCase(**base, near_frac=round(u(ranges.near_frac), 3), far_frac=round(u(ranges.far_frac), 3),
+                                 x_mid=round(u(ranges.x_mid_frac) * W, 4)))
+        else:
+            out.append(BoxCase(**base))
+    return out
+
 
 # Issue 21's table: W x D x H [m], m [kg], x_c, z_c [m], mu_t, --pose, --seed.
 ISSUE21 = tuple(BoxCase(*row) for row in (
@@ -62,15 +169,12 @@ ISSUE21 = tuple(BoxCase(*row) for row in (
 def main(argv=None) -> int:
     """python -m scenes.random_objects DIR: write issue 21's boxes there and print their sessions."""
     import argparse
-    import os
     ap = argparse.ArgumentParser(prog="python -m scenes.random_objects", description=main.__doc__)
     ap.add_argument("out", help="directory for the URDFs (created)")
     a = ap.parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
     for c in ISSUE21:
-        path = os.path.join(a.out, f"{c.name}.urdf")
-        with open(path, "w") as f:
-            f.write(c.urdf())
+        path = c.write(a.out)
         print(f"python -m fgtip.session --object {path} --pose {c.pose_arg()} --seed {c.seed}")
     return 0
 

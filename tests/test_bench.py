@@ -1,4 +1,6 @@
 """The benchmark runs and writes its figures (not a timed test: the numbers are not asserted)."""
+import pytest
+
 from tests.helpers import load_json, run_cli
 
 
@@ -35,3 +37,22 @@ def test_realism_coverage_bench_writes_the_issue_s_keys(tmp_path):
     for key in ("single", "fused10", "baseline_single", "baseline_fused10"):
         assert set(r[key]) == {"m", "z_c", "mu_t", "theta_star"} and all(0 <= c <= 1 for c in r[key].values())
     assert "baseline" in p.stdout
+
+
+def test_random_bench_refuses_a_bad_count():
+    p = run_cli("-m", "fgtip.bench", "random", "--objects", "none")
+    assert p.returncode != 0 and "--objects" in p.stderr and "Traceback" not in p.stderr
+
+
+@pytest.mark.slow
+def test_random_bench_writes_the_issue_s_keys(tmp_path):
+    """One drawn object through a whole session: the JSON has the issue's keys and the row its truth."""
+    out = tmp_path / "r.json"
+    p = run_cli("-m", "fgtip.bench", "random", "--objects", "1", "--seed", "5", "--out", str(tmp_path / "s"),
+                "--json", str(out))
+    assert p.returncode == 0, p.stderr
+    r = load_json(out)
+    assert {"objects", "complete", "max_abs_err", "coverage_95", "within_3pct"} <= set(r)
+    assert r["objects"] == 1 and len(r["cases"]) == 1 and r["cases"][0]["status"] == "complete"
+    assert r["complete"] == 1 and 0 <= r["coverage_95"] <= 1 and r["within_3pct"] in (0, 1)
+    assert "all three within 3 %" in p.stdout

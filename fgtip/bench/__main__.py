@@ -1,5 +1,5 @@
-"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session] [--json FILE] [--repeats N]
-[--seeds N] [--realism] [--trials N] [--poses default|random] [--objects A,B] [--out DIR]
+"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session|random] [--json FILE]
+[--repeats N] [--seeds N] [--realism] [--trials N] [--poses default|random] [--objects A,B | N] [--seed S] [--out DIR]
 
 Benchmarks print figures (and write JSON); they are not timed tests."""
 from __future__ import annotations
@@ -15,7 +15,18 @@ BENCHES = {"estimator": lambda a: {"repeats": a.repeats}, "coverage": lambda a: 
            "realism": lambda a: {"seeds": a.seeds or 400, "first_seed": a.first_seed},
            "accuracy": lambda a: {}, "sim": lambda a: {}, "perception": lambda a: {}, "planner": lambda a: {},
            "session": lambda a: {"trials": a.trials, "poses": a.poses, "out": a.out,
-                                 **({"objects": tuple(a.objects.split(","))} if a.objects else {})}}
+                                 **({"objects": tuple(a.objects.split(","))} if a.objects else {})},
+           "random": lambda a: {"objects": _count(a.objects or "24"), "seed": a.seed, "out": a.out}}
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise SystemExit(f"fgtip.bench random: --objects: expected a positive count, got {text!r}")
+    return n
 
 
 def main(argv=None) -> int:
@@ -28,11 +39,14 @@ def main(argv=None) -> int:
                     "objects (default 400: at 200 a coverage of 0.95 moves by +-1.5 %% from seed to seed)")
     ap.add_argument("--trials", type=int, default=10, help="session: trials per object")
     ap.add_argument("--poses", choices=("default", "random"), default="default", help="session: object poses")
-    ap.add_argument("--objects", help="session: a comma-separated subset of box,heart,flashlight,monitor")
+    ap.add_argument("--objects", help="session: a comma-separated subset of box,heart,flashlight,monitor; "
+                    "random: how many objects (default 24)")
+    ap.add_argument("--seed", type=int, default=1, help="random: the draw's seed (default 1)")
     ap.add_argument("--first-seed", type=int, default=0, help="coverage --realism: the first seed (an independent set)")
     ap.add_argument("--realism", action="store_true",
                     help="coverage: on the realistic generator (model error), fgtip next to the baseline")
-    ap.add_argument("--out", metavar="DIR", help="session: where the trial directories go (default a temporary one)")
+    ap.add_argument("--out", metavar="DIR", help="session, random: where the session directories go (default a "
+                    "temporary one)")
     a = ap.parse_args(argv)
     if a.realism:
         if a.which != "coverage":
