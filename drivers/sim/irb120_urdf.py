@@ -34,11 +34,12 @@ class ToolGeometry:
     pad_stiffness: float = 1e4  # [N/m] per axis
     pad_damping: float = 25.0  # [N s/m], ~0.7 of critical for the tip's mass
     pad_travel: float = 0.008  # [m] the pad's end stops
-    # The tip's contact, in series with the pad. A 2.5 kg box's 30 N press sinks the ball 1.4 mm
-    # into the face at this stiffness (z_c -3.7 %); 1e5 N/m fixed that box but put light boxes'
-    # z_c 3-4 % high (docs/decisions/sim-ft-from-pad-springs.md), so it stays until that is understood.
-    tip_contact_stiffness: float = 2e4  # [N/m]
-    tip_contact_damping: float = 200.0  # [N s/m]
+    # The tip's contact, in series with the pad (per contact point: Bullet's manifold can hold
+    # several, each as stiff). At 2e4 a 2.5 kg box's 30 N press sank the ball 1.4 mm, then a second
+    # manifold point halved that mid-arc (z_c -9 %); at 1e5 light boxes' z_c went 3-4 % high
+    # (docs/decisions/sim-ft-from-pad-springs.md). 4e4 holds one point through the arcs of both.
+    tip_contact_stiffness: float = 4e4  # [N/m]
+    tip_contact_damping: float = 280.0  # [N s/m]: 200 at 2e4, scaled by sqrt(stiffness)
 
     def flange_T_sensor(self) -> np.ndarray:
         """The F/T frame {S} at the sensor's tool face, axes as the flange's."""
