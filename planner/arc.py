@@ -164,11 +164,11 @@ def _check_wrist(q: np.ndarray, theta: float, s: ArcSettings) -> None:
 
 def wrist_flipped(q: np.ndarray) -> np.ndarray:
     """The same flange pose on the IRB120's other wrist branch (axes 4 and 6 about x, 5 about y,
-    meeting in a point: Rx(a + pi) Ry(-b) Rx(c + pi) = Rx(a) Ry(b) Rx(c)), joint 4 and 6 turned by
-    half a turn in the direction that stays inside their limits."""
+    meeting in a point: Rx(a + pi) Ry(-b) Rx(c + pi) = Rx(a) Ry(b) Rx(c)), joints 4 and 6 each
+    turned by half a turn towards zero (which keeps them inside their limits)."""
     q = np.asarray(q, float).copy()
     for j in (3, 5):
-        q[j] += math.pi if q[j] + math.pi <= K.UPPER[j] else -math.pi
+        q[j] += -math.pi if q[j] > 0 else math.pi
     q[4] = -q[4]
     return q
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from fgtip.models import irb120 as K
 from planner.clearance import joint_path_hits
-from planner.arc import ArcError
+from planner.arc import ArcError, wrist_flipped
 from planner.press_model import G
 
 
@@ -24,6 +24,9 @@ class PushSettings:
     finger_down_deg: float = 45.0
     clearance_m: float = 0.15  # the approach comes down onto the start from this far above
     approach_margin_m: float = 0.01  # the joint move to above the start keeps the arm this far off the object
+    # every joint this far inside its limits: at joint 4's -160 deg stop the servo's first step
+    # along the push left the limits and the inverse took the other wrist branch, 180 deg away
+    limit_margin_deg: float = 3.0
 
 
 @dataclass(frozen=True)
@@ -99,8 +102,7 @@ def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: 
     above = poses[0].copy()
     above[2, 3] += s.clearance_m
     try:
-        q_above = K.inverse(above, flange_T_tool, q_seed)
-        q0 = K.inverse(poses[0], flange_T_tool, q_above)
+        q_above, q0, q1 = _push_joints(above, poses, flange_T_tool, q_seed, s.limit_margin_deg)
         if obstacle is not None:
             hull, top = np.asarray(obstacle[0], float)[:, :2], float(obstacle[1])
             if joint_path_hits(np.asarray(q_seed, float), q_above, flange_T_tool, hull, top, s.approach_margin_m):
@@ -110,7 +112,36 @@ def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: 
                 q_above = K.inverse(above, flange_T_tool, q0)
                 if joint_path_hits(np.asarray(q_seed, float), q_above, flange_T_tool, hull, top, s.approach_margin_m):
                     raise ArcError("no joint move to the push's start clears the object, not even over its top")
-        q1 = K.inverse(poses[1], flange_T_tool, q0)
     except K.IKError as e:
         raise ArcError(f"the push cannot be reached: {e}") from None
     return PushPlan(contact, d, R, poses[0], poses[1], s.speed_m_s, stop, q0, q1, above, q_above)
+
+
+def _push_joints(above: np.ndarray, poses: list, flange_T_tool: np.ndarray, q_seed: np.ndarray,
+                 margin_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joints above the start, at the start and at the end, the push's two on one wrist branch (the
+    one the inverse finds from q_seed, else the other), every joint margin_deg inside its limits."""
+    m = math.radians(margin_deg)
+    q_first = K.inverse(above, flange_T_tool, q_seed)
+    worst = None
+    for branch in (q_first, wrist_flipped(q_first)):
+        if not ((branch >= K.LOWER).all() and (branch <= K.UPPER).all()):
+            continue
+        q_above = K.inverse(above, flange_T_tool, branch)
+        q0 = K.inverse(poses[0], flange_T_tool, q_above)
+        q1 = K.inverse(poses[1], flange_T_tool, q0)
+        qs = np.array([q_above, q0, q1])
+        if np.abs(q1 - q0)[3:].max() > math.pi / 4:
+            continue  # the inverse changed branch along the push: the servo would turn the wrist over
+        inside = np.minimum(qs - (K.LOWER + m), (K.UPPER - m) - qs)
+        if inside.min() >= 0:
+            return q_above, q0, q1
+        k, j = np.unravel_index(int(np.argmin(inside)), inside.shape)
+        if worst is None or inside[k, j] > worst[0]:
+            worst = (inside[k, j], j, qs[k, j])
+    if worst is None:
+        raise ArcError("the push's start and end lie on different wrist branches: the servo would turn the "
+                       "wrist over between them")
+    _, j, q = worst
+    raise ArcError(f"the push needs joint {j + 1} at {math.degrees(q):.1f} deg on either wrist branch: within "
+                   f"{margin_deg:.0f} deg of its limit ({math.degrees(K.LOWER[j]):.0f}..{math.degrees(K.UPPER[j]):.0f})")

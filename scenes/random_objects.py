@@ -130,15 +130,35 @@ class Ranges:
     far_frac: tuple = (0.3, 1.0)
     x_mid_frac: tuple = (-0.25, 0.25)  # prism side vertices' x_P / W
     near_edge_x: float = 0.40  # [m]
+    # The press-and-pull's envelope in this cell: either edge must tip before the table slides
+    # or the finger slips with a press of at most envelope_press_N (planner.press_model at the
+    # object's truth, pressed envelope_press_a_m in from the edge with the cell's finger
+    # friction). The planner presses up to 30 N but plans on a belief, not the truth: in issue
+    # 21's first 24-object run every object needing 22.5 N or less completed and every one
+    # needing 26 N or more was refused ("no press within the limits tips the object"). Objects
+    # outside are drawn and set aside, not run (`draw`'s rejected).
+    envelope_press_N: float = 20.0
+    envelope_press_a_m: float = 0.012
+    finger_mu: float = 0.9  # drivers.sim.world.WorldSettings.finger_friction
 
 
-def draw(n: int, seed: int, ranges: Ranges = Ranges()) -> list[BoxCase]:
-    """n objects from `ranges`, reproducible from seed: object i is named rand{seed}_{i:02d}
-    and runs its session with --seed 1000 seed + i."""
+def press_to_tip(case: BoxCase, ranges: Ranges = Ranges()) -> tuple[float, float]:
+    """The least press [N] that tips the object about its near and its far edge before the table
+    slides or the finger slips (inf: none), pressed ranges.envelope_press_a_m in from the edge."""
+    from planner.press_model import press_needed
+    return tuple(float(press_needed(case.m, x_arm, case.mu_t, ranges.finger_mu, case.H, ranges.envelope_press_a_m))
+                 for x_arm in (case.x_c, case.W - case.x_c))
+
+
+def draw(n: int, seed: int, ranges: Ranges = Ranges(), rejected: list | None = None) -> list[BoxCase]:
+    """n objects from `ranges` inside its press envelope, reproducible from seed: draw i is named
+    rand{seed}_{i:02d} and runs its session with --seed 1000 seed + i. Draws outside the envelope
+    are skipped (their numbers left out) and appended to rejected when given."""
     rng = np.random.default_rng(seed)
     u = lambda r: float(rng.uniform(*r))  # noqa: E731
     out = []
-    for i in range(n):
+    i = 0
+    while len(out) < n:
         W, D, H = u(ranges.W), u(ranges.D), u(ranges.H)
         base = dict(name=f"rand{seed}_{i:02d}", W=round(W, 4), D=round(D, 4), H=round(H, 4), m=round(u(ranges.m), 3),
                     x_c=round(u(ranges.x_c_frac) * W, 4), z_c=round(u(ranges.z_c_frac) * H, 4),
@@ -146,10 +166,15 @@ def draw(n: int, seed: int, ranges: Ranges = Ranges()) -> list[BoxCase]:
                     pose=(round(ranges.near_edge_x + W / 2, 4), round(u(ranges.y), 4), round(u(ranges.yaw), 3)),
                     seed=1000 * seed + i)
         if rng.uniform() < ranges.prism_share:
-            out.append(PrismCase(**base, near_frac=round(u(ranges.near_frac), 3), far_frac=round(u(ranges.far_frac), 3),
-                                 x_mid=round(u(ranges.x_mid_frac) * W, 4)))
+            case = PrismCase(**base, near_frac=round(u(ranges.near_frac), 3), far_frac=round(u(ranges.far_frac), 3),
+                             x_mid=round(u(ranges.x_mid_frac) * W, 4))
         else:
-            out.append(BoxCase(**base))
+            case = BoxCase(**base)
+        i += 1
+        if max(press_to_tip(case, ranges)) <= ranges.envelope_press_N:
+            out.append(case)
+        elif rejected is not None:
+            rejected.append(case)
     return out
 
 

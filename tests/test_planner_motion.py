@@ -136,3 +136,21 @@ def test_an_arc_planned_at_a_joint_limit_takes_the_other_wrist_branch():
     margin = math.radians(ArcSettings().limit_margin_deg)
     assert np.all(arc.q >= LOWER + margin) and np.all(arc.q <= UPPER - margin)
     assert abs(arc.q[0, 3] - q[3]) > 2.0  # the other branch, not a nudge
+
+
+def test_a_push_whose_nearest_branch_is_at_a_joint_limit_takes_the_other():
+    """A random prism at yaw -0.15 rad (issue 21's bench): from the park seed the inverse put joint
+    4 at -159.4 deg at the push's start and the end on the other branch, and the servo's first
+    step turned the wrist over. The plan keeps all three poses on one branch, 3 deg inside."""
+    import fgtip.models.irb120 as K
+    from planner.push_plan import PushSettings
+    seed = np.radians([114.6, 0.0, 28.6, 0.0, 61.3, 0.0])
+    d = np.array([0.989, -0.148, 0.0])
+    p = plan_push([0.4133, 0.0288, 0.0131], d, 0.010, (0.2, 3.0), (0.05, 0.01), T_TIP, seed)
+    above_first = K.inverse(p.above, T_TIP, seed)
+    q_start_first = K.inverse(p.start, T_TIP, above_first)
+    assert q_start_first[3] < LOWER[3] + math.radians(PushSettings().limit_margin_deg)  # the situation
+    qs = np.array([p.q_above, p.q_start, p.q_end])
+    margin = math.radians(PushSettings().limit_margin_deg)
+    assert np.all(qs >= LOWER + margin) and np.all(qs <= UPPER - margin)
+    assert np.abs(p.q_end - p.q_start).max() < 0.2  # one branch along the push

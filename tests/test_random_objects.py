@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from scenes.objects import ObjectError, load_spec
-from scenes.random_objects import ISSUE21, BoxCase, PrismCase, Ranges, draw
+from scenes.random_objects import ISSUE21, BoxCase, PrismCase, Ranges, draw, press_to_tip
 
 
 @pytest.mark.parametrize("case", ISSUE21, ids=lambda c: c.name)
@@ -60,7 +60,8 @@ def test_a_missing_mesh_is_named(tmp_path):
 
 
 def test_the_draw_is_reproducible_and_within_its_ranges():
-    a, b = draw(12, 3), draw(12, 3)
+    rejected = []
+    a, b = draw(12, 3, rejected=rejected), draw(12, 3)
     assert a == b and draw(12, 4) != a
     r = Ranges()
     assert {type(c) for c in a} == {BoxCase, PrismCase}
@@ -68,6 +69,20 @@ def test_the_draw_is_reproducible_and_within_its_ranges():
         assert r.W[0] <= c.W <= r.W[1] and r.H[0] <= c.H <= r.H[1] and r.m[0] <= c.m <= r.m[1]
         assert 0 < c.x_c < c.W and 0 < c.z_c < c.H and r.mu_t[0] <= c.mu_t <= r.mu_t[1]
         assert c.pose[0] == pytest.approx(r.near_edge_x + c.W / 2, abs=1e-4) and abs(c.pose[2]) <= r.yaw[1]
+        assert max(press_to_tip(c)) <= r.envelope_press_N
+    assert all(max(press_to_tip(c)) > r.envelope_press_N for c in rejected)
+
+
+def test_the_press_to_tip_a_heavy_slippery_box_needs_follows_the_onset_physics():
+    """2 kg, mu_t 0.2, CoM 60 mm from the near edge, 0.15 m tall, pressed 12 mm in: tipping first
+    needs mu_t (m g + F) > (m g x_c + F a) / h, so F > m g (x_c - mu_t h) / (mu_t h - a); the
+    finger (mu_f 0.9) holds the pull (m g x_c + F a) / h."""
+    c = BoxCase("b", 0.12, 0.1, 0.15, 2.0, 0.06, 0.07, 0.2, (0.46, 0.0, 0.0), 0)
+    near, _ = press_to_tip(c)
+    g = 9.81
+    slide = 2.0 * g * (0.06 - 0.2 * 0.15) / (0.2 * 0.15 - 0.012)
+    finger = 2.0 * g * 0.06 / 0.15 / (0.9 - 0.012 / 0.15)
+    assert near == pytest.approx(max(slide, finger), rel=1e-6) and near > 20.0
 
 
 def test_a_prism_stands_in_the_cell(tmp_path):
@@ -86,3 +101,7 @@ def test_a_prism_stands_in_the_cell(tmp_path):
         w.close()
     assert abs(T0[2, 3]) < 2e-3
     np.testing.assert_allclose(T1[:3, 3], T0[:3, 3], atol=5e-4)
+
+
+def test_issue_21s_eight_boxes_lie_inside_the_press_envelope():
+    assert all(max(press_to_tip(c)) <= Ranges().envelope_press_N for c in ISSUE21)

@@ -1,5 +1,6 @@
 """Random-object bench: N objects nobody tuned for (boxes and hexagonal mesh prisms drawn by
-`scenes.random_objects.draw` from issue 21's ranges, at poses in the working band), one session
+`scenes.random_objects.draw` from issue 21's ranges, at poses in the working band, inside the
+press-and-pull's envelope in this cell - the draws outside it are listed, not run), one session
 trial each with noise on and the defaults - what a new user gets from
 `python -m fgtip.session --object their.urdf --pose X,Y,YAW`. Per object: the outcome, each of
 m, z_c, mu_t's error against the URDF's truth and whether the fused 95 % interval holds it;
@@ -31,9 +32,10 @@ def _one(case, out: str) -> dict:
 
 
 def run(objects: int = 24, seed: int = 1, out: str | None = None, workers: int | None = None) -> dict:
-    from scenes.random_objects import draw
+    from scenes.random_objects import draw, press_to_tip
     out = out or tempfile.mkdtemp(prefix="fgtip-bench-random-")
-    cases = draw(objects, seed)
+    rejected = []
+    cases = draw(objects, seed, rejected=rejected)
     with ProcessPoolExecutor(max_workers=workers or min(len(cases), os.cpu_count() or 1)) as ex:
         rows = list(ex.map(_one, cases, [out] * len(cases)))
     complete = [r for r in rows if r["status"] == "complete" and all(r["fused"].get(k) for k in PARAMS)]
@@ -43,10 +45,13 @@ def run(objects: int = 24, seed: int = 1, out: str | None = None, workers: int |
     return {"objects": objects, "seed": seed, "complete": len(complete),
             "max_abs_err": max(errs) if errs else None,
             "coverage_95": sum(cover) / len(cover) if cover else None,
-            "within_3pct": len(within), "cases": rows, "out": out}
+            "within_3pct": len(within), "cases": rows, "out": out,
+            "outside_envelope": [{"object": c.name, "truth": c.truth(), "press_to_tip_N": list(press_to_tip(c))}
+                                 for c in rejected]}
 
 
 def report(r: dict) -> str:
+    from scenes.random_objects import Ranges
     lines = [f"{r['objects']} random objects (seed {r['seed']}), one session trial each; rel. error of the fused "
              f"estimate, * truth outside its 95 % interval, ! beyond {100 * WITHIN:.0f} %",
              f"  {'object':<11}{'kind':<7}{'W x D x H [m]':<21}{'m [kg]':>7}{'x_c':>7}{'z_c':>7}{'mu_t':>6}   "
@@ -67,5 +72,9 @@ def report(r: dict) -> str:
     lines.append(f"  complete {r['complete']}/{r['objects']}; all three within {100 * WITHIN:.0f} %: "
                  f"{r['within_3pct']}/{r['objects']}; largest |error| {err}; truth inside the 95 % interval: "
                  f"{cover} of {3 * r['complete']}")
+    if r.get("outside_envelope"):
+        lines.append(f"  drawn but not run, outside the press envelope (an edge needs more than "
+                     f"{Ranges().envelope_press_N:.0f} N of press to tip first): " + ", ".join(
+                         f"{o['object']} ({max(o['press_to_tip_N']):.0f} N)" for o in r["outside_envelope"]))
     lines.append(f"  session directories: {r['out']}")
     return "\n".join(lines)
