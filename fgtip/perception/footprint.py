@@ -52,9 +52,25 @@ def pivot_towards(band_xy: np.ndarray, face: FaceSeen, towards_xy: np.ndarray, s
     if line is not None and abs(line[1]) < math.tan(math.radians(50)):
         b = line[1]  # the edge's normal, in the robot-direction frame
         return _edge(band_xy, face, rot(d0).T @ np.array([1.0, -b]) / math.hypot(1.0, b), s)
+    if len(v) and _straight_middle(v, u, s):
+        return _edge(band_xy, face, d0, s)
     # no long edge: round - unless the circle through the front is far wider than the front (a
     # short straight face, a plank's end): then that face is the edge
     return _round(band_xy, face, d0, s) or _edge(band_xy, face, d0, s)
+
+
+def _straight_middle(v: np.ndarray, u: np.ndarray, s: PerceptionSettings, rms_m: float = 1e-3) -> bool:
+    """The front's middle half (along v) is a line within rms_m over at least long_edge_m: a
+    straight edge whose hull broke into short pieces (the face's grown boundary bows the front
+    by 2-3 mm; a prism's sides recede from its corners), not a round footprint, whose front
+    curves back by r (1 - cos) - a 28 mm radius 12 mm off its middle already 2.6 mm."""
+    lo, hi = np.quantile(v, [0.25, 0.75])
+    mid = (v >= lo) & (v <= hi)
+    if mid.sum() < 5 or hi - lo < s.long_edge_m:
+        return False
+    A = np.column_stack([np.ones(mid.sum()), v[mid]])
+    coef, *_ = np.linalg.lstsq(A, u[mid], rcond=None)
+    return float(np.sqrt(np.mean((u[mid] - A @ coef) ** 2))) <= rms_m
 
 
 def _front(band_xy: np.ndarray, face: FaceSeen, x_O: np.ndarray, s: PerceptionSettings):
