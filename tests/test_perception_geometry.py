@@ -233,3 +233,31 @@ def test_a_camera_not_above_the_face_is_a_typed_error():
     rays = RayOcclusion(np.array([0.0, 0.0, 0.1]), _screen(), 0.5)  # below the face at 0.15 m
     with pytest.raises(PerceptionError, match="not above the footprint face"):
         rays.hidden(np.array([[0.1, 0.0]]), np.array([1.0, 0.0]), 0.15, 0.003)
+
+
+def _front_of(edge_half_m: float, tilt_deg: float, step_m: float = 1e-3, seed: int = 0):
+    """Front samples (v, u) [m] of a straight edge tilted by tilt_deg with 1 mm stair steps of wall
+    noise, and a prism's sides receding from its corners at 60 deg."""
+    rng = np.random.default_rng(seed)
+    v = np.arange(-edge_half_m - 0.012, edge_half_m + 0.012, 0.002) + 0.001
+    u = math.tan(math.radians(tilt_deg)) * v + step_m * np.round(rng.uniform(-0.6, 0.6, v.size))
+    side = np.abs(v) > edge_half_m
+    u[side] -= math.tan(math.radians(60)) * (np.abs(v[side]) - edge_half_m)
+    return v, u
+
+
+def test_a_straight_front_in_short_hull_pieces_has_a_support_line():
+    """Issue 21's hexagonal prisms: a 53 mm near edge at 15 deg to the robot's line, its samples
+    stepping by 1 mm and its sides receding - no hull edge is 30 mm long, the line is there."""
+    from fgtip.perception.footprint import _support_line_slope
+    v, u = _front_of(0.0265, 15.0)
+    slope = _support_line_slope(v, u, PerceptionSettings())
+    assert slope is not None and math.degrees(math.atan(slope)) == pytest.approx(15.0, abs=1.5)
+
+
+def test_a_round_front_has_no_support_line():
+    """The flashlight's 28 mm base: its front leaves a 2.4 mm band after 23 mm, under 30 mm."""
+    from fgtip.perception.footprint import _support_line_slope
+    a = np.radians(np.arange(-80, 81, 4))
+    v, u = 0.028 * np.sin(a), 0.028 * np.cos(a)
+    assert _support_line_slope(v, u, PerceptionSettings()) is None

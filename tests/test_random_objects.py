@@ -105,3 +105,19 @@ def test_a_prism_stands_in_the_cell(tmp_path):
 
 def test_issue_21s_eight_boxes_lie_inside_the_press_envelope():
     assert all(max(press_to_tip(c)) <= Ranges().envelope_press_N for c in ISSUE21)
+
+
+def test_a_narrow_hexagonal_prism_is_perceived_by_its_edge(tmp_path):
+    """Issue 21's rand1_08 (61 mm deep, its widest point 17 mm behind the near edge) at yaw 0.092
+    rad: perception took it for a round footprint (axis 3 deg off, width +7 mm) until the front's
+    support line was looked for past the broken hull."""
+    import math
+    from fgtip.perception.pipeline import perceive
+    from scenes.show import capture_scene
+    case = PrismCase("p8", 0.1117, 0.0606, 0.1777, 1.211, 0.0382, 0.0838, 0.322, (0.4559, 0.018, 0.092), 0,
+                     near_frac=0.947, far_frac=0.742, x_mid=0.0173)
+    spec = load_spec(case.write(str(tmp_path)))
+    p = perceive([c for _, _, c in capture_scene(spec, case.pose, 1008, True)])
+    assert not p.round_footprint
+    yaw = math.atan2(p.pivot_axis[0], -p.pivot_axis[1])
+    assert abs(math.degrees(yaw - case.pose[2])) < 1.0 and abs(p.width - case.W) < 2e-3

@@ -52,25 +52,41 @@ def pivot_towards(band_xy: np.ndarray, face: FaceSeen, towards_xy: np.ndarray, s
     if line is not None and abs(line[1]) < math.tan(math.radians(50)):
         b = line[1]  # the edge's normal, in the robot-direction frame
         return _edge(band_xy, face, rot(d0).T @ np.array([1.0, -b]) / math.hypot(1.0, b), s)
-    if len(v) and _straight_middle(v, u, s):
-        return _edge(band_xy, face, d0, s)
+    slope = _support_line_slope(v, u, s) if len(v) else None
+    if slope is not None:
+        try:
+            return _edge(band_xy, face, rot(d0).T @ np.array([1.0, -slope]) / math.hypot(1.0, slope), s)
+        except PerceptionError:  # too few samples on its support line: judge it as before
+            pass
     # no long edge: round - unless the circle through the front is far wider than the front (a
     # short straight face, a plank's end): then that face is the edge
     return _round(band_xy, face, d0, s) or _edge(band_xy, face, d0, s)
 
 
-def _straight_middle(v: np.ndarray, u: np.ndarray, s: PerceptionSettings, rms_m: float = 1e-3) -> bool:
-    """The front's middle half (along v) is a line within rms_m over at least long_edge_m: a
-    straight edge whose hull broke into short pieces (the face's grown boundary bows the front
-    by 2-3 mm; a prism's sides recede from its corners), not a round footprint, whose front
-    curves back by r (1 - cos) - a 28 mm radius 12 mm off its middle already 2.6 mm."""
-    lo, hi = np.quantile(v, [0.25, 0.75])
-    mid = (v >= lo) & (v <= hi)
-    if mid.sum() < 5 or hi - lo < s.long_edge_m:
-        return False
-    A = np.column_stack([np.ones(mid.sum()), v[mid]])
-    coef, *_ = np.linalg.lstsq(A, u[mid], rcond=None)
-    return float(np.sqrt(np.mean((u[mid] - A @ coef) ** 2))) <= rms_m
+def _support_line_slope(v: np.ndarray, u: np.ndarray, s: PerceptionSettings, tol_m: float = 1.2e-3) -> float | None:
+    """du/dv of a line in front of every boundary sample (within tol_m) that tol_m holds samples of
+    over at least long_edge_m, within 50 deg of facing the robot; None when there is none. A
+    straight edge whose upper hull broke into short pieces (wall samples step by ~1 mm, a
+    prism's sides recede from its corners) has one; a round footprint's front curves back by
+    r (1 - cos): a 28 mm radius leaves a 2.4 mm band after 23 mm."""
+    best = None
+    for i in range(len(v)):
+        for j in range(i + 1, len(v)):
+            if v[j] - v[i] < s.long_edge_m:
+                continue
+            b = (u[j] - u[i]) / (v[j] - v[i])
+            if abs(b) > math.tan(math.radians(50)):
+                continue
+            off = u - (u[i] + b * (v - v[i]))  # sample minus line
+            lift = off.max()
+            if lift > tol_m:  # a sample in front of it: move the line out to it
+                off = off - lift
+            near = np.abs(off) <= 2 * tol_m
+            if near.sum() < 3 or np.ptp(v[near]) < s.long_edge_m:
+                continue
+            if best is None or near.sum() > best[0]:
+                best = (int(near.sum()), b)
+    return None if best is None else best[1]
 
 
 def _front(band_xy: np.ndarray, face: FaceSeen, x_O: np.ndarray, s: PerceptionSettings):
