@@ -134,9 +134,9 @@ class Ranges:
     # or the finger slips with a press of at most envelope_press_N (planner.press_model at the
     # object's truth, pressed envelope_press_a_m in from the edge with the cell's finger
     # friction). The planner presses up to 30 N but plans on a belief, not the truth: in issue
-    # 21's first 24-object run every object needing 22.5 N or less completed and every one
-    # needing 26 N or more was refused ("no press within the limits tips the object"). Objects
-    # outside are drawn and set aside, not run (`draw`'s rejected).
+    # 21's first 24-object run none needing 22.5 N or less was refused for want of press and
+    # every one needing 26 N or more was ("no press within the limits tips the object").
+    # Objects outside are drawn and set aside, not run (`draw`'s rejected).
     envelope_press_N: float = 20.0
     envelope_press_a_m: float = 0.012
     finger_mu: float = 0.9  # drivers.sim.world.WorldSettings.finger_friction
