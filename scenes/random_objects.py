@@ -10,7 +10,6 @@ session places it with its near edge at x = 0.40 m at yaw 0 when the pose's x is
 """
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 
