@@ -38,8 +38,9 @@ def pivot_towards(band_xy: np.ndarray, face: FaceSeen, towards_xy: np.ndarray, s
     """The pivot facing the point towards_xy (the robot base). band_xy: the walls just above the
     table (the low camera); face: the footprint face from above (face.footprint_face; may be
     empty). Seen from the robot, the boundary's upper hull: its long edge whose normal is
-    nearest the robot is the pivot edge, refined on its own samples; without one, a round
-    footprint: a circle through the front samples and its point nearest the robot."""
+    nearest the robot is the pivot edge, refined on its own samples; without one, a support line
+    of the front samples (_support_line_slope); without that, a round footprint: a circle
+    through the front samples and its point nearest the robot."""
     if len(face.xy) == 0 and len(band_xy) == 0:
         raise PerceptionError("neither the walls near the table nor a footprint face are seen: no pivot")
     centre = np.median(face.xy if len(face.xy) else band_xy, axis=0)
@@ -64,8 +65,9 @@ def pivot_towards(band_xy: np.ndarray, face: FaceSeen, towards_xy: np.ndarray, s
 
 
 def _support_line_slope(v: np.ndarray, u: np.ndarray, s: PerceptionSettings, tol_m: float = 1.2e-3) -> float | None:
-    """du/dv of a line in front of every boundary sample (within tol_m) that tol_m holds samples of
-    over at least long_edge_m, within 50 deg of facing the robot; None when there is none. A
+    """du/dv of a line that no boundary sample lies more than tol_m in front of and that holds
+    samples within 2 tol_m over at least long_edge_m, within 50 deg of facing the robot; None
+    when there is none. A
     straight edge whose upper hull broke into short pieces (wall samples step by ~1 mm, a
     prism's sides recede from its corners) has one; a round footprint's front curves back by
     r (1 - cos): a 28 mm radius leaves a 2.4 mm band after 23 mm."""
