@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drivers.sim.world import WorldSettings
+
 
 @dataclass(frozen=True)
 class BoxCase:
@@ -138,7 +140,7 @@ class Ranges:
     # Objects outside are drawn and set aside, not run (`draw`'s rejected).
     envelope_press_N: float = 20.0
     envelope_press_a_m: float = 0.012
-    finger_mu: float = 0.9  # drivers.sim.world.WorldSettings.finger_friction
+    finger_mu: float = WorldSettings().finger_friction  # the cell's finger-object friction
 
 
 def press_to_tip(case: BoxCase, ranges: Ranges = Ranges()) -> tuple[float, float]:

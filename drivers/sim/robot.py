@@ -17,8 +17,8 @@ from fgtip.models import irb120 as K
 
 HOME = np.array([0.0, 0.35, 0.35, 0.0, 0.87, 0.0])  # finger pointing down over the table
 ADMITTANCE_M_PER_S_PER_N = 0.001  # offset rate per newton of force error along the direction
-# The pad (1e4 N/m) and the contact (2e4 N/m) in series give 0.15 mm/N: the 60 N force limit
-# needs 9 mm. A clipped offset is counted (admittance_saturations): the press then falls short.
+# The pad (1e4 N/m) and the contact (4e4 N/m) in series give 0.125 mm/N: the 60 N force limit
+# needs 7.5 mm. A clipped offset is counted (admittance_saturations): the press then falls short.
 MAX_ADMITTANCE_OFFSET_M = 0.010
 
 
