@@ -22,8 +22,8 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from core.models.irb120 import JOINTS, LOWER, UPPER, tool_pose
 from drivers.errors import DriverError
-from fgtip.models.irb120 import JOINTS, LOWER, UPPER, tool_pose
 
 
 class CellError(DriverError):

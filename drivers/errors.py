@@ -1,5 +1,5 @@
 """Typed driver faults. The session catches DriverError; each message is one line."""
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
 
 
 class DriverError(FgtipError):

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drivers.interfaces import ForceTorqueSensor, SensorHealth, WrenchBatch
+from core.interfaces import ForceTorqueSensor, SensorHealth, WrenchBatch
 
 
 class RecordingGate(ForceTorqueSensor):

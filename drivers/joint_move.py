@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.models import irb120 as K
 from drivers.errors import JointLimitError
-from fgtip.models import irb120 as K
 
 
 def checked_joint_move(q, speed: float) -> np.ndarray:

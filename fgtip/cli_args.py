@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
 
 
 def mean_sd(option: str, text: str | None, positive: bool = True) -> tuple[float, ...] | None:

@@ -12,11 +12,11 @@ import math
 import gtsam
 import numpy as np
 
+from core.models.frames import pivot_R_base_from_axis
+from core.noise import NoiseModel
 from fgtip.graph.covariance import joint_covariance
 from fgtip.graph.keys import object_var
 from fgtip.graph.problem import ObjectProblem
-from fgtip.models.frames import pivot_R_base_from_axis
-from fgtip.synth.noise import NoiseModel
 
 
 def true_values(prob: ObjectProblem, truth: dict, true_pivots: dict, base_values: gtsam.Values) -> gtsam.Values:
@@ -58,6 +58,7 @@ def cramer_rao(prob: ObjectProblem, noise: NoiseModel, truth: dict, true_pivots:
     sd = {v.name: float(math.sqrt(cov[i, i])) for i, v in enumerate(ov)}
     ix, iz = [i for i, v in enumerate(ov) if v.name == "x_c"][0], [i for i, v in enumerate(ov) if v.name == "z_c"][0]
     x, z = truth["x_c"], truth["z_c"]
-    g = np.zeros(len(ov)); g[ix], g[iz] = z / (x * x + z * z), -x / (x * x + z * z)
+    g = np.zeros(len(ov))
+    g[ix], g[iz] = z / (x * x + z * z), -x / (x * x + z * z)
     sd["theta_star"] = float(math.sqrt(g @ cov @ g))
     return sd

@@ -10,14 +10,15 @@ import dataclasses
 import os
 import sys
 
+from core.errors import FgtipError
+from core.trial.reader import read_trial_set
+from core.trial.writer import write_json
 from fgtip.cli_args import mean_sd
-from fgtip.errors import FgtipError
 from fgtip.estimator import estimate
-from fgtip.importers.press_pull import LAYOUT, OBJECTS as RELEASE_OBJECTS, release_meta
+from fgtip.importers.press_pull import LAYOUT, release_meta
+from fgtip.importers.press_pull import OBJECTS as RELEASE_OBJECTS
 from fgtip.report import build_report, format_table
 from fgtip.settings import EstimatorSettings
-from fgtip.trial.reader import read_trial_set
-from fgtip.trial.writer import write_json
 
 
 def parser() -> argparse.ArgumentParser:

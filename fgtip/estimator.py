@@ -5,15 +5,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from fgtip.errors import DataQualityError
+from core.errors import DataQualityError
+from core.trial.records import Gaussian1, TrialSet
 from fgtip.graph.object_stage import between_trial_sd, object_posterior, summarize_trial
 from fgtip.graph.posterior import Posterior
-from fgtip.graph.random_effects import outliers
 from fgtip.graph.problem import ObjectProblem, Priors
+from fgtip.graph.random_effects import outliers
 from fgtip.preprocess.push import SlipMeasurement, prepare_push, rest_orientation
 from fgtip.preprocess.tip import PreparedTrial, prepare_trial
 from fgtip.settings import EstimatorSettings
-from fgtip.trial.records import Gaussian1, TrialSet
 
 
 @dataclass
@@ -27,6 +27,7 @@ class Result:
     warnings: list[str] = field(default_factory=list)
     summaries: dict = field(default_factory=dict)  # trial index -> TrialSummary (random-effects fusion)
     between_trial_sd: dict = field(default_factory=dict)  # parameter -> SD of the trials' scatter
+    settings: EstimatorSettings = field(default_factory=EstimatorSettings)  # what produced this result
 
 
 def resolve_priors(ts: TrialSet, settings: EstimatorSettings, x_c: tuple | None = None,
@@ -74,7 +75,7 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
     for idx, why in rejected:
         warnings.append(f"trial {idx:02d} rejected: {why}")
     if not prepared:
-        return Result(None, {}, {}, slip, priors, rejected, warnings)
+        return Result(None, {}, {}, slip, priors, rejected, warnings, settings=settings)
     gravity = ts.meta.gravity
     prob = ObjectProblem(settings, gravity, priors, slip)
     for p in prepared.values():
@@ -87,7 +88,8 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
         summaries, gauge = {}, {}
         for idx, p in prepared.items():
             tr = next(t for t in ts.trials if t.index == idx)
-            reprepare = lambda c, tr=tr: prepare_trial(replace(tr, meta=replace(tr.meta, pad_compliance=c)), settings)
+            def reprepare(c, tr=tr):
+                return prepare_trial(replace(tr, meta=replace(tr.meta, pad_compliance=c)), settings)
             summaries[idx], gauge[idx] = summarize_trial(p, settings, gravity, meta[idx].fingertip_radius,
                                                          meta[idx].skid_frac, meta[idx].pad_compliance_range, reprepare)
             warnings += [f"trial {idx:02d}: intervals widened: {f}" for f in summaries[idx].discrepancy.flags]
@@ -109,7 +111,7 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
                          f"(finger or table slip, wrong pivot)" for idx, name, z in outliers(group, settings.consistency_sd)]
     else:
         warnings += consistency_warnings(fused, singles, settings.consistency_sd)
-    return Result(fused, singles, prepared, slip, priors, rejected, warnings, summaries, between)
+    return Result(fused, singles, prepared, slip, priors, rejected, warnings, summaries, between, settings)
 
 
 def _groups(ts: TrialSet, prepared: dict[int, PreparedTrial]) -> list[list[int]]:

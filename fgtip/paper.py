@@ -1,4 +1,4 @@
-"""The published system's real-robot results (Hyland, Xiao, Onal; DESIGN.md Table 2, N = 10
+"""The published system's real-robot results (Hyland, Xiao, Onal; docs/design.md, N = 10
 trials each): the bar fgtip's estimates are printed next to. (mean, SD across trials)."""
 
 TABLE2 = {

@@ -9,10 +9,10 @@ import json
 import math
 import sys
 
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
 from fgtip.perception.pipeline import perceive
-from scenes.show import _Parser, capture_scene, parse_pose
 from scenes.objects import PAPER, load_spec
+from scenes.show import _Parser, capture_scene, parse_pose
 
 PROG = "fgtip.perceive"
 
@@ -24,7 +24,8 @@ def parser():
     ap.add_argument("--seed", type=int, default=0, help="camera noise seed")
     ap.add_argument("--noise", choices=("on", "off"), default="on")
     ap.add_argument("--json", action="store_true", help="print the JSON record instead of the summary")
-    ap.add_argument("--rerun", metavar="FILE.rrd", help="also write the clouds, footprint, pivot and candidates to a rerun recording")
+    ap.add_argument("--rerun", metavar="FILE.rrd",
+                    help="also write the clouds, footprint, pivot and candidates to a rerun recording")
     return ap
 
 
@@ -33,7 +34,8 @@ def summary(p) -> str:
     lines = [f"pivot      ({pt[0]:.4f}, {pt[1]:.4f}, {pt[2]:.4f}) m, axis ({ax[0]:.3f}, {ax[1]:.3f}, {ax[2]:.3f})"
              f"{'  (round footprint: the point nearest the robot)' if p.round_footprint else ''}",
              f"width      {1e3 * p.width:.1f} mm along x_O" if p.width is not None else "width      not seen (see the notes)",
-             f"top        {1e3 * p.top_height:.1f} mm above the table, {math.degrees(math.acos(min(1.0, p.top_normal[2]))):.1f} deg from level",
+             f"top        {1e3 * p.top_height:.1f} mm above the table, "
+             f"{math.degrees(math.acos(min(1.0, p.top_normal[2]))):.1f} deg from level",
              f"push       at ({p.push_point[0]:.4f}, {p.push_point[1]:.4f}, {p.push_point[2]:.4f}) m towards "
              f"({p.push_direction[0]:.3f}, {p.push_direction[1]:.3f}, {p.push_direction[2]:.3f})",
              f"press      {len(p.press_candidates)} candidates, a = "

@@ -1,14 +1,16 @@
-"""report.json (schema fgtip.report/1, DESIGN.md "Contracts")."""
+"""report.json (schema fgtip.report/1, docs/design.md "Contracts")."""
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 
 import numpy as np
 
+from core.trial.records import TrialSet
+from fgtip import __version__
 from fgtip.estimator import Result
 from fgtip.graph.posterior import Posterior
-from fgtip.trial.records import TrialSet
 
 SCHEMA = "fgtip.report/1"
 REPORTED = ("m", "z_c", "x_c", "mu_t", "theta_star")
@@ -38,14 +40,17 @@ def identifiability_statement(res: Result, post: Posterior | None) -> str:
     if post is None:
         return base + "no trial could be estimated."
     if not post.identified:
-        return base + "m needs a length: neither an x_c prior nor trials over both edges with the width were given, so m, x_c, z_c and mu_t are not identified."
+        return base + ("m needs a length: neither an x_c prior nor trials over both edges with the width were given, "
+                       "so m, x_c, z_c and mu_t are not identified.")
     src = post.x_c_source
     if src == "two_pivots":
         w = res.priors.width
-        return base + f"m = (A + A')/W from trials over both edges with the footprint width W = {w.mean:.4f} +/- {w.sd:.4f} m; mu_t carries m's uncertainty."
+        return base + ("m = (A + A')/W from trials over both edges with the footprint width "
+                       f"W = {w.mean:.4f} +/- {w.sd:.4f} m; mu_t carries m's uncertainty.")
     x = res.priors.x_c
     how = "given without an SD; assumed" if src == "given" else "prior"
-    return base + f"m comes from the x_c {how} {x.mean:.4f} +/- {x.sd:.4f} m, so m's relative SD is at least x_c's ({100 * x.sd / x.mean:.2f} %); mu_t carries m's uncertainty."
+    return base + (f"m comes from the x_c {how} {x.mean:.4f} +/- {x.sd:.4f} m, so m's relative SD is at least x_c's "
+                   f"({100 * x.sd / x.mean:.2f} %); mu_t carries m's uncertainty.")
 
 
 def trial_entry(res: Result, idx: int) -> dict:
@@ -86,7 +91,10 @@ def build_report(res: Result, ts: TrialSet, driver: str = "offline") -> dict:
         "schema": SCHEMA,
         "object": ts.meta.object or os.path.basename(os.path.normpath(ts.path)),
         "driver": driver,
-        "estimates": estimates_dict(post) if post else {k: {"mean": None, "sd": None, "ci95": None, "unit": ""} for k in REPORTED},
+        "fgtip_version": __version__,
+        "settings": dataclasses.asdict(res.settings),
+        "estimates": (estimates_dict(post) if post
+                      else {k: {"mean": None, "sd": None, "ci95": None, "unit": ""} for k in REPORTED}),
         "combinations": ({k: post.estimate(k).as_dict() for k in ("m_x_c", "m_z_c")} if post else {}),
         "covariance": reported_covariance(post) if post else None,
         "x_c_source": post.x_c_source if post else None,
@@ -121,7 +129,8 @@ def format_table(rep: dict) -> str:
         truth = f"{t * f:9.4g}" if isinstance(t, (int, float)) else f"{'':9}"
         rel = f"{100 * (e['mean'] - t) / t:+8.2f}%" if isinstance(t, (int, float)) and t else ""
         lo, hi = e["ci95"]
-        lines.append(f"  {label:<17}{e['mean'] * f:11.5g} ± {e['sd'] * f:<8.3g}[{lo * f:.5g}, {hi * f:.5g}]".ljust(63) + truth + rel)
+        lines.append(f"  {label:<17}{e['mean'] * f:11.5g} ± {e['sd'] * f:<8.3g}[{lo * f:.5g}, {hi * f:.5g}]".ljust(63)
+                     + truth + rel)
     for w in rep["warnings"]:
         lines.append(f"  warning: {w}")
     return "\n".join(lines)

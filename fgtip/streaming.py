@@ -16,22 +16,30 @@ import dataclasses
 import gtsam
 import numpy as np
 
+from core.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
+from core.models.pad_compliance import deflected_tip
+from core.models.phases import rest_mask
+from core.models.residuals import TipBlock, tilt
+from core.models.tool_gravity import untare_orientation_change
+from core.trial.records import (
+    STATE_HOLD,
+    STATE_PULL,
+    STATE_RETURN,
+    FtStream,
+    ObjectMeta,
+    PoseStream,
+    Push,
+    Trial,
+    TrialSet,
+)
 from fgtip.estimator import Result, estimate
-from fgtip.graph.covariance import scaled_inverse, information
+from fgtip.graph.covariance import information, scaled_inverse
 from fgtip.graph.factors import read
 from fgtip.graph.posterior import Posterior
 from fgtip.graph.problem import ObjectProblem, Priors
-from fgtip.graph.residuals import TipBlock, tilt
-from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
-from fgtip.models.pad_compliance import deflected_tip
-from fgtip.models.phases import rest_mask
-from fgtip.models.tool_gravity import untare_orientation_change
 from fgtip.preprocess.push import SlipMeasurement
 from fgtip.preprocess.tip import SIGMA_TAU_FLOOR, PivotFrame, PreparedTrial, bias_windows
 from fgtip.settings import EstimatorSettings
-from fgtip.trial.records import (
-    STATE_HOLD, STATE_PULL, STATE_RETURN, FtStream, ObjectMeta, PoseStream, Push, Trial, TrialSet,
-)
 
 FORCE_AVERAGE_SAMPLES = 100  # causal mean of the force in the delta x f term (see preprocess.tip)
 ARC_SIGMA_M = 5e-5  # fingertip arc scatter assumed while streaming (refitted by finish())
@@ -140,7 +148,8 @@ class StreamingEstimator:
         self._done = end
         q_rest, _, theta_on, t0 = self._rest
         delta = self._delta()
-        blk = TipBlock(tau, f_avg, tip, q_rest, p, t - t0, np.where(state == STATE_RETURN, -1, 1), self.meta.edge == "far", self.meta.gravity)
+        blk = TipBlock(tau, f_avg, tip, q_rest, p, t - t0, np.where(state == STATE_RETURN, -1, 1),
+                       self.meta.edge == "far", self.meta.gravity)
         theta, _ = tilt(blk, delta)
         keep = np.isin(state, (STATE_PULL, STATE_RETURN)) & (theta > theta_on)
         for k, v in (("tau_y", tau), ("fx", f_avg[:, 0]), ("fz", f_avg[:, 1]), ("tip_q", tip), ("sensor_q", p),
@@ -229,15 +238,18 @@ class StreamingEstimator:
         self._frozen_n = n_frozen
         prob.trials[0] = self._prepared(self._frozen_n)
 
-    def finish(self) -> Result:
-        """The offline estimate of everything received (full pipeline: axis from the arc,
-        smoothed regressors, bias windows, noise scales refitted)."""
+    def received(self) -> Trial:
+        """Every row fed so far, as the trial it records."""
         ft = FtStream(t=self._ft_all[:, 0].copy(), wrench=self._ft_all[:, 1:7].copy())
         P = self._pose_all
         pose = PoseStream(t=P[:, 0].copy(), base_t_tip=P[:, 1:4].copy(), base_q_tip=P[:, 4:8].copy(),
                           state=P[:, 8].astype(int))
-        tr = Trial(index=self.index, ft=ft, pose=pose, meta=self.meta, source="<stream>")
-        ts = TrialSet(path="<stream>", meta=self.meta, trials=(tr,), push=self.push)
+        return Trial(index=self.index, ft=ft, pose=pose, meta=self.meta, source="<stream>")
+
+    def finish(self) -> Result:
+        """The offline estimate of everything received (full pipeline: axis from the arc,
+        smoothed regressors, bias windows, noise scales refitted)."""
+        ts = TrialSet(path="<stream>", meta=self.meta, trials=(self.received(),), push=self.push)
         x_c = (self.priors.x_c.mean, self.priors.x_c.sd) if self.priors.x_c else None
         width = (self.priors.width.mean, self.priors.width.sd) if self.priors.width else None
         return estimate(ts, self.settings, x_c=x_c, width=width)

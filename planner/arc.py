@@ -9,10 +9,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fgtip.errors import FgtipError
-from fgtip.models import irb120 as K
-from fgtip.models.so3 import rot_about_unit_axis
-
+from core.errors import FgtipError
+from core.models import irb120 as K
+from core.models.so3 import rot_about_unit_axis
 
 DOWN = np.array([0.0, 0.0, -1.0])
 

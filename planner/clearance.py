@@ -1,12 +1,12 @@
 """Whether the arm's joint-space move sweeps through the object: the arm and tool as capsules
-(fgtip.models.irb120.body_capsules) against the object as perception sees it, a prism over its
+(core.models.irb120.body_capsules) against the object as perception sees it, a prism over its
 footprint hull up to its top. Joint moves (RAPID's MoveAbsJ, the drivers' move_joints) check
 nothing; the caller picks a path that clears the work."""
 from __future__ import annotations
 
 import numpy as np
 
-from fgtip.models import irb120 as K
+from core.models import irb120 as K
 
 
 def distance_to_polygon(xy: np.ndarray, polygon: np.ndarray) -> np.ndarray:

@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 from scipy.stats import norm
 
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
 from planner import press_model as pm
 from planner.belief import Belief
 

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fgtip.models import irb120 as K
-from planner.clearance import joint_path_hits
+from core.models import irb120 as K
 from planner.arc import ArcError, wrist_flipped
+from planner.clearance import joint_path_hits
 from planner.press_model import G
 
 

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.models.irb120 import LOWER, UPPER
 from drivers.sim.camera import DepthNoise, SimDepthCamera, look_at
 from drivers.sim.world import SimWorld
-from fgtip.models.irb120 import LOWER, UPPER
 
 # Upper arm vertical, forearm 29 deg below horizontal, finger straight down, all turned 115 deg
 # about the base axis: the arm folds behind the base on the +y side (fingertip near

@@ -10,9 +10,9 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation
 
+from core.models import irb120 as K
 from drivers.sim.robot import HOME
 from drivers.sim.world import SimWorld
-from fgtip.models import irb120 as K
 from scenes.objects import ObjectError, ObjectSpec
 
 TABLE_X = (-0.6, 1.4)  # table extent in {B} [m] (SimWorld's table)

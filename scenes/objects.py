@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
 
 
 class ObjectError(FgtipError):

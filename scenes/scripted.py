@@ -10,17 +10,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.interfaces import ServoCommand
+from core.models.frames import pivot_R_base_from_axis, wrench_on_object
+from core.models.so3 import rot_about_unit_axis
+from core.models.tool_gravity import untare_orientation_change
+from core.trial.records import (
+    SCHEMA,
+    STATE_HOLD,
+    STATE_PRESS,
+    STATE_PULL,
+    STATE_RETRACT,
+    STATE_RETURN,
+    FtStream,
+    PoseStream,
+)
 from drivers.errors import DriverError
-from drivers.interfaces import ServoCommand
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot, matrix_to_pose
 from drivers.sim.world import SimWorld
-from fgtip.models.frames import pivot_R_base_from_axis, wrench_on_object
-from fgtip.models.so3 import rot_about_unit_axis
-from fgtip.models.tool_gravity import untare_orientation_change
-from fgtip.trial.records import (
-    SCHEMA, STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream,
-)
 from scenes.cell import PlacedObject
 
 DOWN = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])  # flange x (the finger) along -z_B

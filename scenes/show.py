@@ -18,7 +18,7 @@ import sys
 
 import numpy as np
 
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
 from scenes.objects import PAPER, ObjectSpec, load_spec
 
 PROG = "scenes.show"

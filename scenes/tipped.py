@@ -9,9 +9,9 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation
 
+from core.models.irb120 import body_capsules, inverse
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
-from fgtip.models.irb120 import body_capsules, inverse
 from scenes.cameras import PARK, cell_cameras
 from scenes.objects import ObjectSpec
 from scenes.scripted import DOWN

@@ -52,7 +52,7 @@ def write_scripted_trial(directory: str, spec, ft_stream, pose_stream, meta: dic
     along z) with a 2 mm SD, as vision would give it: the estimate must find the pivot itself."""
     import numpy as np
 
-    from fgtip.trial.writer import write_json, write_trial
+    from core.trial.writer import write_json, write_trial
     axis = np.asarray(meta["pivot"]["axis"], float)
     x_O = np.cross(axis, [0.0, 0.0, 1.0])
     point = np.asarray(meta["pivot"]["point"], float) + pivot_error_m[0] * x_O + [0, 0, pivot_error_m[1]]
@@ -68,3 +68,28 @@ def estimate(directory: str) -> dict:
     p = run_cli("-m", "fgtip.estimate", directory, "--quiet")
     assert p.returncode == 0, p.stderr
     return load_json(os.path.join(directory, "report.json"))
+
+
+def independent_fit(directory: str) -> dict:
+    """m, z_c, mu_t of a session's trial directory without the factor graph: per trial the linear
+    moment fit tau = A cos(theta) - B sin(theta) (+ sign b) about the arc's circle-fit pivot
+    (A = m g x_arm, B = m g z_c), the near and far edges' A summed over the width (x_arm + x_arm'
+    = W), z_c from B, mu_t from the push's slip force. Shares the lifting of the samples into the
+    pivot frame with the estimator; not its fusion, its nuisance terms or its noise model."""
+    import numpy as np
+
+    from core.trial.reader import read_trial_set
+    from fgtip.preprocess.push import prepare_push
+    from fgtip.preprocess.tip import moment_least_squares, prepare_trial
+    from fgtip.settings import EstimatorSettings
+
+    st = EstimatorSettings()
+    ts = read_trial_set(directory)
+    g, W = ts.meta.gravity, ts.meta.width.mean
+    fits = {"near": [], "far": []}
+    for tr in ts.trials:
+        fits[tr.meta.edge].append(moment_least_squares(prepare_trial(tr, st)))
+    (A_near, B_near), (A_far, B_far) = (np.mean(fits[e], axis=0) for e in ("near", "far"))
+    m = (A_near + A_far) / (g * W)
+    slip = prepare_push(ts.push, ts.meta, st, ts.trials[0].pose.base_q_tip[0])
+    return {"m": m, "z_c": 0.5 * (B_near + B_far) / (m * g), "mu_t": slip.f_t / (m * g + slip.f_down)}

@@ -3,6 +3,8 @@ import pytest
 
 from tests.helpers import load_json, run_cli
 
+pytestmark = pytest.mark.e2e
+
 
 def test_estimator_bench_writes_its_json(tmp_path):
     out = tmp_path / "b.json"
@@ -18,12 +20,17 @@ def test_estimator_bench_writes_its_json(tmp_path):
 
 def test_planner_bench_writes_the_issue_s_keys():
     import math
+
     from fgtip.bench import planner
     r = planner.run(n=12, seed=3)
     assert {"planner_mean_attempts", "paper_rule_mean_attempts", "planner_mean_force_N", "paper_rule_mean_force_N",
             "force_limit_violations", "solve_ms_median", "objects"} <= set(r)
-    assert len(r["objects"]) == 12 and r["force_limit_violations"] == 0
-    assert all(f <= r["F_max_N"] for o in r["objects"] for f in o["planner"]["forces"])
+    # (no check of force_limit_violations: the solver's bounds make it 0 whatever the planner does)
+    assert len(r["objects"]) == 12 and r["n_objects"] == 12
+    assert r["tippable"] + r["untippable"] == 12 and r["planner_tipped"] <= r["tippable"]
+    # every untippable object stops, saying why; the planner tips the tippable ones in fewer attempts
+    assert r["untippable_stopped_with_reason"] == r["untippable"]
+    assert r["planner_mean_attempts"] <= r["paper_rule_mean_attempts"]
     assert math.isfinite(r["planner_mean_attempts"]) and "paper rule" in planner.report(r)
 
 

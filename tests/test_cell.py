@@ -15,16 +15,18 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from core.interfaces import Robot
+from core.models.irb120 import tool_pose
+from core.noise import NoiseModel
 from drivers.cell import Cell, CellError, cell_from_dict, cell_from_toml, dump_cell, load_cell
 from drivers.errors import DriverError
-from drivers.interfaces import Robot
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import WorldSettings
-from fgtip.models.irb120 import tool_pose
 from fgtip.session.tool_id import WRIST_OFFSETS
-from fgtip.synth.noise import NoiseModel
 from scenes.cameras import MOUNTS, PARK
+
+pytestmark = pytest.mark.unit
 
 CELLS = os.path.join(os.path.dirname(__file__), os.pardir, "drivers", "cells")
 EMULATED = os.path.join(CELLS, "emulated.toml")

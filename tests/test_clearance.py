@@ -1,8 +1,11 @@
 """planner/clearance.py: the arm's joint moves against the object's prism."""
 import numpy as np
+import pytest
 
 from planner.clearance import capsules_hit_prism, distance_to_polygon, joint_path_hits
 from scenes.cameras import PARK
+
+pytestmark = pytest.mark.unit
 
 SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
 FLANGE_T_TIP = np.eye(4)
@@ -27,7 +30,7 @@ def test_a_capsule_over_the_top_or_beside_clears_one_through_it_does_not():
 
 
 def test_the_swing_from_park_into_a_box_in_its_way_is_seen():
-    from fgtip.models import irb120 as K
+    from core.models import irb120 as K
     down = np.eye(4)
     down[:3, :3] = [[0, 0, 1], [0, 1, 0], [-1, 0, 0]]  # the finger (tool x) pointing down
     down[:3, 3] = [0.45, 0.0, 0.12]

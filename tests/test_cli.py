@@ -4,6 +4,8 @@ import pytest
 
 from tests.helpers import load_json, make_dir, run_cli
 
+pytestmark = pytest.mark.e2e
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -42,7 +44,8 @@ def test_options_override_meta(obj_dir, tmp_path):
     assert rep["estimates"]["x_c"]["sd"] == pytest.approx(2e-3)  # never exact: the given-SD default (2 mm)
     p = run_cli("-m", "fgtip.estimate", obj_dir, "--out", str(out), "--x-c", "0.05,0.002")
     rep = load_json(out)
-    assert rep["estimates"]["x_c"]["mean"] == pytest.approx(0.05, abs=1e-9) and rep["estimates"]["x_c"]["sd"] == pytest.approx(0.002)
+    assert (rep["estimates"]["x_c"]["mean"] == pytest.approx(0.05, abs=1e-9)
+            and rep["estimates"]["x_c"]["sd"] == pytest.approx(0.002))
 
 
 def test_several_dirs_and_default_out(tmp_path):

@@ -1,10 +1,13 @@
 """EGM messages (drivers/irb120/egm.py) and the RWS side against the emulated controller."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from drivers.irb120 import egm
 from drivers.irb120.egm import EgmParseError, RobotFeedback, SensorTarget
+
+pytestmark = pytest.mark.unit
 
 Q = np.radians([10.0, -20.0, 30.0, -40.0, 50.0, -60.0])
 

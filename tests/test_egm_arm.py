@@ -7,12 +7,14 @@ import time
 import numpy as np
 import pytest
 
+from core.interfaces import ServoCommand, WrenchBatch, matrix_to_pose
+from core.models import irb120 as K
 from drivers.errors import DriverError, SafetyLimitError, SensorTimeoutError, UnreachableError
-from drivers.interfaces import ServoCommand, WrenchBatch, matrix_to_pose
 from drivers.irb120 import egm
 from drivers.irb120.robot import ArmLimits, EgmArm
 from drivers.irb120.rws import ControllerState
-from fgtip.models import irb120 as K
+
+pytestmark = pytest.mark.sim
 
 FLANGE_T_TIP = np.eye(4)
 FLANGE_T_TIP[0, 3] = 0.1333
@@ -84,7 +86,7 @@ class Controller:
                 t = egm.parse_sensor(self.sock.recv(65536))
                 self.q = t.q
                 self.targets.append(t.q)
-            except (socket.timeout, OSError):
+            except (TimeoutError, OSError):
                 pass
             time.sleep(0.0005)
 

@@ -4,13 +4,15 @@ import math
 import numpy as np
 import pytest
 
+from core.noise import NoiseModel
 from fgtip.estimator import estimate
 from fgtip.report import build_report
 from fgtip.settings import EstimatorSettings
 from fgtip.synth.dataset import synthesize, to_trial_set
-from fgtip.synth.noise import NoiseModel
 from fgtip.synth.objects import OBJECTS
 from tests.helpers import FAST
+
+pytestmark = pytest.mark.unit
 
 # Objects over the range (0.15-5 kg, z_c 0.08-0.25 m, mu_t 0.1-0.7) at yawed poses.
 RECOVERY = [("box", 0.0), ("heart", 0.5), ("flashlight", -0.4), ("monitor", 0.3),
@@ -173,7 +175,7 @@ def test_stale_tare_is_measured_by_the_out_of_contact_windows():
 
 
 def test_dead_sensor_trial_is_rejected_not_fused():
-    from fgtip.trial.records import FtStream
+    from core.trial.records import FtStream
     ds = synthesize(OBJECTS["box"], n_trials=2, seed=0, spec=FAST, prior_error=False)
     idx, ft, pose, ov = ds.trials[1]
     dead = dataclasses.replace(ds, trials=(ds.trials[0], (idx, FtStream(ft.t, 0 * ft.wrench), pose, ov)))

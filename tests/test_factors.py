@@ -4,9 +4,11 @@ import gtsam
 import numpy as np
 import pytest
 
-from fgtip.graph import residuals as res
+from core.models import residuals as res
 from fgtip.graph.factors import block_factor, huber_weights
 from fgtip.graph.keys import object_var, trial_var
+
+pytestmark = pytest.mark.unit
 
 EPS = 1e-7
 

@@ -2,7 +2,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, wrench_on_object
+from core.models.frames import base_pose_sensor, pivot_R_base_from_axis, wrench_on_object
+
+pytestmark = pytest.mark.unit
 
 
 @pytest.mark.parametrize("yaw", [0.0, 0.4, -2.5, np.pi])

@@ -1,14 +1,16 @@
 """Issue 7: the complete session through the real drivers (EGM + RWS, RDT, the camera frame
-sources) over UDP and HTTP on loopback, against the emulated cell (python -m drivers.emulate)."""
+sources) over UDP and HTTP on loopback, against the emulated cell (python -m scenes.emulate)."""
 import json
 import math
 import re
 
 import pytest
 
-from drivers.emulate.launch import EmulatorProcess, emulated_cell_file
 from fgtip.session.__main__ import main
+from scenes.emulate.launch import EmulatorProcess, emulated_cell_file
 from scenes.objects import load_spec
+
+pytestmark = pytest.mark.e2e
 
 NAMES = ("m", "z_c", "mu_t")
 

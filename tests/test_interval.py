@@ -2,9 +2,12 @@
 import math
 
 import numpy as np
+import pytest
 
 from fgtip.graph.interval import Z95, coverage, half_width
 from fgtip.graph.posterior import Posterior
+
+pytestmark = pytest.mark.unit
 
 
 def test_without_uniform_terms_it_is_the_gaussian_interval():

@@ -6,8 +6,10 @@ import numpy as np
 import pybullet as pb
 import pytest
 
+from core.models import irb120 as K
 from drivers.sim.irb120_urdf import ToolGeometry, irb120_urdf
-from fgtip.models import irb120 as K
+
+pytestmark = pytest.mark.sim
 
 TOOL = ToolGeometry()
 

@@ -3,12 +3,14 @@ import math
 import numpy as np
 import pytest
 
-from fgtip.models.filters import median_savgol
-from fgtip.models.moment import critical_angle, gravity_moment
-from fgtip.models.phases import lifted_mask, quiet_runs, segments
-from fgtip.models.slip import slip_force
-from fgtip.models.slip_onset import find_knee
-from fgtip.models.tilt import axis_from_arc, fit_circle, plane_angle, tilt_from_fingertip
+from core.models.filters import median_savgol
+from core.models.moment import critical_angle, gravity_moment
+from core.models.phases import lifted_mask, quiet_runs, segments
+from core.models.slip import slip_force
+from core.models.slip_onset import find_knee
+from core.models.tilt import axis_from_arc, fit_circle, plane_angle, tilt_from_fingertip
+
+pytestmark = pytest.mark.unit
 
 
 def test_moment_at_rest_and_at_critical_angle():

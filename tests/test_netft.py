@@ -16,16 +16,35 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from drivers.emulate.faults import LinkFaults
-from drivers.emulate.netft_server import (SATURATION_STATUS, EmulatedSensorError, NetFtHttp, RdtServer,
-                                          output_counts, wrench_to_raw_counts)
 from drivers.errors import DriverError, SensorTimeoutError
 from drivers.netft import rdt
-from drivers.netft.calibration import (LBF_N, Calibration, CalibrationError, fetch_calibration, netftapi2_xml,
-                                       parse_netftapi2)
-from drivers.netft.rdt import (BIAS, BUFFERED, REALTIME, STOP, RdtParseError, RdtRecord, describe_status,
-                               pack_record, parse_record, parse_records, parse_request, request)
+from drivers.netft.calibration import LBF_N, Calibration, CalibrationError, fetch_calibration, netftapi2_xml, parse_netftapi2
+from drivers.netft.rdt import (
+    BIAS,
+    BUFFERED,
+    REALTIME,
+    STOP,
+    RdtParseError,
+    RdtRecord,
+    describe_status,
+    pack_record,
+    parse_record,
+    parse_records,
+    parse_request,
+    request,
+)
 from drivers.netft.sensor import NetFtError, NetFtSensor, measured_rate, retime, sequence_step
+from scenes.emulate.faults import LinkFaults
+from scenes.emulate.netft_server import (
+    SATURATION_STATUS,
+    EmulatedSensorError,
+    NetFtHttp,
+    RdtServer,
+    output_counts,
+    wrench_to_raw_counts,
+)
+
+pytestmark = pytest.mark.sim
 
 FUZZ = settings(deadline=None, max_examples=300)
 

@@ -7,18 +7,20 @@ import pybullet as pb
 import pytest
 from scipy.spatial.transform import Rotation
 
-from drivers.interfaces import ServoCommand
+from core.errors import TrialFormatError
+from core.interfaces import ServoCommand
+from core.models.pad_compliance import deflected_tip
+from core.noise import NoiseModel
+from core.trial.reader import read_trial_set
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
-from fgtip.errors import TrialFormatError
-from fgtip.models.pad_compliance import deflected_tip
-from fgtip.synth.noise import NoiseModel
-from fgtip.trial.reader import read_trial_set
 from scenes import scripted
 from scenes.cell import place
 from scenes.objects import load_spec
 from tests.helpers import edit_json, make_dir
+
+pytestmark = pytest.mark.sim
 
 
 def test_deflection_is_the_load_over_the_stiffness_in_the_base_frame():

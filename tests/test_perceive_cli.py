@@ -5,6 +5,8 @@ import pytest
 
 from tests.helpers import run_cli
 
+pytestmark = pytest.mark.e2e
+
 
 def test_json_record_has_the_issue_schema():
     p = run_cli("-m", "fgtip.perceive", "--object", "box", "--json")

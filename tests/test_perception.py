@@ -3,11 +3,13 @@ truth, what it says when the cameras cannot see a part, and the typed errors on 
 import numpy as np
 import pytest
 
-from drivers.interfaces import PointCloud
+from core.interfaces import PointCloud
 from fgtip.bench.perception import errors, random_poses
 from fgtip.perception.errors import EmptyCloudError, NoObjectError, ObjectsTouchingError, PartlyOutOfViewError
 from fgtip.perception.pipeline import perceive
 from scenes.objects import load_spec
+
+pytestmark = pytest.mark.sim
 
 CI_POSES = 2  # per object; FGTIP_FULL=1 runs ten (the bench's five and five more)
 CASES = [(name, i) for name in ("box", "flashlight", "heart", "monitor") for i in range(10)]
@@ -58,6 +60,7 @@ def test_width(captured, name, i):
 
 def _monitor_at(x, yaw_deg):
     import math
+
     from scenes.show import capture_scene
     spec, pose = load_spec("monitor"), (x, 0.0, math.radians(yaw_deg))
     return spec, pose, [c for _, _, c in capture_scene(spec, pose, 1, True)]

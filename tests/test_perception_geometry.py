@@ -13,6 +13,8 @@ from fgtip.perception.occlusion import RayOcclusion
 from fgtip.perception.segment import TableSeen
 from fgtip.perception.settings import PerceptionSettings
 
+pytestmark = pytest.mark.unit
+
 S = PerceptionSettings()
 
 
@@ -178,7 +180,7 @@ def test_outside_capsules_cuts_a_segment_s_neighbourhood_only():
 
 
 def test_body_capsules_follow_the_chain_to_the_tool_point():
-    from fgtip.models.irb120 import body_capsules, tool_pose
+    from core.models.irb120 import body_capsules, tool_pose
     from scenes.cameras import PARK
     T_tip = np.eye(4)
     T_tip[0, 3] = 0.133
@@ -211,7 +213,7 @@ def test_registration_recovers_a_turn_from_a_guess_3_deg_off():
 
 # ---- image borders --------------------------------------------------------------------------
 def test_an_object_at_a_camera_s_image_border_is_partly_out_of_view():
-    from drivers.interfaces import PointCloud
+    from core.interfaces import PointCloud
     from fgtip.perception.cloud import check_in_images
     from fgtip.perception.errors import PartlyOutOfViewError
     down = np.eye(4)

@@ -13,6 +13,8 @@ from fgtip.perception.tilt import tilt_from_clouds
 from scenes.objects import load_spec
 from scenes.tipped import TippedScene
 
+pytestmark = pytest.mark.sim
+
 
 def _case(name, i, slow=False):
     return pytest.param(name, i, marks=[pytest.mark.slow] if slow else [], id=f"{name}-{i}")

@@ -11,6 +11,8 @@ from planner.belief import Belief, after_attempt, after_push
 from planner.press_planner import PlannerSettings, PressPlanner, paper_rule_forces
 from planner.retry import RetrySchedule, Stop
 
+pytestmark = pytest.mark.unit
+
 G = 9.81
 # (m, x_c, mu_t, h) of the paper's objects (DESIGN.md Table 2); the press 14 mm in, mu_f 0.9
 PAPER = {"box": (0.676, 0.050, 0.156, 0.300), "heart": (0.239, 0.0458, 0.256, 0.200),

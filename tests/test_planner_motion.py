@@ -5,11 +5,13 @@ import math
 import numpy as np
 import pytest
 
+from core.models.irb120 import LOWER, MAX_SPEED, UPPER, tool_pose
 from drivers.sim.irb120_urdf import ToolGeometry
-from fgtip.models.irb120 import LOWER, MAX_SPEED, UPPER, tool_pose
 from planner.arc import ArcError, ArcSettings, EtaStop, plan_arc, plan_longest_arc, press_orientations, wrist_flipped
 from planner.push_plan import plan_push, tip_away_force
 from scenes.cameras import PARK
+
+pytestmark = pytest.mark.sim
 
 T_TIP = ToolGeometry().flange_T_tip()
 X_O = np.array([-1.0, 0.0, 0.0])  # towards the robot from an object at +x
@@ -142,7 +144,7 @@ def test_a_push_whose_nearest_branch_is_at_a_joint_limit_takes_the_other():
     """A random prism at yaw -0.15 rad (issue 21's bench): from the park seed the inverse put joint
     4 at -159.4 deg at the push's start and the end on the other branch, and the servo's first
     step turned the wrist over. The plan keeps all three poses on one branch, 3 deg inside."""
-    import fgtip.models.irb120 as K
+    import core.models.irb120 as K
     from planner.push_plan import PushSettings
     seed = np.radians([114.6, 0.0, 28.6, 0.0, 61.3, 0.0])
     d = np.array([0.989, -0.148, 0.0])

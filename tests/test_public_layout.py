@@ -8,15 +8,17 @@ import os
 import numpy as np
 import pytest
 
+from core.noise import NoiseModel
+from core.trial.reader import read_trial_set
+from core.trial.records import STATE_HOLD, STATE_PULL
 from fgtip.estimator import estimate
 from fgtip.settings import EstimatorSettings
 from fgtip.synth import realism
 from fgtip.synth.dataset import to_trial_set
-from fgtip.synth.noise import NoiseModel
 from fgtip.synth.objects import SynthObject
-from fgtip.trial.reader import read_trial_set
-from fgtip.trial.records import STATE_HOLD, STATE_PULL
 from tests.helpers import load_json, run_cli
+
+pytestmark = pytest.mark.e2e
 
 LIGHT = SynthObject("light", 0.16, 0.040, 0.080, 0.25, 0.080, 0.16)  # the issue's light object, 6 N press
 
@@ -110,7 +112,7 @@ def test_a_dwell_at_the_top_does_not_bias_the_estimate(dwell_state):
 
 
 def test_the_rest_is_the_hold_before_the_pull():
-    from fgtip.models.phases import rest_mask
+    from core.models.phases import rest_mask
     st = np.array([1, 1, 2, 2, 2, 3, 3, 2, 2, 4, 4, 5])
     assert np.flatnonzero(rest_mask(st)).tolist() == [2, 3, 4]
     assert not rest_mask(np.array([1, 3, 3, 4])).any()
@@ -119,8 +121,8 @@ def test_the_rest_is_the_hold_before_the_pull():
 def test_push_without_pose_matches_the_push_with_its_pose():
     """The same realistic push: from the F/T alone (the sensor held at the rest orientation) and
     with a pose stream of that constant orientation give the same slip force."""
+    from core.trial.records import PoseStream, Push
     from fgtip.preprocess.push import prepare_push
-    from fgtip.trial.records import PoseStream, Push
     from fgtip.synth.objects import OBJECTS
     ds = realism.synthesize(OBJECTS["heart"], n_trials=1, seed=2)
     ts = to_trial_set(ds)

@@ -2,11 +2,13 @@
 import numpy as np
 import pytest
 
+from core.noise import NoiseModel
 from fgtip.preprocess.push import prepare_push
 from fgtip.settings import EstimatorSettings
 from fgtip.synth.dataset import synthesize, to_trial_set
-from fgtip.synth.noise import NoiseModel
 from fgtip.synth.objects import OBJECTS
+
+pytestmark = pytest.mark.unit
 
 
 @pytest.mark.parametrize("obj", ["box", "light_low", "monitor"])

@@ -1,9 +1,12 @@
 """The random-effects pooling and the amplitude factor of the object stage."""
 import numpy as np
+import pytest
 
+from core.models.residuals import amplitudes
 from fgtip.graph.discrepancy import Discrepancy
 from fgtip.graph.random_effects import TrialSummary, pool
-from fgtip.graph.residuals import amplitudes
+
+pytestmark = pytest.mark.unit
 
 
 def summary(i, phi, cov):

@@ -6,6 +6,8 @@ import pytest
 from scenes.objects import ObjectError, load_spec
 from scenes.random_objects import ISSUE21, BoxCase, PrismCase, Ranges, draw, press_to_tip
 
+pytestmark = pytest.mark.sim
+
 
 @pytest.mark.parametrize("case", ISSUE21, ids=lambda c: c.name)
 def test_a_written_box_reads_back_with_its_parameters(case, tmp_path):
@@ -112,6 +114,7 @@ def test_a_narrow_hexagonal_prism_is_perceived_by_its_edge(tmp_path):
     rad: perception took it for a round footprint (axis 3 deg off, width +7 mm) until the front's
     support line was looked for past the broken hull."""
     import math
+
     from fgtip.perception.pipeline import perceive
     from scenes.show import capture_scene
     case = PrismCase("p8", 0.1117, 0.0606, 0.1777, 1.211, 0.0382, 0.0838, 0.322, (0.4559, 0.018, 0.092), 0,

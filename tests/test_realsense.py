@@ -12,13 +12,27 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from drivers.emulate.camera_server import CameraServer
 from drivers.errors import DriverError, SensorTimeoutError
-from drivers.realsense import (DepthFrame, FrameError, Intrinsics, IntrinsicsError, RealSenseCamera,
-                               RealSenseSource, TcpFrameSource, decode_frame, deproject, depth_to_metres,
-                               encode_frame, metres_to_depth, to_base)
+from drivers.realsense import (
+    DepthFrame,
+    FrameError,
+    Intrinsics,
+    IntrinsicsError,
+    RealSenseCamera,
+    RealSenseSource,
+    TcpFrameSource,
+    decode_frame,
+    deproject,
+    depth_to_metres,
+    encode_frame,
+    metres_to_depth,
+    to_base,
+)
 from drivers.realsense.deproject import deproject_pixels
 from drivers.realsense.frames import HEADER, MAGIC, REQUEST, VERSION
+from scenes.emulate.camera_server import CameraServer
+
+pytestmark = pytest.mark.sim
 
 rs = pytest.importorskip("pyrealsense2")
 

@@ -8,6 +8,8 @@ from helpers import load_json, run_cli
 
 from scenes.objects import load_spec
 
+pytestmark = pytest.mark.sim
+
 TRUTH_KEYS = {"m", "z_c", "x_c", "mu_t", "top_height", "width"}
 
 

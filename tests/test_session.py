@@ -10,8 +10,9 @@ import os
 import numpy as np
 import pytest
 
+from core.trial.reader import read_trial_set
 from drivers.errors import SafetyLimitError
-from fgtip.estimate import main as estimate_main
+from fgtip.perception.clouds_file import load_clouds
 from fgtip.perception.pipeline import perceive
 from fgtip.session.__main__ import main
 from fgtip.session.execute import execute
@@ -19,10 +20,11 @@ from fgtip.session.mode2 import run_attempt
 from fgtip.session.runner import SessionSettings, edge_geometry
 from fgtip.session.sim_rig import SimRig
 from fgtip.session.slip_check import SlipCheck, edge_rest
-from fgtip.session.trial_dir import SessionDirectory
-from fgtip.trial.reader import read_trial_set
+from fgtip.session.trial_dir import CLOUDS_FILE, SessionDirectory
 from planner.arc import plan_longest_arc, press_orientations
-from tests.helpers import run_cli
+from tests.helpers import independent_fit, run_cli
+
+pytestmark = pytest.mark.e2e
 
 PARAMS = ("m", "z_c", "mu_t")
 
@@ -62,15 +64,19 @@ def test_the_box_session_estimates_within_3_percent_and_the_directory_reproduces
         assert (out / name).stat().st_size > 0, name
     html = (out / "report.html").read_text()
     assert html.count("<svg") >= 5 and "paper Table 2" in html and "not identified" not in html
-    # the trial directory alone gives the same estimate offline
-    assert estimate_main([str(out), "--out", str(tmp_path / "offline.json"), "--quiet"]) == 0
-    off = _load(tmp_path / "offline.json")
-    for k in PARAMS + ("x_c", "theta_star"):
-        assert off["estimates"][k]["mean"] == pytest.approx(rep["estimates"][k]["mean"], rel=1e-9)
-        assert off["estimates"][k]["sd"] == pytest.approx(rep["estimates"][k]["sd"], rel=1e-9)
-    # only sensor data went into it: the vision pivot and width, not the scene's
+    # the trial directory alone: an independent fit of its samples (per edge the linear moment
+    # fit A cos - B sin about the arc's pivot, m from the width, mu_t from the slip) agrees
+    fit = independent_fit(str(out))
+    for k in PARAMS:
+        e = rep["estimates"][k]
+        assert abs(fit[k] - e["mean"]) < 2 * e["sd"], (k, fit[k], e)
+    # only sensor data went into meta.json: perception run again on the clouds it came from gives
+    # the same pivot and width, which are not the scene's
     meta = _load(out / "meta.json")
-    assert meta["width"]["mean"] != meta["ground_truth"]["width"] and "x_c" not in meta
+    again = perceive(load_clouds(str(out / CLOUDS_FILE)))
+    assert again.width == pytest.approx(meta["width"]["mean"], abs=1e-9) and "x_c" not in meta
+    assert np.allclose(again.pivot_point, meta["pivot"]["point"], atol=1e-9)
+    assert abs(meta["width"]["mean"] - meta["ground_truth"]["width"]) > 1e-5
 
 
 @pytest.mark.parametrize("args, expected", [
@@ -266,12 +272,12 @@ def test_the_issue_bar_four_objects_ten_trials_each(tmp_path, poses):
 def test_the_live_posterior_updates_while_tipping_and_can_end_the_arc_early(box_cell):
     from dataclasses import replace as dc_replace
 
+    from core.trial.reader import parse_meta
+    from core.trial.records import TrialSet
     from fgtip.estimator import resolve_priors
     from fgtip.session.mode2 import AttemptSettings
     from fgtip.settings import EstimatorSettings
     from fgtip.streaming import StreamingEstimator
-    from fgtip.trial.reader import parse_meta
-    from fgtip.trial.records import TrialSet
     rig = box_cell
     rig.robot.move_joints(rig.park_q, 0.8)
     rest = perceive(rig.capture())

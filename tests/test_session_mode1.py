@@ -6,19 +6,21 @@ import math
 import numpy as np
 import pytest
 
+from core.noise import NoiseModel
+from core.trial.reader import parse_meta
+from core.trial.records import STATE_PUSH
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
 from fgtip.perception.pipeline import perceive
 from fgtip.session.mode1 import run_push
-from fgtip.synth.noise import NoiseModel
-from fgtip.trial.reader import parse_meta
-from fgtip.trial.records import STATE_PUSH
 from planner.belief import after_push
 from planner.push_plan import plan_push
 from scenes.cameras import PARK, cell_cameras
 from scenes.cell import place
 from scenes.objects import load_spec
+
+pytestmark = pytest.mark.sim
 
 
 def _cell(name, pose):

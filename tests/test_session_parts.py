@@ -7,10 +7,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from drivers.interfaces import Pose
+from core.errors import FgtipError
+from core.interfaces import Pose
+from core.models.irb120 import tool_pose
 from drivers.sim.irb120_urdf import ToolGeometry
-from fgtip.errors import FgtipError
-from fgtip.models.irb120 import tool_pose
 from fgtip.perception.result import Perception, PressCandidate
 from fgtip.perception.tilt import VisionTilt
 from fgtip.session.live_load import LiveLoad
@@ -22,6 +22,8 @@ from planner.arc import press_orientations
 from planner.belief import after_push
 from planner.push_over import plan_push_over
 from scenes.cameras import PARK
+
+pytestmark = pytest.mark.sim
 
 S = SlipCheckSettings()
 

@@ -8,13 +8,15 @@ import numpy as np
 import pybullet as pb
 import pytest
 
+from core.models import irb120 as K
 from drivers.sim.camera import SimDepthCamera, look_at
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
-from fgtip.models import irb120 as K
 from scenes.cameras import PARK, cell_cameras
 from scenes.cell import object_orientation, object_pose, place
 from scenes.objects import PAPER, load_spec
+
+pytestmark = pytest.mark.sim
 
 BOX_AT = (0.45, 0.0, 0.0)  # {P} in {B}: the box's near face at x = 0.40
 

@@ -1,15 +1,18 @@
 """Sim cell (issue 3): the same seed gives the same numbers, another seed other numbers, and
 noise off gives clean signals."""
 import numpy as np
+import pytest
 
-from drivers.interfaces import ServoCommand
+from core.interfaces import ServoCommand
+from core.noise import NoiseModel
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
-from fgtip.synth.noise import NoiseModel
 from scenes import scripted
 from scenes.cell import place
 from scenes.objects import load_spec
+
+pytestmark = pytest.mark.sim
 
 
 def press_on_box(seed: int, noise: NoiseModel):

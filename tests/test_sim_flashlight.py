@@ -6,25 +6,27 @@ import math
 import numpy as np
 import pytest
 
+from core.noise import NoiseModel
+from core.trial.reader import read_trial_set
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
 from fgtip.estimator import resolve_priors
 from fgtip.settings import EstimatorSettings
 from fgtip.streaming import StreamingEstimator
-from fgtip.synth.noise import NoiseModel
-from fgtip.trial.reader import read_trial_set
 from scenes import scripted
 from scenes.cell import object_pose, place, yaw_change
 from scenes.objects import load_spec
 from tests.helpers import estimate, write_scripted_trial
+
+pytestmark = pytest.mark.sim
 
 # (pivot x, pivot y, yaw) in {B}; CI runs the first, FGTIP_FULL=1 all
 POSES = [(0.42, 0.12, 0.4), pytest.param((0.40, -0.10, -0.5), marks=pytest.mark.slow),
          pytest.param((0.45, 0.0, 0.0), marks=pytest.mark.slow)]
 
 
-@pytest.fixture(scope="module", params=POSES, ids=lambda p: "pose=%g,%g,%g" % p)
+@pytest.fixture(scope="module", params=POSES, ids=lambda p: "pose={:g},{:g},{:g}".format(*p))
 def flashlight_trial(request, tmp_path_factory):
     px, py, yaw = request.param
     w = SimWorld()

@@ -5,13 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from drivers.interfaces import ServoCommand
+from core.interfaces import ServoCommand
+from core.noise import NoiseModel
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot, matrix_to_pose
 from drivers.sim.world import SimWorld
-from fgtip.synth.noise import NoiseModel
 from scenes.cell import object_pose, place, yaw_change
 from scenes.objects import PAPER, ObjectError, load_spec
+
+pytestmark = pytest.mark.sim
 
 # The push finger points 45 deg down at the object: wrist and forearm stay behind and above it.
 C = S = 0.5 ** 0.5
@@ -97,7 +99,8 @@ def test_bad_objects(tmp_path):
 def test_user_urdf_object(tmp_path):
     p = tmp_path / "brick.urdf"
     p.write_text("<robot name='brick'><link name='b'><contact><lateral_friction value='0.35'/></contact>"
-                 "<inertial><origin xyz='0.01 0 0.04'/><mass value='1.5'/><inertia ixx='0.003' iyy='0.003' izz='0.003' ixy='0' ixz='0' iyz='0'/></inertial>"
+                 "<inertial><origin xyz='0.01 0 0.04'/><mass value='1.5'/>"
+                 "<inertia ixx='0.003' iyy='0.003' izz='0.003' ixy='0' ixz='0' iyz='0'/></inertial>"
                  "<collision><origin xyz='0 0 0.05'/><geometry><box size='0.12 0.08 0.1'/></geometry></collision></link></robot>")
     s = load_spec(str(p))
     assert (s.m, s.mu_t, s.z_c, s.top_height, s.width) == (1.5, 0.35, 0.04, 0.1, pytest.approx(0.12))

@@ -5,14 +5,16 @@ import os
 import numpy as np
 import pytest
 
+from core.noise import NoiseModel
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
-from fgtip.synth.noise import NoiseModel
 from scenes import scripted
 from scenes.cell import object_pose, place, yaw_change
 from scenes.objects import load_spec
 from tests.helpers import estimate, write_scripted_trial
+
+pytestmark = pytest.mark.sim
 
 
 @pytest.fixture(scope="module")

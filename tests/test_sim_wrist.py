@@ -4,13 +4,15 @@ import numpy as np
 import pybullet as pb
 import pytest
 
+from core.interfaces import ServoCommand
+from core.models.tool_gravity import gravity_wrench_in_sensor
+from core.noise import NoiseModel
 from drivers.errors import UnreachableError
-from drivers.interfaces import ServoCommand
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot, matrix_to_pose
 from drivers.sim.world import SimWorld
-from fgtip.models.tool_gravity import gravity_wrench_in_sensor
-from fgtip.synth.noise import NoiseModel
+
+pytestmark = pytest.mark.sim
 
 DOWN = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])  # flange x (the finger) along -z_B
 
@@ -95,11 +97,12 @@ def test_the_servo_yields_along_a_direction_to_zero_force():
     """ServoCommand.yield_directions: pressed sideways against a fixed block, the finger gives way
     until the force along the yield direction is gone; without it, it holds its position."""
     import pybullet as pb
-    from drivers.interfaces import ServoCommand, matrix_to_pose, pose_to_matrix
+
+    from core.interfaces import ServoCommand, matrix_to_pose, pose_to_matrix
+    from core.noise import NoiseModel
     from drivers.sim.ft_sensor import SimForceTorque
     from drivers.sim.robot import SimRobot
     from drivers.sim.world import SimWorld
-    from fgtip.synth.noise import NoiseModel
     w = SimWorld()
     try:
         ft = SimForceTorque(w, NoiseModel.off())
@@ -107,7 +110,8 @@ def test_the_servo_yields_along_a_direction_to_zero_force():
         T = pose_to_matrix(robot.tool_pose())
         ft.tare()
         ft.start()
-        block = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.02, 0.02, 0.02], physicsClientId=w.client),
+        box = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.02, 0.02, 0.02], physicsClientId=w.client)
+        block = pb.createMultiBody(0, box,
                                    basePosition=list(T[:3, 3] + [0.0, 0.0295, 0.0]), physicsClientId=w.client)
         y = np.array([0.0, 1.0, 0.0])
         for _ in range(500):  # pushed 0.5 mm into the block's side along +y

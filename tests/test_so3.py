@@ -5,7 +5,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from fgtip.models.so3 import matrix_from_quat_xyzw, quat_xyzw_from_matrix, rot_about_unit_axis, rotvec_from_matrix
+from core.models.so3 import matrix_from_quat_xyzw, quat_xyzw_from_matrix, rot_about_unit_axis, rotvec_from_matrix
+
+pytestmark = pytest.mark.unit
 
 ROTVECS = [np.zeros(3), [1e-9, 0, 0], [0, 0, 0.3], [0.2, -0.5, 0.1], [math.pi - 1e-7, 0, 0],
            [0, math.pi, 0], np.array([1, 1, 1]) / math.sqrt(3) * (math.pi - 1e-4), [0, 0, -2.5]]

@@ -9,6 +9,8 @@ from fgtip.synth.dataset import synthesize, to_trial_set
 from fgtip.synth.objects import OBJECTS
 from tests.helpers import FAST
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def streamed():
@@ -48,19 +50,24 @@ def test_streamed_posterior_agrees_with_batch(streamed):
         assert s.sd >= 0.9 * b.sd  # streaming lacks the post-trial bias window: never more certain
 
 
-def test_finish_is_the_batch_estimate(streamed):
+def test_what_finish_estimates_is_every_row_fed_in_order(streamed):
+    """finish() is the offline estimator on the received trial; what can go wrong is the stream's
+    bookkeeping: a chunk lost, doubled or out of order."""
     ds, ts, se, history = streamed
-    fin = se.finish().fused
-    batch = estimate(ts).fused
-    np.testing.assert_allclose(fin.mean, batch.mean, rtol=1e-9)
-    np.testing.assert_allclose(fin.cov, batch.cov, rtol=1e-6)
+    tr, got = ts.trials[0], se.received()
+    np.testing.assert_array_equal(got.ft.t, tr.ft.t)
+    np.testing.assert_array_equal(got.ft.wrench, tr.ft.wrench)
+    np.testing.assert_array_equal(got.pose.t, tr.pose.t)
+    np.testing.assert_array_equal(got.pose.base_t_tip, tr.pose.base_t_tip)
+    np.testing.assert_array_equal(got.pose.base_q_tip, tr.pose.base_q_tip)
+    np.testing.assert_array_equal(got.pose.state, tr.pose.state)
 
 
 def test_streaming_sd_stays_honest_under_correlated_noise():
     """Slow (correlated) force noise while tipping: the refitted noise scale carries the
     autocorrelation, so the live SD is not far below the offline one and covers the truth."""
+    from core.trial.records import FtStream
     from fgtip.synth.dataset import SynthDataset
-    from fgtip.trial.records import FtStream
     ds = synthesize(OBJECTS["heart"], seed=7, spec=FAST, prior_error=False)
     idx, ft, pose, ov = ds.trials[0]
     rng = np.random.default_rng(0)

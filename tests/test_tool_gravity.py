@@ -1,11 +1,14 @@
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
+from core.models.tool_gravity import gravity_wrench_in_sensor, untare_orientation_change
+from core.noise import NoiseModel
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot, matrix_to_pose
 from drivers.sim.world import SimWorld
-from fgtip.models.tool_gravity import gravity_wrench_in_sensor, untare_orientation_change
-from fgtip.synth.noise import NoiseModel
+
+pytestmark = pytest.mark.sim
 
 DOWN = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])
 

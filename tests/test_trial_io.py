@@ -3,9 +3,11 @@ import os
 import numpy as np
 import pytest
 
-from fgtip.errors import DataQualityError
-from fgtip.trial.reader import read_trial_set
+from core.errors import DataQualityError
+from core.trial.reader import read_trial_set
 from tests.helpers import edit_json, make_dir, rewrite_csv, run_cli
+
+pytestmark = pytest.mark.e2e
 
 
 @pytest.fixture(scope="module")
@@ -82,6 +84,7 @@ def test_bad_input_is_one_line_naming_file_and_field(tmp_path, clean_dir, case):
 
 def test_tilt_too_small_is_rejected(tmp_path):
     import dataclasses
+
     from tests.helpers import FAST
     d = make_dir(tmp_path / "d", spec=dataclasses.replace(FAST, eta=0.995))  # stops after ~1 deg
     p = run_cli("-m", "fgtip.estimate", d)
@@ -107,7 +110,7 @@ def test_many_nonfinite_rows_reject_the_trial(tmp_path, clean_dir):
     rewrite_csv(first_trial(d, "ft"), lambda L: [L[0]] + [",".join(l.split(",")[:3] + ["inf"] + l.split(",")[4:])
                                                           if i % 10 == 0 else l for i, l in enumerate(L[1:])])
     with pytest.raises(DataQualityError):
-        from fgtip.trial.reader import read_ft
+        from core.trial.reader import read_ft
         read_ft(first_trial(d, "ft"))
     ts = read_trial_set(d)
     assert [i for i, _ in ts.rejected] == [1] and [t.index for t in ts.trials] == [2]

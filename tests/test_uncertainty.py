@@ -6,6 +6,8 @@ from fgtip.synth import monte_carlo
 from fgtip.synth.objects import OBJECTS
 from tests.helpers import FAST
 
+pytestmark = pytest.mark.unit
+
 SEEDS = range(200)
 
 

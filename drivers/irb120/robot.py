@@ -24,15 +24,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from core.interfaces import ForceTorqueSensor, JointState, Pose, Robot, ServoCommand, matrix_to_pose, pose_to_matrix
+from core.models import irb120 as K
 from drivers.errors import DriverError, JointLimitError, SafetyLimitError, SensorTimeoutError, UnreachableError
-from drivers.joint_move import checked_joint_move
-from drivers.interfaces import ForceTorqueSensor, JointState, Pose, Robot, ServoCommand, matrix_to_pose, pose_to_matrix
 from drivers.irb120 import egm
 from drivers.irb120.rws import RapidControl
-from fgtip.models import irb120 as K
+from drivers.joint_move import checked_joint_move
+from drivers.servo_law import ServoLaw
 
-ADMITTANCE_M_PER_S_PER_N = 0.001  # the sim robot's: the same force loop on both
-MAX_ADMITTANCE_OFFSET_M = 0.010
 RETREAT_M, RETREAT_SPEED_M_S = 0.030, 0.020
 
 
@@ -83,7 +82,7 @@ class EgmArm(Robot):
         self._q_cmd: np.ndarray | None = None
         self._cmd: ServoCommand | None = None
         self._path: list[np.ndarray] = []  # joint targets, one a period
-        self._offset, self._yield = 0.0, {}
+        self._law = ServoLaw()  # the sim robot's force regulation
         self._fault: DriverError | None = None
         self._retreat = None  # (start pose, direction, periods, done) while a retreat runs
         self._alive = False
@@ -171,7 +170,7 @@ class EgmArm(Robot):
             try:
                 buf, peer = self._sock.recvfrom(65536)
                 t_in = time.perf_counter()
-            except socket.timeout:
+            except TimeoutError:
                 if silent():
                     return
                 continue
@@ -265,25 +264,7 @@ class EgmArm(Robot):
                 return path.pop(0)
         if cmd is None:
             return self._q_cmd
-        T = pose_to_matrix(cmd.target)
-        if cmd.force_direction is not None:
-            d = np.asarray(cmd.force_direction, float)
-            d = d / np.linalg.norm(d)
-            err = cmd.force_N - self._force_along(d)
-            wanted = self._offset + ADMITTANCE_M_PER_S_PER_N * err * self.dt
-            self._offset = float(np.clip(wanted, -MAX_ADMITTANCE_OFFSET_M, MAX_ADMITTANCE_OFFSET_M))
-            T = T.copy()
-            T[:3, 3] += self._offset * d
-        else:
-            self._offset = 0.0
-        offsets = {}
-        for i, d in enumerate(cmd.yield_directions):
-            d = np.asarray(d, float) / np.linalg.norm(d)
-            o = self._yield.get(i, 0.0)
-            o -= ADMITTANCE_M_PER_S_PER_N * (self._force_along(d) + cmd.yield_stiffness_N_per_m * o) * self.dt
-            offsets[i] = float(np.clip(o, -MAX_ADMITTANCE_OFFSET_M, MAX_ADMITTANCE_OFFSET_M))
-            T[:3, 3] += offsets[i] * d
-        self._yield = offsets
+        T = self._law.base_T_tip(cmd, pose_to_matrix(cmd.target), self.dt, self._force_along)
         return _ik_servo(T, self.flange_T_tool, self._q_cmd, self.dt)
 
     def _force_along(self, direction: np.ndarray) -> float:
@@ -430,7 +411,8 @@ class EgmArm(Robot):
                     break
         self._wait_cycles(int(0.2 * self.servo_rate_hz))  # settle, like the sim's
 
-    def _timed(self, qs: list[np.ndarray], q0: np.ndarray, joint_speed: float | None, tool_speed: float | None) -> list[np.ndarray]:
+    def _timed(self, qs: list[np.ndarray], q0: np.ndarray, joint_speed: float | None,
+               tool_speed: float | None) -> list[np.ndarray]:
         """Resample the waypoints (joint angles, first after q0) into one target a period, no
         joint faster than joint_speed [rad/s] and the tool no faster than tool_speed [m/s] nor
         than the cell's speed limit."""

@@ -58,7 +58,8 @@ class RapidControl:
         except requests.RequestException as e:
             raise RwsError(f"RWS {self.url}: {what}: {type(e).__name__}: {str(e).splitlines()[0][:160]}") from None
         except Exception as e:  # ABBException, and a reply that is not the JSON RWS sends
-            raise RwsError(f"RWS {self.url}: {what}: {type(e).__name__}: {str(e).splitlines()[0][:160] if str(e) else ''}") from None
+            raise RwsError(f"RWS {self.url}: {what}: {type(e).__name__}: "
+                           f"{str(e).splitlines()[0][:160] if str(e) else ''}") from None
 
     def state(self) -> ControllerState:
         return ControllerState(self._call("controller state", self._rws.get_controller_state),

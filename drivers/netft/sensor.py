@@ -14,13 +14,13 @@ import socket
 import threading
 import time
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
+from core.interfaces import ForceTorqueSensor, SensorHealth, WrenchBatch
 from drivers.errors import DriverError, SensorTimeoutError
-from drivers.interfaces import ForceTorqueSensor, SensorHealth, WrenchBatch
 from drivers.netft import rdt
 from drivers.netft.calibration import Calibration
 
@@ -357,7 +357,7 @@ class NetFtSensor(ForceTorqueSensor):
                 atexit.unregister(self._atexit_hook)
                 self._atexit_hook = None
 
-    def __enter__(self) -> "NetFtSensor":
+    def __enter__(self) -> NetFtSensor:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -8,10 +8,8 @@ deprojection in numpy, and a DepthCamera that turns each frame into a PointCloud
 
 pyrealsense2 is imported only when a RealSenseSource is opened."""
 from drivers.realsense.camera import RealSenseCamera
-from drivers.realsense.deproject import (IntrinsicsError, Intrinsics, deproject, depth_to_metres,
-                                         metres_to_depth, to_base)
-from drivers.realsense.frames import (DepthFrame, FrameError, RealSenseSource, TcpFrameSource,
-                                      decode_frame, encode_frame)
+from drivers.realsense.deproject import Intrinsics, IntrinsicsError, deproject, depth_to_metres, metres_to_depth, to_base
+from drivers.realsense.frames import DepthFrame, FrameError, RealSenseSource, TcpFrameSource, decode_frame, encode_frame
 
 __all__ = ["RealSenseCamera", "Intrinsics", "IntrinsicsError", "deproject", "depth_to_metres",
            "metres_to_depth", "to_base", "DepthFrame", "FrameError", "RealSenseSource",

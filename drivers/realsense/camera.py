@@ -5,8 +5,8 @@ from typing import Protocol
 
 import numpy as np
 
+from core.interfaces import DepthCamera, PointCloud
 from drivers.errors import DriverError
-from drivers.interfaces import DepthCamera, PointCloud
 from drivers.realsense.deproject import deproject, depth_to_metres, to_base
 from drivers.realsense.frames import DepthFrame
 

@@ -112,7 +112,8 @@ def deproject(depth_m: np.ndarray, intr: Intrinsics) -> np.ndarray:
     drivers/sim/camera.py's unproject). depth_m shape=(H, W) [m] -> camera_p shape=(N, 3)."""
     depth_m = np.asarray(depth_m, float)
     if depth_m.shape != (intr.height, intr.width):
-        raise IntrinsicsError(f"intrinsics width/height: {intr.width}x{intr.height} do not fit a depth image of shape {depth_m.shape}")
+        raise IntrinsicsError(f"intrinsics width/height: {intr.width}x{intr.height} "
+                              f"do not fit a depth image of shape {depth_m.shape}")
     with np.errstate(invalid="ignore"):
         ok = np.isfinite(depth_m) & (depth_m > 0)
     v, u = np.nonzero(ok)  # row-major, as boolean indexing

@@ -1,5 +1,5 @@
 """Depth frames and their sources: a RealSense D435 through pyrealsense2, or the emulator's
-cameras over TCP (drivers/emulate/camera_server.py).
+cameras over TCP (scenes/emulate/camera_server.py).
 
 Wire format (TCP, one request -> one frame, any number of requests per connection):
 
@@ -64,7 +64,8 @@ def encode_frame(frame: DepthFrame) -> bytes:
     """The frame as header + payload (module docstring). FrameError if it cannot be sent."""
     intr, depth = frame.intrinsics, np.asarray(frame.depth)
     if depth.dtype != np.uint16 or depth.shape != (intr.height, intr.width):
-        raise FrameError(f"camera {frame.serial}: depth {depth.dtype} {depth.shape} is not uint16 of shape ({intr.height}, {intr.width})")
+        raise FrameError(f"camera {frame.serial}: depth {depth.dtype} {depth.shape} "
+                         f"is not uint16 of shape ({intr.height}, {intr.width})")
     if max(intr.width, intr.height) > MAX_SIDE:
         raise FrameError(f"camera {frame.serial}: {intr.width}x{intr.height} exceeds {MAX_SIDE} px")
     try:
@@ -135,7 +136,7 @@ def _recv_exactly(sock: socket.socket, n: int, deadline: float, what: str) -> by
     while got < n:
         left = deadline - time.monotonic()
         if left <= 0:
-            raise socket.timeout
+            raise TimeoutError
         sock.settimeout(left)
         chunk = sock.recv(min(n - got, 1 << 20))
         if not chunk:
@@ -170,9 +171,10 @@ class TcpFrameSource:
             header = _recv_exactly(sock, HEADER.size, deadline, "header")
             payload = decode_header(header)[-1]  # checked before reading that many bytes
             buf = header + _recv_exactly(sock, payload, deadline, "payload")
-        except socket.timeout:
+        except TimeoutError:
             self.close()  # the stream is out of step now: reconnect on the next request
-            raise SensorTimeoutError(f"camera {self.serial}: no frame from {self.host}:{self.port} within {self.timeout_s} s") from None
+            raise SensorTimeoutError(f"camera {self.serial}: no frame from {self.host}:{self.port} "
+                                     f"within {self.timeout_s} s") from None
         except FrameError:
             self.close()
             raise

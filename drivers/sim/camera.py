@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
+from core.interfaces import DepthCamera, PointCloud, project_pinhole
 from drivers.errors import DriverError
-from drivers.interfaces import DepthCamera, PointCloud, project_pinhole
 from drivers.sim.world import SimWorld
 
 # OpenGL's camera frame (x right, y up, looking along -z) from the optical frame {C}.

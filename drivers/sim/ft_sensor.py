@@ -1,14 +1,14 @@
 """The wrist F/T sensor of the sim cell at 500 Hz: the load the tool carries, with the noise,
-drift, quantisation and saturation of a Net F/T (parameters: fgtip.synth.noise.NoiseModel)."""
+drift, quantisation and saturation of a Net F/T (parameters: core.noise.NoiseModel)."""
 from __future__ import annotations
 
 import collections
 
 import numpy as np
 
-from drivers.interfaces import ForceTorqueSensor, SensorHealth, WrenchBatch
+from core.interfaces import ForceTorqueSensor, SensorHealth, WrenchBatch
+from core.noise import NoiseModel
 from drivers.sim.world import SimWorld
-from fgtip.synth.noise import NoiseModel
 
 
 class SimForceTorque(ForceTorqueSensor):

@@ -1,4 +1,4 @@
-"""The IRB120 as a URDF with primitive shapes, generated from fgtip.models.irb120 so the sim arm
+"""The IRB120 as a URDF with primitive shapes, generated from core.models.irb120 so the sim arm
 and the kinematics that plan and check its motions cannot disagree.
 
 Every link has an inertial (pybullet gives links without one 1 kg, and the wrist sensor would
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from fgtip.models.irb120 import JOINTS, LINK_MASSES
+from core.models.irb120 import JOINTS, LINK_MASSES
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
-"""The IRB120 of the sim cell: joint position servos driven through fgtip.models.irb120 IK,
+"""The IRB120 of the sim cell: joint position servos driven through core.models.irb120 IK,
 Cartesian moves checked end to end before they start, and a 250 Hz servo step with an
-admittance term that regulates the contact force along one direction."""
+force regulation of drivers/servo_law.py (shared with the real cell's EgmArm)."""
 from __future__ import annotations
 
 import math
@@ -9,17 +9,14 @@ import numpy as np
 import pybullet as pb
 from scipy.spatial.transform import Rotation, Slerp
 
+from core.interfaces import ForceTorqueSensor, JointState, Pose, Robot, ServoCommand, matrix_to_pose, pose_to_matrix  # noqa: F401 - re-exported
+from core.models import irb120 as K
 from drivers.errors import JointLimitError, SafetyLimitError, UnreachableError
 from drivers.joint_move import checked_joint_move
-from drivers.interfaces import ForceTorqueSensor, JointState, Pose, Robot, ServoCommand, matrix_to_pose, pose_to_matrix  # noqa: F401 - re-exported
+from drivers.servo_law import ServoLaw
 from drivers.sim.world import SimWorld
-from fgtip.models import irb120 as K
 
 HOME = np.array([0.0, 0.35, 0.35, 0.0, 0.87, 0.0])  # finger pointing down over the table
-ADMITTANCE_M_PER_S_PER_N = 0.001  # offset rate per newton of force error along the direction
-# The pad (1e4 N/m) and the contact (4e4 N/m) in series give 0.125 mm/N: the 60 N force limit
-# needs 7.5 mm. A clipped offset is counted (admittance_saturations): the press then falls short.
-MAX_ADMITTANCE_OFFSET_M = 0.010
 
 
 class SimRobot(Robot):
@@ -32,9 +29,7 @@ class SimRobot(Robot):
         for i in range(6):
             pb.resetJointState(world.robot, i, self._q_cmd[i], physicsClientId=world.client)
         self._command()
-        self._offset = 0.0  # admittance offset along the force direction [m]
-        self._yield: dict[int, float] = {}  # offsets along the yield directions [m]
-        self.admittance_saturations = 0  # servo periods whose offset hit its limit
+        self._law = ServoLaw()
         self._last_wrench = np.zeros(6)
         self._steps_per_servo = max(1, int(round(1 / (self.servo_rate_hz * world.settings.timestep_s))))
 
@@ -139,33 +134,18 @@ class SimRobot(Robot):
 
     def servo(self, command: ServoCommand) -> Pose:
         T = pose_to_matrix(command.target)
-        if command.force_direction is not None and self.sensor is not None:
-            d = np.asarray(command.force_direction, float)
-            d = d / np.linalg.norm(d)
-            err = command.force_N - self._force_along(d)
-            dt = self._steps_per_servo * self.world.settings.timestep_s
-            wanted = self._offset + ADMITTANCE_M_PER_S_PER_N * err * dt
-            self._offset = float(np.clip(wanted, -MAX_ADMITTANCE_OFFSET_M, MAX_ADMITTANCE_OFFSET_M))
-            self.admittance_saturations += int(self._offset != wanted)
-            T = T.copy()
-            T[:3, 3] += self._offset * d
+        if self.sensor is None:
+            self._law.reset()
         else:
-            self._offset = 0.0
-        if command.yield_directions and self.sensor is not None:
             dt = self._steps_per_servo * self.world.settings.timestep_s
-            offsets = []
-            for i, d in enumerate(command.yield_directions):
-                d = np.asarray(d, float) / np.linalg.norm(d)
-                o = self._yield.get(i, 0.0)
-                o -= ADMITTANCE_M_PER_S_PER_N * (self._force_along(d) + command.yield_stiffness_N_per_m * o) * dt
-                o = float(np.clip(o, -MAX_ADMITTANCE_OFFSET_M, MAX_ADMITTANCE_OFFSET_M))
-                offsets.append(o)
-                T[:3, 3] += o * d
-            self._yield = dict(enumerate(offsets))
-        else:
-            self._yield = {}
+            T = self._law.base_T_tip(command, T, dt, self._force_along)
         self._track(self.ik(T, servo=True), self._steps_per_servo)
         return self.tool_pose()
+
+    @property
+    def admittance_saturations(self) -> int:
+        """Servo periods whose press offset hit its limit."""
+        return self._law.saturations
 
     def stop(self) -> None:
         self._q_cmd = self.joint_state().q

@@ -7,7 +7,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 
+from fgtip.bench.provenance import provenance
 
 # each bench: its module, and how its run() takes the command line (modules load on demand:
 # the sim and perception benches import pybullet and open3d)
@@ -53,8 +55,11 @@ def main(argv=None) -> int:
             ap.error("--realism goes with the coverage bench")
         a.which = "realism"
     bench = importlib.import_module(f"fgtip.bench.{a.which}")
+    t0 = time.perf_counter()
     r = bench.run(**BENCHES[a.which](a))
     print(bench.report(r))
+    r["provenance"] = provenance(list(sys.argv[1:] if argv is None else argv), time.perf_counter() - t0)
+    r["provenance"]["bench"] = a.which
     if a.json:
         with open(a.json, "w") as f:
             json.dump(r, f, indent=2)

@@ -131,8 +131,10 @@ def run(n_poses: int = 5, seed: int = 0, repeats: int = 3) -> dict:
 
 def report(r: dict) -> str:
     lines = ["perception in the sim cell, depth noise on, seeded random poses (yaw +-30 deg)",
-             f"{'object':<11} {'pivot med':>10} {'pivot max':>10} {'axis max':>9} {'top max':>8} {'width max':>10} {'width':>9} {'x_c prior':>10}",
-             f"{'(limits)':<11} {'<=2 mm':>10} {'<=4 mm':>10} {'<=2 deg':>9} {'<=2 mm':>8} {'<=3 mm':>10} {'|err|/SD':>9} {'|err|/SD':>10}"]
+             f"{'object':<11} {'pivot med':>10} {'pivot max':>10} {'axis max':>9} {'top max':>8} "
+             f"{'width max':>10} {'width':>9} {'x_c prior':>10}",
+             f"{'(limits)':<11} {'<=2 mm':>10} {'<=4 mm':>10} {'<=2 deg':>9} {'<=2 mm':>8} "
+             f"{'<=3 mm':>10} {'|err|/SD':>9} {'|err|/SD':>10}"]
     for name, o in r["objects"].items():
         lines.append(f"{name:<11} {o['pivot_mm_median']:>9.2f}  {o['pivot_mm_max']:>9.2f}  {o['axis_deg_max']:>8.2f} "
                      f"{o['top_height_mm_max_abs']:>8.2f} {o['width_mm_max_abs']:>10.2f} {o['width_z_max_abs']:>9.2f} "

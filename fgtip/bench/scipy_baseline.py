@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from fgtip.graph import residuals as res
+from core.models import residuals as res
 from fgtip.graph.problem import ObjectProblem
 
 NAMES = ("m", "x_c", "z_c", "mu_t", "b", "dx", "dz", "kx", "kz", "kt", "ox", "oz", "ot", "radius")

@@ -8,14 +8,15 @@ import time
 import numpy as np
 import pybullet as pb
 
+from core.noise import NoiseModel
+from core.trial.records import STATE_RETRACT
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld, WorldSettings
-from fgtip.synth.noise import NoiseModel
-from fgtip.trial.records import STATE_RETRACT
 from scenes import scripted
 from scenes.cell import place
 from scenes.objects import load_spec
+
 
 def _phase_factors(clock: list) -> dict:
     """sim seconds / wall seconds for contact (from the touch to the end of the return: the
@@ -70,7 +71,8 @@ def report(r: dict) -> str:
         c = o["contact"]
         lines.append(f"{o['object']:<11} {o['approach']['realtime_factor']:>8.2f}x {c['realtime_factor']:>8.2f}x "
                      f"{c['sim_s']:>8.1f} {o['retract']['realtime_factor']:>8.2f}x "
-                     f"{o['physics_only_realtime_factor']:>12.1f}x {c['realtime_factor'] / o['physics_only_realtime_factor']:>16.2f}")
+                     f"{o['physics_only_realtime_factor']:>12.1f}x "
+                     f"{c['realtime_factor'] / o['physics_only_realtime_factor']:>16.2f}")
     lines.append(f"minimum during contact: {r['contact_realtime_factor_min']:.2f}x real time "
                  f"(physics at {1 / r['timestep_s']:.0f} Hz, F/T 500 Hz, servo 250 Hz)")
     return "\n".join(lines)

@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fgtip.graph import residuals as res
-from fgtip.graph.noise_scale import integrated_autocorrelation_time
+from core.models import residuals as res
+from fgtip.preprocess.noise_scale import integrated_autocorrelation_time
 from fgtip.preprocess.tip import PreparedTrial
 
 # Widening is reported when a term adds this fraction of the trial's own SD of B or A.

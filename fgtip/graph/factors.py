@@ -1,4 +1,4 @@
-"""GTSAM factors over the pure residuals of fgtip.graph.residuals.
+"""GTSAM factors over the pure residuals of core.models.residuals.
 
 One CustomFactor covers a whole block of samples with a vectorised residual and Jacobian: a
 Python callback costs ~6.5 us (DESIGN.md), so per-sample factors would dominate the run time.
@@ -8,7 +8,7 @@ from the residual at the linearisation point).
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import gtsam
 import numpy as np

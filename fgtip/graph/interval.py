@@ -44,7 +44,10 @@ def coverage(h: float, sd: float, half_widths) -> float:
         shifts = (shifts[:, None] + v * _NODES[None, :]).ravel()
         weights = (weights[:, None] * 0.5 * _WEIGHTS[None, :]).ravel()
     s_eff = max(s, 1e-9 * a[0])
-    F = lambda x: float(weights @ _cdf_gauss_uniform(x - shifts, s_eff, a[0]))
+
+    def F(x):
+        return float(weights @ _cdf_gauss_uniform(x - shifts, s_eff, a[0]))
+
     return F(h) - F(-h)
 
 

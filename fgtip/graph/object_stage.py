@@ -17,7 +17,7 @@ import math
 import gtsam
 import numpy as np
 
-from fgtip.graph import residuals as res
+from core.models import residuals as res
 from fgtip.graph.covariance import joint_covariance
 from fgtip.graph.discrepancy import discrepancy
 from fgtip.graph.factors import block_factor, read

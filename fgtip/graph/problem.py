@@ -15,17 +15,17 @@ from dataclasses import dataclass
 import gtsam
 import numpy as np
 
-from fgtip.graph import residuals as res
+from core.models import residuals as res
+from core.trial.records import Gaussian1
 from fgtip.graph.covariance import joint_covariance
 from fgtip.graph.factors import block_factor, prior_factor, read
 from fgtip.graph.gauss_newton import CONVERGED_DECREASE, gauss_newton
 from fgtip.graph.keys import Var, object_var, trial_var
-from fgtip.graph.noise_scale import robust_sigma, segment_kappa
 from fgtip.graph.posterior import Posterior
+from fgtip.preprocess.noise_scale import robust_sigma, segment_kappa
 from fgtip.preprocess.push import SlipMeasurement
 from fgtip.preprocess.tip import SIGMA_ARC_FLOOR, SIGMA_TAU_FLOOR, PreparedTrial, moment_least_squares
 from fgtip.settings import EstimatorSettings
-from fgtip.trial.records import Gaussian1
 
 GAUGE_X_C = 1.0  # [m] x_c pinned here when m is not identified; m then reads as m*x_c
 GAUGE_SD = 1e-7

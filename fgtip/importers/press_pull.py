@@ -27,10 +27,10 @@ import os
 import shutil
 import sys
 
-from fgtip.errors import FgtipError, TrialFormatError
-from fgtip.trial.reader import TRIAL_FILE, find_file
-from fgtip.trial.records import SCHEMA
-from fgtip.trial.writer import write_json
+from core.errors import FgtipError, TrialFormatError
+from core.trial.reader import TRIAL_FILE, find_file
+from core.trial.records import SCHEMA
+from core.trial.writer import write_json
 
 LAYOUT = "press-pull-tipping"
 PIVOT_POINT = (0.61, 0.0, 0.0)  # [m] in {B}

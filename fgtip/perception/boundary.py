@@ -54,7 +54,8 @@ def upper_hull(v: np.ndarray, u: np.ndarray) -> list[tuple[float, float]]:
     """Vertices (v, u) of the samples' upper convex hull, by increasing v (monotone chain)."""
     hull: list[tuple[float, float]] = []
     for p in sorted(zip(v, u)):
-        while len(hull) >= 2 and (hull[-1][0] - hull[-2][0]) * (p[1] - hull[-2][1]) - (hull[-1][1] - hull[-2][1]) * (p[0] - hull[-2][0]) >= 0:
+        while len(hull) >= 2 and ((hull[-1][0] - hull[-2][0]) * (p[1] - hull[-2][1])
+                                  - (hull[-1][1] - hull[-2][1]) * (p[0] - hull[-2][0])) >= 0:
             hull.pop()
         hull.append(p)
     return hull

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import open3d as o3d
 
-from drivers.interfaces import PointCloud, project_pinhole
+from core.interfaces import PointCloud, project_pinhole
 from fgtip.perception.errors import EmptyCloudError, PartlyOutOfViewError
 from fgtip.perception.settings import PerceptionSettings
 

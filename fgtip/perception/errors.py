@@ -1,5 +1,5 @@
 """Typed perception faults; each message is one line naming the input at fault."""
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
 
 
 class PerceptionError(FgtipError):

@@ -3,8 +3,8 @@ its boundary as the overhead camera sees it, in the table frame {T}."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError, cKDTree

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fgtip.models.tilt import fit_circle
+from core.models.tilt import fit_circle
 from fgtip.perception.boundary import contact_line, front_samples, merged_front, upper_hull_line
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.face import FaceSeen, rot

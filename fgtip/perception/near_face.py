@@ -19,4 +19,5 @@ def near_face_point(rest: Perception, height: float, half_width_m: float = 0.015
     near = (np.abs(z - height) < band_m) & (np.abs(y) < half_width_m)
     if near.sum() < min_points:
         return None
-    return rest.pivot_point + float(np.percentile(x[near], 98)) * rest.x_O + float(np.median(y[near])) * rest.pivot_axis + height * up
+    return (rest.pivot_point + float(np.percentile(x[near], 98)) * rest.x_O
+            + float(np.median(y[near])) * rest.pivot_axis + height * up)

@@ -7,12 +7,12 @@ import time
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from drivers.interfaces import PointCloud
+from core.interfaces import PointCloud
 from fgtip.perception import footprint as fp
+from fgtip.perception.cloud import check_in_images, merged_in_workspace, overhead_camera, voxel_grid
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.face import FaceSeen, footprint_face, point_spacing, rot
 from fgtip.perception.occlusion import RayOcclusion
-from fgtip.perception.cloud import check_in_images, merged_in_workspace, overhead_camera, voxel_grid
 from fgtip.perception.result import Perception, PressCandidate
 from fgtip.perception.segment import check_single_object, object_points
 from fgtip.perception.settings import PerceptionSettings
@@ -86,7 +86,8 @@ def perceive(clouds: list[PointCloud], s: PerceptionSettings = PerceptionSetting
         pivot_point=to_B(pivot_T), pivot_axis=R @ y_O, round_footprint=pivot.round, width=width,
         width_sd=None if width is None else face.edge_loss_m / s.edge_loss_px,
         top_height=top.height, top_normal=R @ top.normal, push_point=to_B(push_T), push_direction=-(R @ x_O),
-        press_candidates=tuple(PressCandidate(to_B(c.point), c.h, c.a) for c in candidates) if tilt <= s.top_normal_tolerance_deg else (),
+        press_candidates=(tuple(PressCandidate(to_B(c.point), c.h, c.a) for c in candidates)
+                          if tilt <= s.top_normal_tolerance_deg else ()),
         com_xy_mean=to_B(np.r_[com_T, 0.0])[:2], com_xy_sd=sd_B, x_c_prior=(x_c_mean, float(sd_uv[0])),
         table_plane=plane, footprint_hull=np.array([to_B(np.r_[p, 0.0]) for p in outline]),
         object_points=obj_B, timings_ms=timings, notes=tuple(notes))

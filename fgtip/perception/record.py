@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from drivers.interfaces import PointCloud
+from core.interfaces import PointCloud
 from fgtip.perception.result import Perception
 
 

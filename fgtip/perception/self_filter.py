@@ -1,5 +1,5 @@
 """The robot cut out of a camera cloud: points inside capsules around its links and tool (from
-the joint angles, fgtip.models.irb120.body_capsules) are not the object's."""
+the joint angles, core.models.irb120.body_capsules) are not the object's."""
 from __future__ import annotations
 
 import numpy as np

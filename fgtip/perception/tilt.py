@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from drivers.interfaces import PointCloud
+from core.interfaces import PointCloud
 from fgtip.perception.cloud import merged_in_workspace, overhead_camera, voxel_grid
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.plane import ransac_plane, refit_face
@@ -37,7 +37,7 @@ def tilt_from_clouds(clouds: list[PointCloud], rest: Perception, s: PerceptionSe
                      robot: tuple[Capsule, ...] = (), guess_tilt_rad: float | None = None,
                      max_tilt_rad: float = math.radians(35), min_fitness: float = 0.5) -> VisionTilt:
     """The table does not move: rest.table_plane. robot: capsules around the arm and finger
-    pressing the object (fgtip.models.irb120.body_capsules), cut out first. The registration
+    pressing the object (core.models.irb120.body_capsules), cut out first. The registration
     starts from guess_tilt_rad (the arm's tilt: within a few degrees is enough), else from the
     top face's plane. The object may reach past the workspace's side while it tips (a
     monitor's screen): no view check here."""

@@ -6,16 +6,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fgtip.errors import DataQualityError
-from fgtip.graph.noise_scale import integrated_autocorrelation_time
-from fgtip.models.frames import base_pose_sensor, rotation_matrices
-from fgtip.models.filters import median_savgol
-from fgtip.models.slip_onset import find_knee
+from core.errors import DataQualityError
+from core.models.filters import median_savgol
+from core.models.frames import base_pose_sensor, rotation_matrices
+from core.models.phases import rest_mask
+from core.models.slip_onset import find_knee
+from core.trial.records import STATE_PUSH, ObjectMeta, PoseStream, Push
+from fgtip.preprocess.noise_scale import integrated_autocorrelation_time
 from fgtip.preprocess.sync import sync
 from fgtip.settings import EstimatorSettings
-from fgtip.models.phases import rest_mask
-from fgtip.trial.records import STATE_PUSH, ObjectMeta, PoseStream, Push
-
 
 F_T_SD_FLOOR = 1e-4  # [N] keeps noise-free (debug) data well conditioned
 

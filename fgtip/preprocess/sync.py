@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fgtip.trial.records import FtStream, PoseStream
+from core.trial.records import FtStream, PoseStream
 
 
 @dataclass(frozen=True)

@@ -6,17 +6,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fgtip.errors import DataQualityError
-from fgtip.graph.residuals import TipBlock, tilt
-from fgtip.models.filters import median_savgol
-from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
-from fgtip.models.phases import lifted_mask, quiet_runs, rest_mask, segments, stationary_mask
-from fgtip.models.tilt import axis_from_arc, fit_circle
-from fgtip.models.pad_compliance import deflected_tip
-from fgtip.models.tool_gravity import untare_orientation_change
+from core.errors import DataQualityError
+from core.models.filters import median_savgol
+from core.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
+from core.models.pad_compliance import deflected_tip
+from core.models.phases import lifted_mask, quiet_runs, rest_mask, segments, stationary_mask
+from core.models.residuals import TipBlock, tilt
+from core.models.tilt import axis_from_arc, fit_circle
+from core.models.tool_gravity import untare_orientation_change
+from core.trial.records import STATE_PULL, STATE_RETURN, Trial
 from fgtip.preprocess.sync import sync
 from fgtip.settings import EstimatorSettings
-from fgtip.trial.records import STATE_PULL, STATE_RETURN, Trial
 
 
 @dataclass(frozen=True)
@@ -223,7 +223,8 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     resid = np.linalg.norm(arc_points - delta0, axis=1) - radius0
     prepared = PreparedTrial(
         index=trial.index, block=block, arc_points=arc_points, bias_windows=tuple(windows),
-        segments=segs, far_edge=far_edge, has_return=has_return, pivot_sd=trial.meta.pivot.sd_m, pivot_sd_z=trial.meta.pivot.sd_xz[1],
+        segments=segs, far_edge=far_edge, has_return=has_return,
+        pivot_sd=trial.meta.pivot.sd_m, pivot_sd_z=trial.meta.pivot.sd_xz[1],
         delta0=delta0, radius0=radius0, sigma_tau0=sigma_tau0,
         sigma_arc0=float(max(np.std(resid), SIGMA_ARC_FLOOR)), theta_on=theta_on, max_tilt=float(theta[lifted].max()),
         press_N=press_N, duration_s=float(fr.t[-1] - fr.t[0]), frame=fr, frame_axis=axis,

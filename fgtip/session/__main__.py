@@ -15,8 +15,8 @@ import os
 import sys
 import time
 
+from core.errors import FgtipError
 from fgtip.cli_args import mean_sd
-from fgtip.errors import FgtipError
 from fgtip.report import format_table
 from fgtip.session.execute import execute
 from fgtip.session.report import EXIT_BAD_INPUT, EXIT_FAILED

@@ -8,7 +8,7 @@ import tempfile
 
 import numpy as np
 
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
 from fgtip.session.report import EXIT_FAILED, EXIT_OK
 from fgtip.session.runner import Session, SessionSettings, edge_geometry
 from fgtip.session.trial_dir import SessionDirectory

@@ -6,13 +6,13 @@ from __future__ import annotations
 import time
 from contextlib import nullcontext
 
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
+from core.trial.writer import write_json
 from fgtip.session.report import session_report
 from fgtip.session.report_html import render
 from fgtip.session.rig import Rig
 from fgtip.session.runner import Session, SessionRecord, SessionSettings
 from fgtip.session.trial_dir import SessionDirectory
-from fgtip.trial.writer import write_json
 
 
 def execute(rig: Rig, out: SessionDirectory, s: SessionSettings = SessionSettings(), progress=None,

@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 
+from core.models.so3 import quat_xyzw_from_matrix
 from drivers.cell import Cell
 from drivers.closing import close_all
 from drivers.errors import DriverError
@@ -17,7 +18,6 @@ from drivers.netft.calibration import fetch_calibration, parse_netftapi2
 from drivers.netft.sensor import NetFtSensor
 from drivers.realsense.camera import RealSenseCamera
 from drivers.realsense.frames import RealSenseSource, TcpFrameSource
-from fgtip.models.so3 import quat_xyzw_from_matrix
 from fgtip.session.rig import Rig, ToolCalibration
 from fgtip.session.tool_id import identify_tool
 

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drivers.interfaces import Pose
-from fgtip.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
-from fgtip.models.tool_gravity import untare_orientation_change
+from core.interfaces import Pose
+from core.models.frames import base_pose_sensor, pivot_R_base_from_axis, rotation_matrices, wrench_on_object
+from core.models.tool_gravity import untare_orientation_change
 from fgtip.session.rig import ToolCalibration
 
 

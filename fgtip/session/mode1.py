@@ -7,14 +7,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.errors import DataQualityError
+from core.interfaces import ForceTorqueSensor, Robot, ServoCommand, matrix_to_pose
+from core.models.so3 import matrix_from_quat_xyzw
+from core.trial.records import STATE_PUSH, STATE_RETRACT, ObjectMeta, Push
 from drivers.errors import DriverError
-from drivers.interfaces import ForceTorqueSensor, Robot, ServoCommand, matrix_to_pose
-from fgtip.errors import DataQualityError
-from fgtip.models.so3 import matrix_from_quat_xyzw
 from fgtip.preprocess.push import SlipMeasurement, prepare_push
 from fgtip.session.recorder import StreamRecorder
 from fgtip.settings import EstimatorSettings
-from fgtip.trial.records import STATE_PUSH, STATE_RETRACT, ObjectMeta, Push
 from planner.push_plan import PushPlan
 
 

@@ -8,20 +8,21 @@ from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from core.errors import FgtipError
+from core.interfaces import Pose, ServoCommand, matrix_to_pose, pose_to_matrix
+from core.models import irb120 as K
+from core.trial.records import STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream
 from drivers.errors import DriverError
-from drivers.interfaces import Pose, ServoCommand, matrix_to_pose, pose_to_matrix
-from fgtip.errors import FgtipError
-from fgtip.models import irb120 as K
 from fgtip.session.live_load import LiveLoad
 from fgtip.session.recorder import StreamRecorder
 from fgtip.session.rig import Rig
 from fgtip.session.slip_check import Look, SlipCheck
 from fgtip.streaming import StreamingEstimator
-from fgtip.trial.records import STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream
 from planner.arc import ArcPlan, EtaStop
 
 TRACKED = ("m", "z_c", "x_c", "mu_t", "theta_star")
@@ -123,7 +124,8 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
     def cmd(T, force=press_N, arc_phase=False):
         yields = (arc.axis,) if arc_phase and s.axis_stiffness_N_per_m is not None else ()
         if press_N is None:
-            return ServoCommand(matrix_to_pose(T), yield_directions=yields, yield_stiffness_N_per_m=s.axis_stiffness_N_per_m or 0.0)
+            return ServoCommand(matrix_to_pose(T), yield_directions=yields,
+                                yield_stiffness_N_per_m=s.axis_stiffness_N_per_m or 0.0)
         return ServoCommand(matrix_to_pose(T), d, force, yields, s.axis_stiffness_N_per_m or 0.0)
     fed = [0, 0]
 
@@ -140,7 +142,12 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
             est = post.estimates()
             res.track.append((pose_rows[-1, 0], theta, {k: (est[k].mean, est[k].sd) for k in TRACKED if k in est}))
 
-    theta = 0.0
+    def hold():
+        """One servo period at the arc's current angle with the press held."""
+        robot.servo(cmd(arc.pose_at(theta, T_touch), arc_phase=True))
+        rec.sample(STATE_PULL)
+
+    theta, T_touch = 0.0, arc.approach
     try:
         robot.move_joints(raised(arc.approach, rig.tool.flange_T_tool, arc.q_approach, s.clearance_m)[1],
                           s.joint_speed_rad_s)
@@ -191,7 +198,7 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
                         stop = "eta"
                         break
             if check is not None and check.due(theta):
-                look = check.look(theta, robot.joint_state().q)
+                look = look_while_holding(rig, check, theta, hold)
                 if on_look:
                     on_look(look)
                 if look.verdict in ("finger_slipped", "table_slid"):
@@ -199,7 +206,7 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
                     break
         res.theta_reached_rad = theta
         if outcome == "tipped" and check is not None:  # the object is where the arc says, at the stop
-            look = check.look(theta, robot.joint_state().q)
+            look = look_while_holding(rig, check, theta, hold)
             if on_look:
                 on_look(look)
             if look.verdict in ("finger_slipped", "table_slid"):
@@ -233,6 +240,15 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
         res.ft, res.pose = rec.streams("attempt")
     res.duration_s = time.perf_counter() - t_wall
     return res
+
+
+def look_while_holding(rig: Rig, check: SlipCheck, theta: float, hold) -> Look:
+    """One vision look on a worker thread while the rig holds the servo loop at the arc's angle
+    with the press at its target (Rig.hold_while); the arc goes on once the verdict is in."""
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="vision-look") as pool:
+        look = pool.submit(check.look, theta, rig.robot.joint_state().q)
+        rig.hold_while(look, hold)
+        return look.result()
 
 
 def _approach(robot, ft, rec: StreamRecorder, load: LiveLoad, start: np.ndarray, d: np.ndarray,

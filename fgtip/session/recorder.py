@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from drivers.interfaces import ForceTorqueSensor, Robot
-from fgtip.errors import DataQualityError
-from fgtip.trial.records import FtStream, PoseStream
+from core.errors import DataQualityError
+from core.interfaces import ForceTorqueSensor, Robot
+from core.trial.records import FtStream, PoseStream
 
 
 class StreamRecorder:

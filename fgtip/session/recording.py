@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
 from fgtip.perception.record import log_perception
 
 

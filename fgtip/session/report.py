@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import math
 
+from core.trial.reader import read_trial_set
+from core.trial.records import TrialSet
 from fgtip.estimator import Result, estimate
 from fgtip.report import build_report
 from fgtip.session.runner import SessionRecord, SessionSettings
-from fgtip.trial.reader import read_trial_set
-from fgtip.trial.records import TrialSet
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_LIMITED, EXIT_FAILED = 0, 2, 3, 4
 
@@ -109,5 +109,6 @@ def relative_errors(rep: dict) -> dict:
         if e.get("mean") is None or not isinstance(t, (int, float)) or t == 0:
             continue
         lo, hi = e["ci95"]
-        out[k] = {"rel": (e["mean"] - t) / t, "in_ci95": bool(lo <= t <= hi), "z": (e["mean"] - t) / e["sd"] if e["sd"] else math.inf}
+        out[k] = {"rel": (e["mean"] - t) / t, "in_ci95": bool(lo <= t <= hi),
+                  "z": (e["mean"] - t) / e["sd"] if e["sd"] else math.inf}
     return out

@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 
+from core.models.residuals import tilt, tip_torque
 from fgtip.estimator import Result
-from fgtip.graph.residuals import tilt, tip_torque
 from fgtip.paper import TABLE2
 from fgtip.session.svg import COLOURS, Plot
 
@@ -44,8 +44,10 @@ def estimate_table(rep: dict) -> str:
         p = paper.get(k)
         prel = f"{100 * (p[0] - t) / t:+.1f} %" if p and isinstance(t, (int, float)) and t else ""
         rows.append(f"<tr><td class=l>{label}</td><td>{_fmt(e['mean'], f, 5)} ± {_fmt(e['sd'], f, 3)}</td>"
-                    f"<td>[{_fmt(e['ci95'][0], f, 5)}, {_fmt(e['ci95'][1], f, 5)}]</td><td>{_fmt(t, f, 5) if isinstance(t, (int, float)) else '–'}</td>"
-                    f"<td>{rel}</td><td>{inside}</td><td>{'' if not p else f'{p[0] * f:.4g} ± {p[1] * f:.2g}'}</td><td>{prel}</td></tr>")
+                    f"<td>[{_fmt(e['ci95'][0], f, 5)}, {_fmt(e['ci95'][1], f, 5)}]</td>"
+                    f"<td>{_fmt(t, f, 5) if isinstance(t, (int, float)) else '–'}</td>"
+                    f"<td>{rel}</td><td>{inside}</td>"
+                    f"<td>{'' if not p else f'{p[0] * f:.4g} ± {p[1] * f:.2g}'}</td><td>{prel}</td></tr>")
     return "<table>" + "".join(rows) + "</table>"
 
 
@@ -54,7 +56,7 @@ def trials_table(rep: dict) -> str:
             "<th>mu_t</th><th>max tilt [deg]</th><th>attempts</th></tr>"]
     for t in rep["trials"]:
         est = t.get("estimates") or {}
-        cell = lambda k, f: (f"{_fmt(est[k]['mean'], f, 4)} ± {_fmt(est[k]['sd'], f, 2)}"  # noqa: E731
+        cell = lambda k, f, est=est: (f"{_fmt(est[k]['mean'], f, 4)} ± {_fmt(est[k]['sd'], f, 2)}"  # noqa: E731
                              if est.get(k) and est[k].get("mean") is not None else "–")
         tilt = t.get("max_tilt_rad")
         rows.append(f"<tr><td>{t['index']:02d}</td><td>{t.get('edge', '')}</td><td>{t.get('group', '')}</td>"
@@ -69,11 +71,13 @@ def attempts_table(rep: dict) -> str:
             "<th class=l>outcome</th><th>peak pull [N]</th><th>arc [deg]</th><th class=l>stop / detail</th></tr>"]
     for t in rep["trials"]:
         for i, a in enumerate(t.get("press_attempts", []), start=1):
-            g = lambda k, f=1.0, p=3: _fmt(a.get(k), f, p)  # noqa: E731
+            g = lambda k, f=1.0, p=3, a=a: _fmt(a.get(k), f, p)  # noqa: E731
+            stop_detail = str(a.get("stop", "")) + ("; " + a["detail"] if a.get("detail") else "")
             rows.append(f"<tr><td>{t['index']:02d}</td><td>{i}</td><td>{g('press_N')}</td><td>{g('a', 1e3)}</td>"
-                        f"<td>{g('h', 1e3)}</td><td>{g('p_tip', 1, 2)}</td><td class=l>{a.get('planner_outcome', a['outcome'])}</td>"
+                        f"<td>{g('h', 1e3)}</td><td>{g('p_tip', 1, 2)}</td>"
+                        f"<td class=l>{a.get('planner_outcome', a['outcome'])}</td>"
                         f"<td>{g('peak_pull_N')}</td><td>{g('theta_reached_deg', 1, 3)}</td>"
-                        f"<td class=l>{html.escape(str(a.get('stop', '')) + ('; ' + a['detail'] if a.get('detail') else ''))}</td></tr>")
+                        f"<td class=l>{html.escape(stop_detail)}</td></tr>")
     return "<table>" + "".join(rows) + "</table>"
 
 
@@ -89,7 +93,7 @@ def moment_plot(res: Result) -> str:
             continue
         c = COLOURS[i % len(COLOURS)]
         blk = prep.block
-        get = lambda k: np.asarray(nu[k]["mean"], float)  # noqa: E731
+        get = lambda k, nu=nu: np.asarray(nu[k]["mean"], float)  # noqa: E731
         b = float(get("b")[0])
         r, _ = tip_torque(blk, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), b, get("delta"), get("drift"), get("offset"))
         theta, _ = tilt(blk, get("delta"))
@@ -131,7 +135,7 @@ def ellipse_plots(rep: dict, res: Result) -> str:
             continue
         fa, fb = SCALE[a][0], SCALE[b][0]
         p = Plot(f"posterior 95 %: {a} vs {b}", f"{a} [{SCALE[a][1]}]", f"{b} [{SCALE[b][1]}]".replace(" []", ""), w=360, h=300)
-        for k, (idx, s) in enumerate(singles.values()):
+        for k, (_idx, s) in enumerate(singles.values()):
             if s is post or a not in s.names or b not in s.names or not s.identified:
                 continue
             i, j = s.index(a), s.index(b)
@@ -140,7 +144,8 @@ def ellipse_plots(rep: dict, res: Result) -> str:
                       "#aaa", "trials" if k == 0 else "")
         i, j = post.index(a), post.index(b)
         p.ellipse(np.array([post.mean[i] * fa, post.mean[j] * fb]),
-                  np.array([[post.cov[i, i] * fa * fa, post.cov[i, j] * fa * fb], [post.cov[i, j] * fa * fb, post.cov[j, j] * fb * fb]]),
+                  np.array([[post.cov[i, i] * fa * fa, post.cov[i, j] * fa * fb],
+                            [post.cov[i, j] * fa * fb, post.cov[j, j] * fb * fb]]),
                   COLOURS[0], "fused")
         if isinstance(gt.get(a), (int, float)) and isinstance(gt.get(b), (int, float)):
             p.marker(gt[a] * fa, gt[b] * fb, COLOURS[1], "truth")
@@ -193,4 +198,5 @@ def render(rep: dict, res: Result | None, tracks: dict[int, list] | None = None)
             parts += ["<h2>Posterior</h2>", ellipse_plots(rep, res)]
     if rep.get("warnings"):
         parts += ["<h2>Warnings</h2><ul>" + "".join(f"<li>{html.escape(w)}</li>" for w in rep["warnings"]) + "</ul>"]
-    return f"<!doctype html><html><head><meta charset=utf-8><title>fgtip {html.escape(str(rep.get('object')))}</title><style>{CSS}</style></head><body>{''.join(parts)}</body></html>\n"
+    return (f"<!doctype html><html><head><meta charset=utf-8><title>fgtip {html.escape(str(rep.get('object')))}</title>"
+            f"<style>{CSS}</style></head><body>{''.join(parts)}</body></html>\n")

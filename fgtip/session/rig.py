@@ -3,12 +3,14 @@ calibration and the arm's park pose - the same for the pybullet cell and the rea
 rig also holds the scene, whose truth goes into reports for comparison only."""
 from __future__ import annotations
 
+from collections.abc import Callable
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from drivers.interfaces import DepthCamera, ForceTorqueSensor, Robot
-from fgtip.trial.records import SCHEMA
+from core.interfaces import DepthCamera, ForceTorqueSensor, Robot
+from core.trial.records import SCHEMA
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,13 @@ class Rig:
 
     def capture(self):
         return [c.capture() for c in self.cameras]
+
+    def hold_while(self, work: Future, hold: Callable[[], None]) -> None:
+        """Run hold() - one servo period at the hold target - until work, running on another
+        thread (a vision look: 0.1-0.6 s), is done. A real arm's stream must be answered every
+        period, and the recording and the force regulation go on meanwhile."""
+        while not work.done():
+            hold()
 
     def ground_truth(self) -> dict | None:
         """The object's true parameters where the rig knows them (the sim): for reports only."""

@@ -10,8 +10,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from drivers.interfaces import matrix_to_pose, pose_to_matrix
-from fgtip.errors import FgtipError
+from core.errors import FgtipError
+from core.interfaces import matrix_to_pose, pose_to_matrix
+from core.trial.reader import parse_meta
+from core.trial.records import TrialSet
+from fgtip.estimator import resolve_priors
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.near_face import near_face_point
 from fgtip.perception.pipeline import perceive
@@ -24,9 +27,6 @@ from fgtip.session.slip_check import SlipCheck, SlipCheckSettings, edge_rest
 from fgtip.session.trial_dir import SessionDirectory
 from fgtip.settings import EstimatorSettings
 from fgtip.streaming import StreamingEstimator
-from fgtip.estimator import resolve_priors
-from fgtip.trial.reader import parse_meta
-from fgtip.trial.records import TrialSet
 from planner.arc import ArcError, ArcSettings, plan_longest_arc, press_orientations
 from planner.belief import Belief, after_push
 from planner.press_planner import PlannerSettings, PressPlanner
@@ -119,6 +119,7 @@ class Session:
         self.rec = SessionRecord()
         self.slip: SlipMeasurement | None = None
         self.width: float | None = None  # W [m] from the perception after the push: the object's, all session
+        self.clouds: list = []  # the newest perception's depth clouds
 
     # ---- phases ----------------------------------------------------------------------------
     def _phase(self, name: str, fn, *a, **kw):
@@ -132,6 +133,7 @@ class Session:
         clouds = self._phase("perceive", self.rig.capture)
         rest = self._phase("perceive", perceive, clouds)
         self.rec.rests.append(rest)
+        self.clouds = clouds  # what the newest perception saw
         self.out.log("perceive", why=why, pivot=rest.pivot_point, axis=rest.pivot_axis, width=rest.width,
                      top_height=rest.top_height, x_c_prior=rest.x_c_prior, notes=list(rest.notes))
         if self.recording:
@@ -169,7 +171,7 @@ class Session:
         self._phase("move", rig.robot.move_joints, rig.park_q, s.attempt.joint_speed_rad_s)
         rest = self.perceive("at rest")
         self.rec.meta = self.meta(rest)
-        self.out.meta(self.rec.meta)
+        self.out.meta(self.rec.meta, self.clouds)
         self.mode1(rest)
         if self.rec.fault:
             return self.rec
@@ -178,7 +180,7 @@ class Session:
         self.width = rest.width
         self.rec.pivots, self.rec.pivots_reason = self.choose_pivots(rest)
         self.rec.meta = self.meta(rest)
-        self.out.meta(self.rec.meta)
+        self.out.meta(self.rec.meta, self.clouds)
         self.out.log("pivots", n=self.rec.pivots, why=self.rec.pivots_reason)
         self.progress("plan", f"{self.rec.pivots} pivot(s): {self.rec.pivots_reason}")
         for k in range(1, s.trials + 1):
@@ -303,7 +305,7 @@ class Session:
         point, axis, cands = edge_geometry(rest, "far", self.width)
         s = replace(self.s.arc, theta_max_deg=self.s.far_min_tilt_deg)
         errors = []
-        for h, a, p in cands[: self.s.planner.max_candidates]:
+        for _h, _a, p in cands[: self.s.planner.max_candidates]:
             try:
                 self._arc(point, axis, p, rest, s)
                 return None

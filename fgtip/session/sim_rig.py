@@ -4,15 +4,17 @@ report's comparison; the session never reads it to estimate."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from concurrent.futures import Future
 
 import numpy as np
 
+from core.noise import NoiseModel
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
 from fgtip.session.rig import Rig, ToolCalibration
 from fgtip.session.tool_id import identify_tool
-from fgtip.synth.noise import NoiseModel
 from scenes.cameras import PARK, cell_cameras
 from scenes.cell import object_pose, place, yaw_of
 from scenes.objects import load_spec
@@ -45,6 +47,12 @@ class SimRig(Rig):
             raise
         self.spec = spec
         self._yaw0 = yaw_of(object_pose(w, self.placed))
+
+    def hold_while(self, work: Future, hold: Callable[[], None]) -> None:
+        """The sim's clock is the session's: the world waits, stopped, until the work is done, so
+        the press stays exactly where it was and a run does not depend on how fast the look was.
+        pybullet is not used from two threads: the look's capture runs while nothing steps."""
+        work.result()
 
     def ground_truth(self) -> dict:
         return dict(self.spec.truth())

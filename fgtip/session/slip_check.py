@@ -9,7 +9,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from fgtip.models.irb120 import body_capsules
+from core.models.irb120 import body_capsules
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.result import Perception
 from fgtip.perception.tilt import VisionTilt, tilt_from_clouds
@@ -58,10 +58,9 @@ class SlipCheck:
     """due(): is a look due at this arc angle; look(): take it. capture() gives the cameras'
     clouds now.
 
-    A look blocks the servo loop for its capture and registration (0.1-0.6 s): the sim's clock
-    waits with it, so the sim stays deterministic. A real arm's 250 Hz stream cannot wait that
-    long; the hardware rig (issue 7) must run look() on a worker thread and hold the arc, or act
-    on the verdict when it arrives."""
+    A look takes 0.1-0.6 s (capture and registration). The session runs it on a worker thread
+    while the rig holds the servo loop at the arc's angle (fgtip.session.mode2, Rig.hold_while);
+    the sim's world waits for it instead, so sim runs stay deterministic."""
 
     def __init__(self, capture, rest_edge: Perception, flange_T_tool: np.ndarray,
                  s: SlipCheckSettings = SlipCheckSettings()):

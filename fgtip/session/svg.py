@@ -72,7 +72,8 @@ class Plot:
         W, H = self.w - L - R, self.h - T - B
         X = lambda v: L + (np.asarray(v) - x0) / (x1 - x0) * W  # noqa: E731
         Y = lambda v: T + (y1 - np.asarray(v)) / (y1 - y0) * H  # noqa: E731
-        out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{self.w}" height="{self.h}" font-family="sans-serif" font-size="11">',
+        out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{self.w}" height="{self.h}" '
+               'font-family="sans-serif" font-size="11">',
                f'<text x="{self.w / 2}" y="16" text-anchor="middle" font-size="13">{html.escape(self.title)}</text>',
                f'<rect x="{L}" y="{T}" width="{W}" height="{H}" fill="none" stroke="#999"/>']
         for v in _ticks(x0, x1):
@@ -82,18 +83,21 @@ class Plot:
             out.append(f'<line x1="{L - 4}" x2="{L}" y1="{Y(v):.1f}" y2="{Y(v):.1f}" stroke="#999"/>'
                        f'<text x="{L - 6}" y="{Y(v) + 4:.1f}" text-anchor="end">{v:.4g}</text>')
         out.append(f'<text x="{L + W / 2}" y="{self.h - 8}" text-anchor="middle">{html.escape(self.xlabel)}</text>'
-                   f'<text x="14" y="{T + H / 2}" text-anchor="middle" transform="rotate(-90 14 {T + H / 2})">{html.escape(self.ylabel)}</text>')
+                   f'<text x="14" y="{T + H / 2}" text-anchor="middle" transform="rotate(-90 14 {T + H / 2})">'
+                   f'{html.escape(self.ylabel)}</text>')
         for it in self.items:
             c = it["colour"]
             if it["kind"] == "line":
-                pts = " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(X(it["x"]), Y(it["y"])) if math.isfinite(a) and math.isfinite(b))
+                pts = " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(X(it["x"]), Y(it["y"]))
+                               if math.isfinite(a) and math.isfinite(b))
                 dash = f' stroke-dasharray="{it["dash"]}"' if it["dash"] else ""
                 out.append(f'<polyline points="{pts}" fill="none" stroke="{c}" stroke-width="{it["width"]}"{dash}/>')
             elif it["kind"] == "points":
                 out += [f'<circle cx="{a:.1f}" cy="{b:.1f}" r="{it["r"]}" fill="{c}" fill-opacity="0.5"/>'
                         for a, b in zip(X(it["x"]), Y(it["y"]))]
             elif it["kind"] == "vline":
-                out.append(f'<line x1="{X(it["x"]):.1f}" x2="{X(it["x"]):.1f}" y1="{T}" y2="{T + H}" stroke="{c}" stroke-dasharray="4 3"/>')
+                out.append(f'<line x1="{X(it["x"]):.1f}" x2="{X(it["x"]):.1f}" y1="{T}" y2="{T + H}" '
+                           f'stroke="{c}" stroke-dasharray="4 3"/>')
             else:
                 x, y = X(it["x"]), Y(it["y"])
                 out.append(f'<path d="M{x - 5:.1f},{y:.1f}h10M{x:.1f},{y - 5:.1f}v10" stroke="{c}" stroke-width="2"/>')

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drivers.interfaces import ForceTorqueSensor, Robot, ServoCommand
-from fgtip.errors import FgtipError
-from fgtip.models.frames import rotation_matrices
+from core.errors import FgtipError
+from core.interfaces import ForceTorqueSensor, Robot, ServoCommand
+from core.models.frames import rotation_matrices
 
 # wrist offsets from the park pose [rad] (joints 4, 5, 6): pitches and rolls that turn the
 # tool's weight in {S} through different directions without moving the arm near the work

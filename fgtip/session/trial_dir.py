@@ -1,16 +1,21 @@
 """The session's output directory, written as the data arrive: meta.json once the object is seen,
 the push after Mode 1, each tipped attempt as trial_XX (the fgtip.trial/1 format, so that
 `python -m fgtip.estimate DIR` reproduces the session's estimate), the attempts that did not tip
-under attempts/ (the estimator does not read them), and session.jsonl: one line per phase."""
+under attempts/ (the estimator does not read them), the depth clouds meta.json's vision estimates
+came from (perception_clouds.npz), and session.jsonl: one line per phase."""
 from __future__ import annotations
 
 import json
 import os
 import time
 
-from fgtip.errors import FgtipError
-from fgtip.trial.records import Push
-from fgtip.trial.writer import write_ft, write_json, write_pose, write_push, write_trial
+from core.errors import FgtipError
+from core.interfaces import PointCloud
+from core.trial.records import Push
+from core.trial.writer import write_ft, write_json, write_pose, write_push, write_trial
+from fgtip.perception.clouds_file import save_clouds
+
+CLOUDS_FILE = "perception_clouds.npz"
 
 
 class SessionDirectory:
@@ -39,8 +44,13 @@ class SessionDirectory:
         with open(self._log, "a") as f:
             f.write(json.dumps({"t_wall": round(time.time(), 3), "phase": phase, **info}, default=_plain) + "\n")
 
-    def meta(self, meta: dict) -> None:
+    def meta(self, meta: dict, clouds: list[PointCloud] | None = None) -> None:
+        """meta.json, and beside it the depth clouds its vision pivot, width and x_c prior came
+        from (perception_clouds.npz: perception can be run on them again offline; None keeps the
+        clouds already written)."""
         write_json(self.file("meta.json"), meta)
+        if clouds is not None:
+            save_clouds(self.file(CLOUDS_FILE), clouds)
 
     def push(self, push: Push) -> None:
         write_push(self.path, push.ft, push.pose)

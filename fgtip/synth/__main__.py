@@ -12,9 +12,9 @@ import argparse
 import dataclasses
 import sys
 
+from core.noise import NoiseModel
 from fgtip.synth.dataset import synthesize, write_dataset
 from fgtip.synth.generator import TrialSpec
-from fgtip.synth.noise import NoiseModel
 from fgtip.synth.objects import OBJECTS
 
 

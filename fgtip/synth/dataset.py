@@ -6,12 +6,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from core.noise import NoiseModel
+from core.trial.reader import apply_overrides, parse_meta
+from core.trial.records import FtStream, PoseStream, Push, Trial, TrialSet
+from core.trial.writer import write_json, write_push, write_trial
 from fgtip.synth.generator import TrialSpec, base_meta, simulate_push, simulate_trial
-from fgtip.synth.noise import NoiseModel
 from fgtip.synth.objects import SynthObject
-from fgtip.trial.reader import apply_overrides, parse_meta
-from fgtip.trial.records import FtStream, PoseStream, Push, Trial, TrialSet
-from fgtip.trial.writer import write_json, write_push, write_trial
 
 
 @dataclass(frozen=True)

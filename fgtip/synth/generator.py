@@ -17,13 +17,20 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from fgtip.models.frames import Z_UP
-from fgtip.synth.noise import NoiseModel, sensor_reading
-from fgtip.synth.objects import SynthObject
-from fgtip.trial.records import (
-    SCHEMA, STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_PUSH, STATE_RETRACT, STATE_RETURN,
-    FtStream, PoseStream,
+from core.models.frames import Z_UP
+from core.noise import NoiseModel, sensor_reading
+from core.trial.records import (
+    SCHEMA,
+    STATE_HOLD,
+    STATE_PRESS,
+    STATE_PULL,
+    STATE_PUSH,
+    STATE_RETRACT,
+    STATE_RETURN,
+    FtStream,
+    PoseStream,
 )
+from fgtip.synth.objects import SynthObject
 
 TIP_T_SENSOR = np.array([0.004, -0.003, -0.120])  # sensor origin in the fingertip frame [m]
 TIP_Q_SENSOR = Rotation.from_euler("z", 30, degrees=True).as_quat()
@@ -146,7 +153,10 @@ def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np
     cat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     point, O_R_B = edge_frame(obj, spec, spec.edge)
     zeros = np.zeros_like(cat["t"])
-    to_B = lambda x, z: point + np.column_stack([x, zeros, z]) @ O_R_B
+
+    def to_B(x, z):
+        return point + np.column_stack([x, zeros, z]) @ O_R_B
+
     contact_B, ball_B = to_B(cat["cx"], cat["cz"]), to_B(cat["bx"], cat["bz"])
     f_B = np.column_stack([cat["fx"], zeros, cat["fz"]]) @ O_R_B
     w = sensor_wrench(contact_B, f_B, ball_B, spec)
@@ -189,7 +199,10 @@ def simulate_push(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np.
              "release": f_slip * (1 - tau / dur), "leave": np.zeros(n)}[kind]
         moving = kind in ("approach", "ramp", "slide")
         x = x0 + (v * tau if moving else -0.02 * tau)
-        ts.append(t0 + tau); states.append(np.full(n, state)); F.append(f); xs.append(x)
+        ts.append(t0 + tau)
+        states.append(np.full(n, state))
+        F.append(f)
+        xs.append(x)
         t0 += n / spec.fs
         x0 = x[-1] + (v / spec.fs if moving else 0.0)
     t, state, f, x = map(np.concatenate, (ts, states, F, xs))

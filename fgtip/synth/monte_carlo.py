@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.noise import NoiseModel
 from fgtip.crb import cramer_rao
 from fgtip.estimator import resolve_priors
 from fgtip.graph.problem import ObjectProblem
@@ -14,7 +15,6 @@ from fgtip.preprocess.tip import prepare_trial
 from fgtip.settings import EstimatorSettings
 from fgtip.synth.dataset import synthesize, to_trial_set
 from fgtip.synth.generator import TrialSpec
-from fgtip.synth.noise import NoiseModel
 from fgtip.synth.objects import SynthObject
 
 PARAMS = ("m", "z_c", "x_c", "mu_t", "theta_star")
@@ -60,5 +60,6 @@ def table(stats: dict[str, ParamStats]) -> str:
     lines = [f"{'param':<11}{'coverage':>9}{'emp SD':>12}{'CRB SD':>12}{'emp/CRB':>9}{'rep SD':>12}{'bias':>12}{'max |rel|':>11}"]
     for s in stats.values():
         lines.append(f"{s.name:<11}{100 * s.coverage:>8.1f}%{s.empirical_sd:>12.4g}{s.crb_sd:>12.4g}"
-                     f"{s.empirical_sd / s.crb_sd:>9.3f}{s.mean_reported_sd:>12.4g}{s.bias:>12.3g}{100 * s.max_rel_error:>10.3f}%")
+                     f"{s.empirical_sd / s.crb_sd:>9.3f}{s.mean_reported_sd:>12.4g}{s.bias:>12.3g}"
+                     f"{100 * s.max_rel_error:>10.3f}%")
     return "\n".join(lines)

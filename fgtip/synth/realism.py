@@ -33,15 +33,23 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from core.noise import NoiseModel, sensor_reading
+from core.trial.records import (
+    FT_COLUMNS,
+    POSE_COLUMNS,
+    STATE_HOLD,
+    STATE_PRESS,
+    STATE_PULL,
+    STATE_RETRACT,
+    STATE_RETURN,
+    FtStream,
+    PoseStream,
+)
+from core.trial.writer import write_csv
 from fgtip.importers import press_pull
 from fgtip.synth.dataset import SynthDataset
 from fgtip.synth.generator import TrialSpec, edge_frame, stop_angle
-from fgtip.synth.noise import NoiseModel, sensor_reading
 from fgtip.synth.objects import SynthObject
-from fgtip.trial.writer import write_csv
-from fgtip.trial.records import (
-    FT_COLUMNS, POSE_COLUMNS, STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream,
-)
 
 # The release's cell (fgtip.importers.press_pull): tipping towards the robot, x_O = -x_B.
 RELEASE_EDGE = press_pull.PIVOT_POINT
@@ -76,7 +84,7 @@ class Realism:
     friction_wobble_rel: float = 0.02  # slow variation of the table's friction along the push
 
     @staticmethod
-    def off() -> "Realism":
+    def off() -> Realism:
         """The exact model's physics in the release's cell and layout (two clocks, the dwell)."""
         return Realism(placement_sd_m=0.0, pivot_creep_sd_m=0.0, skid_frac=(0.0, 0.0), press_point_sd_m=0.0,
                        press_force_rel_sd=0.0, compliance_m_per_N=(0.0, 0.0), hysteresis_frac=(0.02, 0.02),
@@ -179,7 +187,10 @@ def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, real: R
     point, O_R_B = edge_frame(obj, replace(spec, near_edge_point=RELEASE_EDGE, yaw=0.0), edge)
     point = point + placement * O_R_B[0]
     zeros = np.zeros_like(th)
-    to_B = lambda x, z: point + np.column_stack([x, zeros, z]) @ O_R_B
+
+    def to_B(x, z):
+        return point + np.column_stack([x, zeros, z]) @ O_R_B
+
     contact_B, ball_B = to_B(cx, cz), to_B(ball_x, ball_z)
     f_B = np.column_stack([Fu, zeros, Fz]) @ O_R_B
     w = _sensor_wrench(contact_B, f_B, ball_B)

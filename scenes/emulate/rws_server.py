@@ -7,7 +7,7 @@ import threading
 import urllib.parse
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
-from drivers.emulate.controller import EmulatedController
+from scenes.emulate.controller import EmulatedController
 
 COMMAND_PATH = "/rw/rapid/symbol/data/RAPID/{task}/fgtip_cmd"
 

@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 
-from fgtip.trial.records import FT_COLUMNS, POSE_COLUMNS, FtStream, PoseStream
+from core.trial.records import FT_COLUMNS, POSE_COLUMNS, FtStream, PoseStream
 
 
 def write_csv(path: str, columns: tuple[str, ...], rows: np.ndarray, fmt: list[str]) -> None:

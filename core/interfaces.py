@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fgtip.models.so3 import matrix_from_quat_xyzw, quat_xyzw_from_matrix
+from core.models.so3 import matrix_from_quat_xyzw, quat_xyzw_from_matrix
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,8 @@
 emulator's senders on the cell's own clock so that a run is repeatable whatever the host's load."""
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -28,12 +28,12 @@ class NoiseModel:
     stale_tare_torque: float = 0.0  # [N m]
 
     @staticmethod
-    def off() -> "NoiseModel":
+    def off() -> NoiseModel:
         """Exact signals (hysteresis kept: it is physics, not noise)."""
         return NoiseModel(force_sd=0, torque_sd=0, force_resolution=0, torque_resolution=0,
                           drift_force_sd=0, drift_torque_sd=0, pose_sd=0, pivot_sd=1e-4, axis_sd=0)
 
-    def scaled(self, **kw) -> "NoiseModel":
+    def scaled(self, **kw) -> NoiseModel:
         return replace(self, **kw)
 
     def quantised_force_var(self) -> float:

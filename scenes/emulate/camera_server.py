@@ -54,7 +54,7 @@ class CameraServer:
         while not self._closed.is_set():
             try:
                 conn, _ = self._listener.accept()
-            except socket.timeout:
+            except TimeoutError:
                 continue
             except OSError:
                 break  # listener closed
@@ -110,7 +110,7 @@ class CameraServer:
             conn.close()
         self._thread.join(timeout=2.0)
 
-    def __enter__(self) -> "CameraServer":
+    def __enter__(self) -> CameraServer:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -11,10 +11,10 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import numpy as np
 
-from drivers.emulate.faults import FaultyLink, LinkFaults
 from drivers.errors import DriverError
 from drivers.netft import rdt
 from drivers.netft.calibration import Calibration, netftapi2_xml
+from scenes.emulate.faults import FaultyLink, LinkFaults
 
 _I32_MIN, _I32_MAX = -(2**31), 2**31 - 1
 _U32 = 0xFFFFFFFF
@@ -119,7 +119,7 @@ class RdtServer:
         while not self._closed.is_set():
             try:
                 buf, addr = self._sock.recvfrom(2048)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             except OSError:
                 if self._closed.is_set():
@@ -181,7 +181,7 @@ class RdtServer:
         if self._thread is not threading.current_thread():
             self._thread.join(timeout=1.0)
 
-    def __enter__(self) -> "RdtServer":
+    def __enter__(self) -> RdtServer:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -230,7 +230,7 @@ class NetFtHttp:
         self._httpd.server_close()
         self._thread.join(timeout=1.0)
 
-    def __enter__(self) -> "NetFtHttp":
+    def __enter__(self) -> NetFtHttp:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fgtip.models.moment import gravity_moment
-from fgtip.models.tilt import plane_angle
+from core.models.moment import gravity_moment
+from core.models.tilt import plane_angle
 
 
 @dataclass(frozen=True)
@@ -32,7 +32,7 @@ class TipBlock:
     def __len__(self) -> int:
         return len(self.tau_y)
 
-    def take(self, idx) -> "TipBlock":
+    def take(self, idx) -> TipBlock:
         return TipBlock(self.tau_y[idx], self.force_xz[idx], self.tip_q[idx], self.tip_q_rest,
                         self.sensor_q[idx], self.dt_tare[idx], self.sign[idx], self.far_edge,
                         self.gravity)

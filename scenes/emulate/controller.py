@@ -1,6 +1,6 @@
 """The emulated IRB120 controller: the RAPID program's state (stopped / running, the `fgtip_cmd`
 PERS that RWS sets), the EGM session it runs, and the "retreat" routine - the part of an IRC5 the
-driver talks to. The physics and the clock belong to the cell (drivers/emulate/cell.py), which
+driver talks to. The physics and the clock belong to the cell (scenes/emulate/cell.py), which
 calls period() every 4 ms of cell time."""
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drivers.emulate.faults import FaultyLink, LinkFaults
+from core.models import irb120 as K
 from drivers.irb120 import egm
-from fgtip.models import irb120 as K
+from scenes.emulate.faults import FaultyLink, LinkFaults
 
 RETREAT_M, RETREAT_SPEED_M_S = 0.030, 0.020  # RAPID: MoveL Offs(CRobT(), 0, 0, 30), v20
 
@@ -114,7 +114,7 @@ class EmulatedController:
         while True:  # take everything waiting; in lockstep, wait for this period's answer
             try:
                 buf = self._sock.recv(65536)
-            except (BlockingIOError, socket.timeout, OSError):
+            except (TimeoutError, BlockingIOError, OSError):
                 break
             self._sock.settimeout(0.0)  # answered: drain what else came, then go on
             f = self._link.faults

@@ -85,7 +85,7 @@ class ObjectMeta:
     push_base_q_tip: np.ndarray | None = None
     extra: dict = field(default_factory=dict)  # keys we carry but do not interpret
 
-    def with_overrides(self, **kw) -> "ObjectMeta":
+    def with_overrides(self, **kw) -> ObjectMeta:
         return replace(self, **kw)
 
 

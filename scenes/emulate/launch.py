@@ -1,4 +1,4 @@
-"""Start `python -m drivers.emulate` as a process on free loopback ports: for the tests and the
+"""Start `python -m scenes.emulate` as a process on free loopback ports: for the tests and the
 bench, which then run the session's hardware drivers against it."""
 from __future__ import annotations
 
@@ -11,9 +11,10 @@ import sys
 import threading
 import time
 
+import drivers.cell
 from drivers.cell import Cell, dump_cell, load_cell
 
-EMULATED = os.path.join(os.path.dirname(os.path.dirname(__file__)), "cells", "emulated.toml")
+EMULATED = os.path.join(os.path.dirname(drivers.cell.__file__), "cells", "emulated.toml")
 
 
 def free_ports(n: int) -> list[int]:
@@ -60,10 +61,10 @@ class EmulatorProcess:
         self.lines: list[str] = []
         self._proc = None
 
-    def start(self) -> "EmulatorProcess":
+    def start(self) -> EmulatorProcess:
         root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
         env = dict(os.environ, PYTHONPATH=root + os.pathsep + os.environ.get("PYTHONPATH", ""))
-        self._proc = subprocess.Popen([sys.executable, "-u", "-m", "drivers.emulate", "--cell", self.cell_path, *self.args],
+        self._proc = subprocess.Popen([sys.executable, "-u", "-m", "scenes.emulate", "--cell", self.cell_path, *self.args],
                                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=root)
         ready = threading.Event()
 

@@ -1,4 +1,4 @@
-"""python -m drivers.emulate --cell CELL.toml [--object box|heart|flashlight|monitor|PATH.urdf]
+"""python -m scenes.emulate --cell CELL.toml [--object box|heart|flashlight|monitor|PATH.urdf]
 [--pose X,Y,YAW] [--seed S] [--noise on|off] [--pace lockstep|realtime] [--loss P] [--reorder P]
 [--delay-ms MS] [--ft-outage-at-deg DEG [--ft-outage-ms MS]] [--egm-outage-at-deg DEG [--egm-outage-ms MS]]
 [--rapid-stop-at-deg DEG]
@@ -14,9 +14,9 @@ import signal
 import sys
 import threading
 
-from drivers.emulate.faults import LinkFaults
+from scenes.emulate.faults import LinkFaults
 
-PROG = "drivers.emulate"
+PROG = "scenes.emulate"
 
 
 def main(argv=None) -> int:
@@ -36,11 +36,11 @@ def main(argv=None) -> int:
     ap.add_argument("--egm-outage-at-deg", type=float)
     ap.add_argument("--egm-outage-ms", type=float, default=200.0)
     a = ap.parse_args(argv)
+    from core.errors import FgtipError
     from drivers.errors import DriverError
-    from fgtip.errors import FgtipError
     try:
         from drivers.cell import load_cell
-        from drivers.emulate.cell import EmulatedCell, EmulatorOptions
+        from scenes.emulate.cell import EmulatedCell, EmulatorOptions
         from scenes.show import parse_pose
         cell = load_cell(a.cell)
         faults = [LinkFaults(a.loss, a.reorder, a.delay_ms / 1e3, seed=a.seed + k) for k in (1, 2)]

@@ -1,6 +1,6 @@
 """Single-rotation conversions for the 250 Hz control paths. scipy's Rotation costs ~40 us per
 call on one matrix (array-API dispatch), which made the sim's servo loop slower than real
-time; these are a few us. Batch conversions stay with scipy (fgtip.models.frames)."""
+time; these are a few us. Batch conversions stay with scipy (core.models.frames)."""
 from __future__ import annotations
 
 import math

@@ -10,10 +10,21 @@ import re
 
 import numpy as np
 
-from fgtip.errors import DataQualityError, TrialFormatError
-from fgtip.trial.records import (
-    FT_COLUMNS, POSE_COLUMNS, PUSH_STATES, SCHEMA, TRIAL_STATES,
-    FtStream, Gaussian1, ObjectMeta, Pivot, PoseStream, Push, Trial, TrialSet,
+from core.errors import DataQualityError, TrialFormatError
+from core.trial.records import (
+    FT_COLUMNS,
+    POSE_COLUMNS,
+    PUSH_STATES,
+    SCHEMA,
+    TRIAL_STATES,
+    FtStream,
+    Gaussian1,
+    ObjectMeta,
+    Pivot,
+    PoseStream,
+    Push,
+    Trial,
+    TrialSet,
 )
 
 MAX_NONFINITE_FRACTION = 0.05

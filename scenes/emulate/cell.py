@@ -22,22 +22,22 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
+from core.noise import NoiseModel
 from drivers.cell import Cell
 from drivers.closing import close_all
-from drivers.emulate.camera_server import CameraServer
-from drivers.emulate.controller import EmulatedController
-from drivers.emulate.faults import LinkFaults
-from drivers.emulate.netft_server import NetFtHttp, RdtServer
-from drivers.emulate.render_worker import RenderWorker
-from drivers.emulate.rws_server import RwsServer
 from drivers.netft.calibration import Calibration
 from drivers.sim.camera import Frame
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
 from drivers.sim.world import SimWorld
-from fgtip.synth.noise import NoiseModel
 from scenes.cameras import cell_cameras
 from scenes.cell import object_pose, place
+from scenes.emulate.camera_server import CameraServer
+from scenes.emulate.controller import EmulatedController
+from scenes.emulate.faults import LinkFaults
+from scenes.emulate.netft_server import NetFtHttp, RdtServer
+from scenes.emulate.render_worker import RenderWorker
+from scenes.emulate.rws_server import RwsServer
 from scenes.objects import load_spec
 
 COUNTS_PER_UNIT = 1_000_000  # a Net F/T's usual cfgcpf / cfgcpt

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fgtip.trial.records import STATE_PULL, STATE_RETURN
+from core.trial.records import STATE_PULL, STATE_RETURN
 
 
 def segments(state: np.ndarray) -> list[tuple[int, int, int]]:
@@ -40,7 +40,7 @@ def rest_mask(state: np.ndarray) -> np.ndarray:
     """The rest: the hold run (state 2) just before the first pull. A hold after the pull started
     (a dwell at the top of the arc, as the public release logs at the reversal) is not the rest:
     the object is tilted there."""
-    from fgtip.trial.records import STATE_HOLD
+    from core.trial.records import STATE_HOLD
     pulls = np.flatnonzero(state == STATE_PULL)
     end = int(pulls[0]) if len(pulls) else len(state)
     out = np.zeros(len(state), bool)

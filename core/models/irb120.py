@@ -10,8 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
-from fgtip.errors import FgtipError
-from fgtip.models.so3 import rotvec_from_matrix
+
+from core.errors import FgtipError
+from core.models.so3 import rotvec_from_matrix
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.ndimage import median_filter
-from scipy.signal import savgol_filter
 
 
 def median_savgol(x: np.ndarray, median_window: int = 5, sg_window: int = 51, sg_order: int = 3) -> np.ndarray:
@@ -16,5 +15,7 @@ def median_savgol(x: np.ndarray, median_window: int = 5, sg_window: int = 51, sg
         x = median_filter(x, size=size, mode="nearest")
     sw = min(sg_window, n if n % 2 else n - 1)
     if sw > sg_order + 1:
+        from scipy.signal import savgol_filter  # here: importing scipy.signal costs every CLI 1.3 s
+
         x = savgol_filter(x, sw, sg_order, axis=0, mode="interp")
     return x
