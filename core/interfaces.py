@@ -1,4 +1,4 @@
-"""The interfaces every driver implements, sim and hardware alike (DESIGN.md: drivers/).
+"""The interfaces every driver implements, sim and hardware alike (docs/design.md, "Layers").
 
 Frames: {B} robot base = world, the tool pose is the fingertip ball centre in {B}. Wrenches are
 the load on the tool in {S}, tared out of contact (the trial-file convention). SI units."""
@@ -105,6 +105,16 @@ class ForceTorqueSensor(abc.ABC):
     @abc.abstractmethod
     def health(self) -> SensorHealth: ...
 
+    def poll(self) -> int:
+        """Take in what has arrived, on the caller's thread; returns the number of new samples. A
+        sensor fed by its own thread, or stepped by the sim, has nothing to do here: 0."""
+        return 0
+
+    @property
+    def samples_received(self) -> int | None:
+        """Samples accepted since connect; None from a sensor that does not count them (the sim)."""
+        return None
+
 
 @dataclass(frozen=True)
 class ServoCommand:
@@ -149,6 +159,11 @@ class Robot(abc.ABC):
     @abc.abstractmethod
     def stop(self) -> None:
         """Stop all motion now."""
+
+    def fault_retreat(self) -> str:
+        """How the arm got off the work after its last fault, in words ("" when it did not
+        retreat on its own: the sim's arm just stops)."""
+        return ""
 
 
 class DepthCamera(abc.ABC):

@@ -1,4 +1,4 @@
-"""The error sources of a synthetic trial. Defaults follow DESIGN.md (SI-65-5 Net F/T, IRB120
+"""The error sources of a synthetic trial. Defaults follow docs/design.md, "The sim cell" (SI-65-5 Net F/T, IRB120
 proprioception, D435 vision pivot)."""
 from __future__ import annotations
 

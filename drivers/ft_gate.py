@@ -38,7 +38,7 @@ class RecordingGate(ForceTorqueSensor):
         return self.sensor.health()
 
     def poll(self) -> int:
-        return self.sensor.poll() if hasattr(self.sensor, "poll") else 0
+        return self.sensor.poll()
 
     @property
     def samples_received(self) -> int:

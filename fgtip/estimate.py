@@ -10,10 +10,10 @@ import dataclasses
 import os
 import sys
 
+from core.cli import mean_sd
 from core.errors import FgtipError
 from core.trial.reader import read_trial_set
 from core.trial.writer import write_json
-from fgtip.cli_args import mean_sd
 from fgtip.estimator import estimate
 from fgtip.importers.press_pull import LAYOUT, release_meta
 from fgtip.importers.press_pull import OBJECTS as RELEASE_OBJECTS

@@ -9,16 +9,17 @@ import json
 import math
 import sys
 
+from core.cli import OneLineParser, parse_pose
 from core.errors import FgtipError
 from fgtip.perception.pipeline import perceive
 from scenes.objects import PAPER, load_spec
-from scenes.show import _Parser, capture_scene, parse_pose
+from scenes.show import capture_scene
 
 PROG = "fgtip.perceive"
 
 
 def parser():
-    ap = _Parser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[1])
+    ap = OneLineParser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[1])
     ap.add_argument("--object", default="box", help=f"the sim scene's object: {', '.join(PAPER)} or a .urdf (default box)")
     ap.add_argument("--pose", default="0.45,0,0", metavar="X,Y,YAW", help="its frame {P} in {B}: x, y [m], yaw [rad]")
     ap.add_argument("--seed", type=int, default=0, help="camera noise seed")

@@ -1,4 +1,4 @@
-"""Press-and-pull trajectories (DESIGN.md "Arc"): the fingertip's ball centre on a circle about the
+"""Press-and-pull trajectories (docs/design.md, "Press-and-pull feasibility"): the fingertip's ball centre on a circle about the
 pivot axis at 5 mm/s, the finger turning with the object (or its orientation fixed in the world),
 the eta stop rule, the return along the same arc and the retract; every waypoint checked against
 the IRB120's inverse kinematics, joint limits and rated joint speeds before the first move."""
@@ -37,7 +37,7 @@ class ArcSettings:
     limit_margin_deg: float = 3.0
     # Turn the finger with the object (the paper's alternative to a world-fixed finger): a rigid
     # ball then stays put on the top face instead of skidding ~r theta across it, which biased z_c
-    # by a few percent in the sim (DESIGN.md); the wrist's turn after the tare is the tool
+    # by a few percent in the sim (docs/design.md, "The sim cell"); the wrist's turn after the tare is the tool
     # gravity that meta.json "tool" lets the estimator take out.
     turn_with_object: bool = True
 
@@ -190,7 +190,7 @@ class EtaStop:
     """The arc's stop rule: once the signal has peaked, stop when it falls to eta of its peak (the
     object is past most of its resistance, short of theta*). The signal is the balancing moment
     about the pivot, m g (x_c cos theta - z_c sin theta), which tracks the distance to theta*
-    (the session's; DESIGN.md: the pull alone falls early when the press's own moment arm
+    (the session's; docs/design.md: the pull alone falls early when the press's own moment arm
     changes sign), or the pull force along x_O. min_peak: in the signal's unit."""
 
     def __init__(self, eta: float = 0.1, min_peak: float = 0.2):

@@ -15,9 +15,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from core.outcomes import Outcome
 from planner import press_model as pm
 
-RESULTS = ("tipped", "table_slid", "finger_slipped", "pull_limited")
+RESULTS = (Outcome.TIPPED, Outcome.TABLE_SLID, Outcome.FINGER_SLIPPED, Outcome.PULL_LIMITED)  # what an attempt can teach
 
 
 @dataclass(frozen=True)
@@ -78,7 +79,7 @@ class Attempt:
                   "table_slid": pm.slide_force(m, mu_t, self.F_p, g, self.psi),
                   "finger_slipped": pm.finger_slip_force(mu_f, self.F_p, self.psi)}
         first = np.minimum(np.minimum(forces["tipped"], forces["table_slid"]), forces["finger_slipped"])
-        if self.result == "pull_limited":  # nothing gave way below the limit
+        if self.result == Outcome.PULL_LIMITED:  # nothing gave way below the limit
             return np.where(first >= self.pull_max_N, 0.0, -np.inf)
         predicted = forces[self.result]
         ll = -0.5 * ((predicted - self.peak_N) / self.force_sd_N) ** 2

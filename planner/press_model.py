@@ -1,4 +1,4 @@
-"""The press-and-pull onset in the tipping plane (DESIGN.md "Press-and-pull feasibility"): the
+"""The press-and-pull onset in the tipping plane (docs/design.md, "Press-and-pull feasibility"): the
 finger on the top face at height h [m], a [m] in from the pivot edge, presses F_p [N] down and
 pulls with T along x_O tilted up by psi [rad] (psi = 0: DESIGN's horizontal pull F_u). Pure
 functions; arrays broadcast (one object, or samples of a belief). With c = cos psi, s = sin psi:
@@ -15,6 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from core.outcomes import Outcome
 
 G = 9.81
 
@@ -57,14 +59,15 @@ def pull_margin(m, x_c, h, a, pull_max: float, g: float = G, psi: float = 0.0):
 
 
 def outcome(m, x_c, mu_t, mu_f, h, a, F_p, g: float = G, psi: float = 0.0, pull_max: float = math.inf):
-    """What the pull meets first as it rises: "tipped", "table_slid", "finger_slipped" - or
-    "pull_limited" when the arm's pull limit comes before any of them - and the pull force T
-    there [N] (the analytic outcome model; scalars)."""
-    forces = {"tipped": tip_force(m, x_c, h, a, F_p, g, psi), "table_slid": slide_force(m, mu_t, F_p, g, psi),
-              "finger_slipped": finger_slip_force(mu_f, F_p, psi)}
+    """What the pull meets first as it rises - tipped, table_slid, finger_slipped, or pull_limited
+    when the arm's pull limit comes before any of them - and the pull force T there [N] (the
+    analytic outcome model; scalars)."""
+    forces = {Outcome.TIPPED: tip_force(m, x_c, h, a, F_p, g, psi),
+              Outcome.TABLE_SLID: slide_force(m, mu_t, F_p, g, psi),
+              Outcome.FINGER_SLIPPED: finger_slip_force(mu_f, F_p, psi)}
     first = min(forces, key=forces.get)
     if forces[first] > pull_max:
-        return "pull_limited", float(pull_max)
+        return Outcome.PULL_LIMITED, float(pull_max)
     return first, float(forces[first])
 
 

@@ -1,6 +1,6 @@
 """The press planner: which press point, press force and pull direction make the object tip
 before it slides and before the finger slips, with probability >= 1 - epsilon under the belief,
-within the force, moment and pull limits (DESIGN.md "Press-and-pull feasibility";
+within the force, moment and pull limits (docs/design.md, "Press-and-pull feasibility";
 planner.press_model has the onset with the pull tilted up by psi).
 
 Multiplied out by their (positive) denominators, the three conditions - no table slide, no

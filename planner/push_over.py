@@ -2,7 +2,7 @@
 needs when the limits rule out a far press (a monitor: its screen's top is 0.12 m from the base's
 far edge, so the press that keeps the finger from slipping exceeds the resistive-moment bound).
 A horizontal push at height h over the far edge, x' = W - x_c behind the CoM, tips the object
-once F h = m g x' (DESIGN.md's tip onset with no press) - before the table slides where
+once F h = m g x' (docs/design.md's tip onset with no press) - before the table slides where
 mu_t > x' / h, and within the pull limit where m g x' / h < pull_max. No finger friction is
 needed: the push is along the face's normal."""
 from __future__ import annotations

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from core.outcomes import Outcome
 from planner.belief import RESULTS, Belief, after_attempt
 from planner.press_planner import PressPlan, PressPlanner
 
@@ -29,8 +30,8 @@ class RetrySchedule:
 
     def next(self) -> PressPlan | Stop:
         """The next plan, or why there is none."""
-        if self.history and self.history[-1][1] == "tipped":
-            return Stop("tipped")
+        if self.history and self.history[-1][1] == Outcome.TIPPED:
+            return Stop(Outcome.TIPPED)
         if len(self.history) >= self.max_attempts:
             return Stop(f"{self.max_attempts} attempts without tipping")
         plan = self.planner.plan(self.belief, self.candidates)
@@ -45,7 +46,7 @@ class RetrySchedule:
         if result not in RESULTS:
             raise ValueError(f"result must be one of {', '.join(RESULTS)}, not {result!r}")
         self.history.append((plan, result, peak_N))
-        if result != "tipped":
+        if result != Outcome.TIPPED:
             self.belief = after_attempt(self.belief, result, plan.press_N, peak_N, plan.h, plan.a, self.force_sd_N,
                                         seed=seed + len(self.history), psi=plan.pull_angle_rad,
                                         pull_max_N=self.planner.s.pull_max_N)

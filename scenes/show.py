@@ -10,14 +10,13 @@ The low camera is mounted in portrait (scenes/cameras.py): in low.png world up i
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
-import math
 import os
 import sys
 
 import numpy as np
 
+from core.cli import OneLineParser, parse_pose, quiet_native_stderr
 from core.errors import FgtipError
 from scenes.objects import PAPER, ObjectSpec, load_spec
 
@@ -25,17 +24,8 @@ PROG = "scenes.show"
 SETTLE_STEPS = 300  # 0.3 s at 1 kHz: the object drops onto the collision margin and stops
 
 
-class UsageError(FgtipError):
-    """A command-line option that cannot be used."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, as for every other bad input
-        raise UsageError(message)
-
-
 def parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[1])
+    ap = OneLineParser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[1])
     ap.add_argument("object", metavar="OBJECT", help=f"{', '.join(PAPER)} or a path to a single-body .urdf")
     ap.add_argument("--pose", default="0.45,0,0", metavar="X,Y,YAW",
                     help="object frame {P} in {B}: x, y [m] and yaw [rad] (default 0.45,0,0)")
@@ -45,36 +35,10 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
-def parse_pose(text: str) -> tuple[float, float, float]:
-    """'X,Y,YAW' -> (x [m], y [m], yaw [rad])."""
-    try:
-        vals = tuple(float(p) for p in text.split(","))
-    except ValueError:
-        vals = ()
-    if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
-        raise UsageError(f"--pose: expected X,Y,YAW in metres and radians, got {text!r}")
-    return vals
-
-
-@contextlib.contextmanager
-def _quiet_native_stderr():
-    """pybullet writes its build time (and URDF importer chatter) straight to fd 2; the CLI's
-    contract is one line on stderr for a bad input, so silence fd 2 while pybullet works."""
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with open(os.devnull, "w") as null:
-        os.dup2(null.fileno(), 2)
-    try:
-        yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-
-
 def capture_scene(spec: ObjectSpec, pose: tuple[float, float, float], seed: int, noise: bool):
     """Build the cell, park the arm, place and settle the object, render both cameras.
     Returns [(camera, Frame, PointCloud)] for [low, top]."""
-    with _quiet_native_stderr():
+    with quiet_native_stderr():
         from drivers.sim.robot import SimRobot
         from drivers.sim.world import SimWorld
         from scenes.cameras import PARK, cell_cameras

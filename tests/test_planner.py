@@ -14,7 +14,7 @@ from planner.retry import RetrySchedule, Stop
 pytestmark = pytest.mark.unit
 
 G = 9.81
-# (m, x_c, mu_t, h) of the paper's objects (DESIGN.md Table 2); the press 14 mm in, mu_f 0.9
+# (m, x_c, mu_t, h) of the paper's objects (docs/design.md's Table 2); the press 14 mm in, mu_f 0.9
 PAPER = {"box": (0.676, 0.050, 0.156, 0.300), "heart": (0.239, 0.0458, 0.256, 0.200),
          "flashlight": (0.387, 0.028, 0.240, 0.190), "monitor": (5.040, 0.060, 0.643, 0.530)}
 A, MU_F = 0.014, 0.9

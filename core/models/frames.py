@@ -1,4 +1,4 @@
-"""Frames {B}, {S}, {O} and the adjoint map of a wrench to the pivot (DESIGN.md, "Frames and signs")."""
+"""Frames {B}, {S}, {O} and the adjoint map of a wrench to the pivot (docs/design.md, "Frames and signs")."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""ABB IRB120 kinematics (DESIGN.md "Simulation fidelity"): forward kinematics, the geometric
+"""ABB IRB120 kinematics (docs/design.md, "The sim cell"): forward kinematics, the geometric
 Jacobian and inverse kinematics that refuse unreachable targets and joint-limit violations.
 
 Pure numpy; the sim URDF, the hardware driver and the planner's waypoint checks all use this one

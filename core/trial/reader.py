@@ -11,6 +11,7 @@ import re
 import numpy as np
 
 from core.errors import DataQualityError, TrialFormatError
+from core.outcomes import Outcome
 from core.trial.records import (
     FT_COLUMNS,
     POSE_COLUMNS,
@@ -34,7 +35,7 @@ TRIAL_FILE = re.compile(r"^trial_(\d+)_ft\.csv(\.gz)?$")
 # Per-trial keys: what can differ between trials of one object. The priors (x_c, width) and
 # gravity are the object's and live in meta.json only.
 OVERRIDE_KEYS = {"pivot", "edge", "press_attempts", "fingertip_radius", "tip_T_sensor", "group"}
-OUTCOMES = ("tipped", "table_slid", "finger_slipped", "aborted")
+OUTCOMES = tuple(o.value for o in Outcome if o is not Outcome.PULL_LIMITED)  # report.json's press_attempts
 
 
 def find_file(directory: str, stem: str) -> str | None:

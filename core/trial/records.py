@@ -1,4 +1,4 @@
-"""In-memory records of the fgtip.trial/1 directory format (DESIGN.md, "Trial directory").
+"""In-memory records of the fgtip.trial/1 directory format (docs/design.md, "Contracts").
 
 All arrays are SI; time in [s]. A stream's rows are sorted by strictly increasing time.
 """

@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 
-from core.trial.records import FT_COLUMNS, POSE_COLUMNS, FtStream, PoseStream
+from core.trial.records import FT_COLUMNS, POSE_COLUMNS, SCHEMA, FtStream, ObjectMeta, PoseStream
 
 
 def write_csv(path: str, columns: tuple[str, ...], rows: np.ndarray, fmt: list[str]) -> None:
@@ -53,3 +53,38 @@ def write_push(directory: str, ft: FtStream, pose: PoseStream | None, gz: bool =
     write_ft(os.path.join(directory, f"push_ft{ext}"), ft)
     if pose is not None:
         write_pose(os.path.join(directory, f"push_pose{ext}"), pose)
+
+
+def meta_json(m: ObjectMeta) -> dict:
+    """meta.json of a typed record: the inverse of core.trial.reader.parse_meta (per-trial keys
+    - edge, group - go to trial_XX_meta.json instead)."""
+    def vec(v):
+        return [float(x) for x in v]
+
+    d = {"schema": SCHEMA, "gravity": float(m.gravity)}
+    if m.fingertip_radius is not None:
+        d["fingertip_radius"] = float(m.fingertip_radius)
+    d["tip_T_sensor"] = {"xyz": vec(m.tip_t_sensor), "qxyzw": vec(m.tip_q_sensor)}
+    tool = {"mass": float(m.tool_mass), "com": vec(m.tool_com)}
+    if m.pad_compliance_range is not None:
+        tool["pad_compliance_m_per_N"] = vec(m.pad_compliance_range)
+    elif m.pad_compliance > 0:
+        tool["pad_stiffness"] = 1.0 / m.pad_compliance
+    if m.skid_frac is not None:
+        tool["skid_frac"] = vec(m.skid_frac)
+    d["tool"] = tool
+    if m.object is not None:
+        d["object"] = m.object
+    p = m.pivot
+    d["pivot"] = {"point": vec(p.point), "axis": vec(p.axis), "sd_m": float(p.sd_m)}
+    if p.sd_z_m is not None:
+        d["pivot"]["sd_z_m"] = float(p.sd_z_m)
+    for name in ("x_c", "width"):
+        g = getattr(m, name)
+        if g is not None:
+            d[name] = {"mean": float(g.mean), "sd": float(g.sd)}
+    if m.push_base_q_tip is not None:
+        d["push_base_q_tip"] = vec(m.push_base_q_tip)
+    if m.ground_truth is not None:
+        d["ground_truth"] = dict(m.ground_truth)
+    return {**d, **m.extra}

@@ -92,7 +92,7 @@ class EgmArm(Robot):
         self._seen_running = False
         self.watch_wrench = False  # set once the F/T is tared: untared offsets are no contact load
         self._rapid_retreat: threading.Thread | None = None
-        self.retreated = ""  # how the last fault's retreat went
+        self._retreated = ""  # how the last fault's retreat went
 
     # ---- session ------------------------------------------------------------------------
     def connect(self, timeout_s: float = 5.0) -> None:
@@ -250,7 +250,7 @@ class EgmArm(Robot):
             q = None
         if q is None or k + 1 >= n:
             self._retreat = None
-            self.retreated = (f"retreated {1e3 * RETREAT_M * (k + 1) / n:.0f} mm over EGM" if q is not None
+            self._retreated = (f"retreated {1e3 * RETREAT_M * (k + 1) / n:.0f} mm over EGM" if q is not None
                               else f"retreated {1e3 * RETREAT_M * k / n:.0f} mm over EGM (stopped at the "
                                    + ("workspace's border)" if not inside else "arm's reach)"))
             return self._q_cmd if q is None else q
@@ -277,9 +277,8 @@ class EgmArm(Robot):
 
     def _check_wrench(self, fb: egm.RobotFeedback) -> None:
         t = fb.tm_ms / 1000.0
-        if hasattr(self.ft, "poll"):
-            self.ft.poll()  # what arrived before this period's message counts now
-        n = getattr(self.ft, "samples_received", None)
+        self.ft.poll()  # what arrived before this period's message counts now
+        n = self.ft.samples_received
         if n:  # from the first sample on (before it, nothing moves: _require_ft)
             # The samples taken now cover 1/rate each from now on: a burst (a late sender catching
             # up) covers the periods that follow it, silence uncovers them.
@@ -339,16 +338,16 @@ class EgmArm(Robot):
         try:
             st = self.rapid.state()
             if not st.can_start:
-                self.retreated = (f"no retreat: the controller is in {st.ctrlstate}, {st.opmode}; "
+                self._retreated = (f"no retreat: the controller is in {st.ctrlstate}, {st.opmode}; "
                                   "free the finger by hand")
                 return
             self.rapid.run("retreat")
             started = self.rapid.wait_execution("running", 2.0) or self.rapid.command() == "idle"
             done = started and self.rapid.wait_execution("stopped", 10.0) and self.rapid.command() == "idle"
-            self.retreated = ("retreated through RAPID's retreat command" if done
+            self._retreated = ("retreated through RAPID's retreat command" if done
                               else "RAPID's retreat was started but not seen to finish")
         except DriverError as e:
-            self.retreated = f"no retreat: {e}"
+            self._retreated = f"no retreat: {e}"
 
     # ---- Robot --------------------------------------------------------------------------
     def _raise_fault(self) -> None:
@@ -357,7 +356,7 @@ class EgmArm(Robot):
 
     def _require_ft(self) -> None:
         self._raise_fault()
-        if getattr(self.ft, "samples_received", 1) == 0 or not self.watch_wrench:
+        if self.ft.samples_received == 0 or not self.watch_wrench:
             raise SensorTimeoutError("the F/T sensor is not streaming and tared yet: the arm does not move unwatched")
         if self._thread is None or not self._thread.is_alive():
             raise DriverError("the EGM loop is not running")
@@ -392,6 +391,9 @@ class EgmArm(Robot):
             self._path, self._cmd = [], command
         self._wait_cycles(1)
         return self.tool_pose()
+
+    def fault_retreat(self) -> str:
+        return self._retreated
 
     def stop(self) -> None:
         """Hold at the last target sent, at most one period ahead of the arm (a fault's

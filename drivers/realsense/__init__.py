@@ -1,4 +1,4 @@
-"""Intel RealSense D435 depth cameras (DESIGN.md "Hardware protocols"): a frame source per
+"""Intel RealSense D435 depth cameras (docs/design.md, "Hardware protocols"): a frame source per
 serial (pyrealsense2 on hardware, or the emulator's cameras over TCP), librealsense's
 deprojection in numpy, and a DepthCamera that turns each frame into a PointCloud in {B}.
 

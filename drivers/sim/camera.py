@@ -1,4 +1,4 @@
-"""A D435-like depth camera over pybullet (DESIGN.md "Simulation fidelity").
+"""A D435-like depth camera over pybullet (docs/sim-cell.md, "Cameras").
 
 The camera frame {C} is the optical frame of RealSense and OpenCV: x right, y down, z along the
 optical axis; `base_T_camera` maps {C} to {B}. Pixel (u, v) is column u, row v from the top-left,

@@ -1,7 +1,7 @@
 """GTSAM factors over the pure residuals of core.models.residuals.
 
 One CustomFactor covers a whole block of samples with a vectorised residual and Jacobian: a
-Python callback costs ~6.5 us (DESIGN.md), so per-sample factors would dominate the run time.
+Python callback costs ~6.5 us (docs/design.md, "Estimation"), so per-sample factors would dominate the run time.
 GTSAM's Robust noise model weights a factor by the norm of its whole error vector, which is not a
 per-sample Huber loss; these factors apply per-sample Huber weights themselves (IRLS: weights
 from the residual at the linearisation point).

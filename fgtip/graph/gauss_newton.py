@@ -1,7 +1,7 @@
 """Gauss-Newton over graph.linearize with step halving.
 
 gtsam's Python optimizers copy the whole Values on every CustomFactor callback; this loop calls
-linearize once per iteration instead (DESIGN.md, measured costs). It stops on the decrease that
+linearize once per iteration instead (docs/design.md, "Estimation"). It stops on the decrease that
 the linear model predicts (in chi^2 units: 1 is one sigma of the posterior), so a converged step
 costs no extra pass over the factors, and it hands back that last linearisation for the
 covariance."""

@@ -15,15 +15,15 @@ import os
 import sys
 import time
 
+from core.cli import OneLineParser, UsageError, mean_sd, parse_pose, quiet_native_stderr
 from core.errors import FgtipError
-from fgtip.cli_args import mean_sd
+from drivers.cell import CellError
 from fgtip.report import format_table
 from fgtip.session.execute import execute
 from fgtip.session.report import EXIT_BAD_INPUT, EXIT_FAILED
 from fgtip.session.runner import SessionSettings
 from fgtip.session.trial_dir import SessionDirectory
 from scenes.objects import PAPER
-from scenes.show import UsageError, _Parser, _quiet_native_stderr, parse_pose
 
 PROG = "fgtip.session"
 # In front of the robot where both cameras see the object whole and the arm reaches both edges
@@ -31,7 +31,7 @@ DEFAULT_POSE = {"monitor": "0.50,0,0"}
 
 
 def parser():
-    ap = _Parser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[1])
+    ap = OneLineParser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[1])
     ap.add_argument("--driver", default="sim", choices=("sim", "hardware"),
                     help="sim (the pybullet cell, default) or hardware (the cell of --cell)")
     ap.add_argument("--cell", metavar="CELL.toml", help="hardware: the cell file (drivers/cells/)")
@@ -74,7 +74,7 @@ def open_rig(a):
     if a.cell or a.dry_run:
         raise UsageError("--cell and --dry-run are for --driver hardware")
     pose = parse_pose(a.pose or DEFAULT_POSE.get(a.object, "0.45,0,0"))
-    with _quiet_native_stderr():  # pybullet prints its build time on import
+    with quiet_native_stderr():  # pybullet prints its build time on import
         from fgtip.session.sim_rig import SimRig
         return SimRig(a.object, pose, seed=a.seed, noise=a.noise == "on")
 
@@ -112,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             rig = open_rig(a)  # a bad object or pose fails here, before any directory is made
         except FgtipError as e:
-            if a.driver == "hardware" and not isinstance(e, UsageError) and type(e).__name__ != "CellError":
+            if a.driver == "hardware" and not isinstance(e, (UsageError, CellError)):
                 print(f"{PROG}: {e}", file=sys.stderr)  # the cell did not answer: not the input's fault
                 return EXIT_FAILED
             raise
@@ -144,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
     say = (lambda phase, text: None) if a.quiet else (
         lambda phase, text: print(f"[{time.perf_counter() - t0:6.1f} s] {phase:<8} {text}", flush=True))
     try:
-        rep, _ = execute(rig, out, s, progress=say, viewer=a.viewer, quiet_native=_quiet_native_stderr,
+        rep, _ = execute(rig, out, s, progress=say, viewer=a.viewer, quiet_native=quiet_native_stderr,
                          extra=({"object_pose": list(parse_pose(a.pose or DEFAULT_POSE.get(a.object, "0.45,0,0"))),
                                  "noise": a.noise == "on"} if a.driver == "sim" else {"cell": os.path.abspath(a.cell)}))
     except FgtipError as e:  # the object not in view at that pose, a recording that cannot be written
@@ -157,8 +157,8 @@ def main(argv: list[str] | None = None) -> int:
         ss = rep["session"]
         print(f"  session: {ss['status']} (exit {ss['exit_code']}), {ss['trials_complete']}/{ss['trials_requested']} trials, "
               f"{ss['pivots']} pivot(s), {ss['wall_s']:.0f} s" + "".join(f"\n  {w}" for w in ss["why"]))
-        if getattr(rig.robot, "retreated", ""):  # the EGM arm's own account of a fault's retreat
-            print(f"  arm: {rig.robot.retreated}")
+        if rig.robot.fault_retreat():
+            print(f"  arm: {rig.robot.fault_retreat()}")
         print(f"  report: {out.file('report.html')}")
     return rep["session"]["exit_code"]
 

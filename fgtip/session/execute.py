@@ -45,11 +45,7 @@ def execute(rig: Rig, out: SessionDirectory, s: SessionSettings = SessionSetting
     finally:
         if recording:
             recording.close()
-    info = dict(extra or {})
-    if hasattr(rig, "yaw_drift_deg"):
-        info["yaw_drift_deg"] = rig.yaw_drift_deg()  # sim truth, for comparison only
-    if hasattr(rig, "world"):
-        info["sim_time_s"] = rig.world.time
+    info = {**(extra or {}), **rig.report_extras()}  # the sim's truth: for comparison only
     rep, res, _ = session_report(rec, out.path, rig.driver, s, time.perf_counter() - t0, info)
     write_json(out.file("report.json"), rep)  # first: the page below is only its view
     tracks = {e.trial_index: e.results[-1].track for e in rec.edges if e.results and e.results[-1].track}

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+from core.outcomes import EdgeStatus, SessionStatus
 from core.trial.reader import read_trial_set
 from core.trial.records import TrialSet
 from fgtip.estimator import Result, estimate
@@ -20,18 +21,19 @@ def status_of(rec: SessionRecord, res: Result | None) -> tuple[str, int, list[st
     or missing); failed (a fault: partial data kept)."""
     why = []
     if rec.fault:
-        return "failed", EXIT_FAILED, [rec.fault]
+        return SessionStatus.FAILED, EXIT_FAILED, [rec.fault]
     if rec.push is not None and rec.push.slip is None:
         why.append(f"Mode 1 did not slide the object: {rec.push.detail}; mu_t is a lower bound or missing")
-    tipped = [e for e in rec.edges if e.status == "tipped"]
+    tipped = [e for e in rec.edges if e.status == EdgeStatus.TIPPED]
     if not tipped:
         why.append("no press-and-pull tipped the object within the limits: only Mode 1's product "
                    "mu_t (m g + f_down) is measured" + (f" ({rec.edges[-1].reason})" if rec.edges else ""))
     elif len(tipped) < len(rec.edges):
-        why += [f"trial {e.trial_index:02d} ({e.edge} edge) {e.status}: {e.reason}" for e in rec.edges if e.status != "tipped"]
+        why += [f"trial {e.trial_index:02d} ({e.edge} edge) {e.status}: {e.reason}"
+                for e in rec.edges if e.status != EdgeStatus.TIPPED]
     if res is not None and res.fused is not None and not res.fused.identified:
         why.append("m is not identified")
-    return ("limited", EXIT_LIMITED, why) if why else ("complete", EXIT_OK, why)
+    return (SessionStatus.LIMITED, EXIT_LIMITED, why) if why else (SessionStatus.COMPLETE, EXIT_OK, why)
 
 
 def mu_t_lower_bound(rec: SessionRecord, rep: dict, g: float) -> dict | None:
@@ -54,10 +56,10 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
     try:
         ts = read_trial_set(path)
     except Exception as e:  # nothing recorded yet (a fault before the push): the report says so
-        rep = {"schema": "fgtip.report/1", "object": (rec.meta or {}).get("object"), "driver": driver,
+        rep = {"schema": "fgtip.report/1", "object": rec.meta.object if rec.meta else None, "driver": driver,
                "estimates": {k: {"mean": None, "sd": None, "ci95": None, "unit": ""}
                              for k in ("m", "z_c", "x_c", "mu_t", "theta_star")},
-               "covariance": None, "x_c_source": None, "trials": [], "ground_truth": (rec.meta or {}).get("ground_truth"),
+               "covariance": None, "x_c_source": None, "trials": [], "ground_truth": rec.meta.ground_truth if rec.meta else None,
                "warnings": [f"no data to estimate from: {e}"]}
         if not rec.fault and (rec.edges or rec.push):  # recorded, yet unreadable: not a complete session
             rec.fault = f"the recorded data cannot be estimated from: {e}"
@@ -77,7 +79,7 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
             (entry or rep["trials"][-1])["yaw_drift_deg"] = e.yaw_drift_deg
     rep["trials"].sort(key=lambda t: t["index"])
     status, code, why = status_of(rec, res)
-    bound = mu_t_lower_bound(rec, rep, (rec.meta or {}).get("gravity", 9.81))
+    bound = mu_t_lower_bound(rec, rep, rec.meta.gravity if rec.meta else 9.81)
     if bound:
         rep["mu_t_lower_bound"] = bound
     phases: dict[str, float] = {}
@@ -87,7 +89,7 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
     rep["session"] = {
         "status": status, "exit_code": code, "why": why,
         "trials_requested": s.trials,
-        "trials_complete": sum(all(e.status == "tipped" for e in rec.edges if e.group == g) for g in groups),
+        "trials_complete": sum(all(e.status == EdgeStatus.TIPPED for e in rec.edges if e.group == g) for g in groups),
         "pivots": rec.pivots, "pivots_reason": rec.pivots_reason,
         "mode1": None if rec.push is None else {"result": rec.push.result, "peak_N": rec.push.peak_N,
                                                 "detail": rec.push.detail},

@@ -58,6 +58,15 @@ class Rig:
         while not work.done():
             hold()
 
+    def object_name(self) -> str | None:
+        """The object's name where the rig knows it (the sim's scene); None: the caller's."""
+        return None
+
+    def report_extras(self) -> dict:
+        """What only this rig knows, for the report's comparison (the sim: the object's yaw
+        drift over the session, the simulated time); never read by the estimator."""
+        return {}
+
     def ground_truth(self) -> dict | None:
         """The object's true parameters where the rig knows them (the sim): for reports only."""
         return None

@@ -12,8 +12,8 @@ import numpy as np
 
 from core.errors import FgtipError
 from core.interfaces import matrix_to_pose, pose_to_matrix
-from core.trial.reader import parse_meta
-from core.trial.records import TrialSet
+from core.outcomes import EdgeStatus, Outcome
+from core.trial.records import Gaussian1, ObjectMeta, Pivot, TrialSet
 from fgtip.estimator import resolve_priors
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.near_face import near_face_point
@@ -33,9 +33,6 @@ from planner.press_planner import PlannerSettings, PressPlanner
 from planner.push_over import plan_push_over
 from planner.push_plan import PushSettings, plan_push, push_orientation
 from planner.retry import RetrySchedule, Stop
-
-REPORT_OUTCOME = {"tipped": "tipped", "table_slid": "table_slid", "finger_slipped": "finger_slipped",
-                  "pull_limited": "aborted", "aborted": "aborted"}  # report.json's vocabulary
 
 
 @dataclass(frozen=True)
@@ -61,13 +58,12 @@ class SessionSettings:
 
 @dataclass
 class EdgeRun:
-    """One press-and-pull over one edge with its retries. status: "tipped" | "not_tipped" (the
-    planner stopped: reason) | "unreachable" | "failed" (a fault)."""
+    """One press-and-pull over one edge with its retries; reason: why it did not tip."""
 
     trial_index: int
     group: int
     edge: str
-    status: str = "not_tipped"
+    status: EdgeStatus = EdgeStatus.NOT_TIPPED
     attempts: list[dict] = field(default_factory=list)
     results: list[AttemptResult] = field(default_factory=list)
     reason: str = ""
@@ -85,7 +81,7 @@ class SessionRecord:
     edges: list[EdgeRun] = field(default_factory=list)
     phases: list[tuple[str, float, float]] = field(default_factory=list)  # (name, start, seconds) wall
     fault: str | None = None
-    meta: dict | None = None
+    meta: ObjectMeta | None = None
 
 
 def footprint_area(hull: np.ndarray) -> float:
@@ -199,8 +195,8 @@ class Session:
                     if not self.rec.fault:
                         rest = self.perceive(f"after trial {index:02d}")
                 except FgtipError as e:  # a move, a perception: the session ends, its data kept
-                    if run.status != "failed":
-                        run.status, run.reason = "failed", str(e)
+                    if run.status != EdgeStatus.FAILED:
+                        run.status, run.reason = EdgeStatus.FAILED, str(e)
                     self.rec.fault = self.rec.fault or f"trial {index:02d} ({edge} edge): {e}"
                     self.out.log("fault", index=index, detail=str(e))
                 if self.rec.fault:
@@ -213,40 +209,35 @@ class Session:
     def fall_back_to_one_pivot(self) -> None:
         """Two pivots chosen but no far edge tipped: m then needs the x_c prior after all - meta.json
         gets vision's (or the user's) and the report says x_c_source "prior"."""
-        if self.rec.pivots != 2 or "x_c" in self.rec.meta or not self.rec.rests:
+        if self.rec.pivots != 2 or self.rec.meta.x_c is not None or not self.rec.rests:
             return
-        if any(e.edge == "far" and e.status == "tipped" for e in self.rec.edges):
+        if any(e.edge == "far" and e.status == EdgeStatus.TIPPED for e in self.rec.edges):
             return
-        mean, sd = self.x_c_prior(self.rec.rests[0])
-        self.rec.meta["x_c"] = {"mean": mean, "sd": sd}
+        self.rec.meta = replace(self.rec.meta, x_c=Gaussian1(*self.x_c_prior(self.rec.rests[0])))
         self.out.meta(self.rec.meta)
         self.rec.pivots_reason += "; no far edge tipped: x_c from the prior"
         self.out.log("pivots", n=1, why="no far edge tipped: x_c from the prior")
 
-    def meta(self, rest: Perception) -> dict:
+    def meta(self, rest: Perception) -> ObjectMeta:
         """meta.json: the tool, the vision pivot (each trial's own in its trial_XX_meta.json),
         the width (two pivots), the x_c prior (one pivot, or the user's), the truth (sim)."""
-        rig = self.rig
-        m = rig.tool.meta(rig.gravity)
-        m["object"] = getattr(getattr(rig, "spec", None), "name", None) or "object"
-        m["pivot"] = {"point": rest.pivot_point.tolist(), "axis": rest.pivot_axis.tolist(), "sd_m": self.s.pivot_sd_m}
-        if rest.width is not None:
-            m["width"] = {"mean": rest.width, "sd": rest.width_sd}
-        if self.s.x_c is not None or self.rec.pivots == 1:
-            mean, sd = self.x_c_prior(rest)
-            m["x_c"] = {"mean": mean, "sd": sd}
-        m["vision_x_c_prior"] = {"mean": rest.x_c_prior[0], "sd": rest.x_c_prior[1],
-                                 "note": "uniform over the footprint: vision cannot see the density"}
+        rig, tool = self.rig, self.rig.tool
+        x_c = Gaussian1(*self.x_c_prior(rest)) if self.s.x_c is not None or self.rec.pivots == 1 else None
         gt = rig.ground_truth()
-        if gt is not None:
-            gt = {**gt, "theta_star": math.atan2(gt["x_c"], gt["z_c"])}
-            m["ground_truth"] = gt
-        return m
+        return ObjectMeta(
+            gravity=rig.gravity, fingertip_radius=tool.fingertip_radius, tip_t_sensor=tool.tip_t_sensor,
+            tip_q_sensor=tool.tip_q_sensor, pivot=Pivot(rest.pivot_point, rest.pivot_axis, self.s.pivot_sd_m),
+            x_c=x_c, width=None if rest.width is None else Gaussian1(rest.width, rest.width_sd),
+            tool_mass=tool.mass, tool_com=np.asarray(tool.com, float),
+            pad_compliance=1.0 / tool.pad_stiffness if tool.pad_stiffness else 0.0,
+            ground_truth=None if gt is None else {**gt, "theta_star": math.atan2(gt["x_c"], gt["z_c"])},
+            object=rig.object_name() or "object",
+            extra={"vision_x_c_prior": {"mean": rest.x_c_prior[0], "sd": rest.x_c_prior[1],
+                                        "note": "uniform over the footprint: vision cannot see the density"}})
 
-    def trial_meta(self, rest: Perception, edge: str):
+    def trial_meta(self, rest: Perception, edge: str) -> ObjectMeta:
         point, axis, _ = edge_geometry(rest, edge, self.width)
-        d = {**self.rec.meta, "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": self.s.pivot_sd_m}}
-        return replace(parse_meta(self.out.file("meta.json"), d), edge=edge)
+        return replace(self.rec.meta, pivot=Pivot(point, axis, self.s.pivot_sd_m), edge=edge)
 
     # ---- Mode 1 ------------------------------------------------------------------------------
     def mode1(self, rest: Perception) -> None:
@@ -262,7 +253,7 @@ class Session:
             self.out.log("mode1", result="unreachable", detail=str(e))
             return
         self.progress("mode1", f"push at {np.round(plan.contact, 3).tolist()} m, stop force {plan.stop_force_N:.1f} N")
-        meta = parse_meta(self.out.file("meta.json"), self.rec.meta)
+        meta = self.rec.meta
         try:
             out = self._phase("mode1", run_push, rig.robot, rig.ft, plan, meta, s.estimator)
         except FgtipError as e:
@@ -350,7 +341,7 @@ class Session:
         run.results.append(res)
         k = len(run.results)
         run.attempts.append({
-            "press_N": round(press_N or 0.0, 4), "outcome": REPORT_OUTCOME[res.outcome], "planner_outcome": res.outcome,
+            "press_N": round(press_N or 0.0, 4), "outcome": res.outcome.reported(), "planner_outcome": res.outcome,
             **plan_info, "peak_pull_N": res.peak_pull_N, "stop": res.stop,
             "theta_reached_deg": math.degrees(res.theta_reached_rad), "detail": res.detail,
             "looks": [{"theta_cmd_deg": math.degrees(lk.theta_cmd_rad), "verdict": lk.verdict,
@@ -365,16 +356,16 @@ class Session:
                       f"{res.peak_pull_N:.2f} N, {math.degrees(res.theta_reached_rad):.1f} deg"
                       + (f", live z_c {100 * live[0]:.2f} ± {100 * live[1]:.2f} cm" if live and live[0] is not None else "")
                       + ")" + (f": {res.detail}" if res.detail else ""))
-        if res.outcome == "tipped":
-            run.status = "tipped"
+        if res.outcome == Outcome.TIPPED:
+            run.status = EdgeStatus.TIPPED
             self.out.trial(index, res.ft, res.pose, {
                 "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": s.pivot_sd_m},
                 "edge": edge, "group": run.group, "press_attempts": run.attempts})
             self.out.log("trial", index=index, edge=edge, attempts=run.attempts)
         else:
             self.out.attempt(index, k, res.ft, res.pose, run.attempts[-1])
-            if res.outcome == "aborted":
-                run.status, run.reason = "failed", res.detail
+            if res.outcome == Outcome.ABORTED:
+                run.status, run.reason = EdgeStatus.FAILED, res.detail
                 self.rec.fault = f"trial {index:02d} ({edge} edge), attempt {k}: {res.detail}"
                 self.out.log("fault", index=index, detail=res.detail)
         return res
@@ -409,8 +400,8 @@ class Session:
                           f"arc to {math.degrees(arc.thetas[-1]):.0f} deg")
             res = self.attempt(run, rest, arc, point, axis, None,
                                {"mode": "push_over", "h": h, "a": None, "p_tip": plan.p_tip, "meets_target": None})
-            if res.outcome != "tipped" and run.status != "failed":
-                run.status, run.reason = "not_tipped", f"the push over the far edge {res.outcome}: {res.detail}"
+            if res.outcome != Outcome.TIPPED and run.status != EdgeStatus.FAILED:
+                run.status, run.reason = EdgeStatus.NOT_TIPPED, f"the push over the far edge {res.outcome}: {res.detail}"
             return
         run.reason += f"; {why}"
 
@@ -422,7 +413,7 @@ class Session:
         while True:
             plan = schedule.next()
             if isinstance(plan, Stop):
-                run.status = "tipped" if plan.reason == "tipped" else "not_tipped"
+                run.status = EdgeStatus.TIPPED if plan.reason == Outcome.TIPPED else EdgeStatus.NOT_TIPPED
                 run.reason = plan.reason + ("" if not plan.reasons else ": " + "; ".join(plan.reasons))
                 break
             h, a, press_point = cands[plan.candidate]
@@ -433,7 +424,7 @@ class Session:
                 del cands[plan.candidate]
                 schedule.candidates = [(c[0], c[1]) for c in cands]
                 if not cands:
-                    run.status, run.reason = "unreachable", f"no press point within reach: {e}"
+                    run.status, run.reason = EdgeStatus.UNREACHABLE, f"no press point within reach: {e}"
                     break
                 continue
             k = len(run.results) + 1
@@ -442,20 +433,20 @@ class Session:
                           f"arc to {math.degrees(arc.thetas[-1]):.0f} deg")
             res = self.attempt(run, rest, arc, point, axis, plan.press_N,
                                {"mode": "press", "h": h, "a": a, "p_tip": plan.p_tip, "meets_target": plan.meets_target})
-            if res.outcome == "tipped" or run.status == "failed":
+            if res.outcome == Outcome.TIPPED or run.status == EdgeStatus.FAILED:
                 break
             schedule.record(plan, res.outcome, res.peak_pull_N, seed=s.seed)
             self.park()
             try:
                 rest = self.perceive(f"after attempt {k} of trial {index:02d}")
             except PerceptionError as e:
-                run.status, run.reason = "failed", f"perception after the attempt: {e}"
+                run.status, run.reason = EdgeStatus.FAILED, f"perception after the attempt: {e}"
                 self.rec.fault = run.reason
                 break
             point, axis, cands = edge_geometry(rest, edge, self.width)
             schedule.candidates = [(h, a) for h, a, _ in cands]
-        if edge == "far" and run.status in ("not_tipped", "unreachable") and not self.rec.fault:
+        if edge == "far" and run.status in (EdgeStatus.NOT_TIPPED, EdgeStatus.UNREACHABLE) and not self.rec.fault:
             self.push_over(run, rest, schedule.belief)
         self.out.log("edge", index=index, edge=edge, status=run.status, reason=run.reason)
-        if run.status != "tipped":
+        if run.status != EdgeStatus.TIPPED:
             self.progress("mode2", f"trial {index:02d} {edge}: {run.status}: {run.reason}")

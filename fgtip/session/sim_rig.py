@@ -54,6 +54,12 @@ class SimRig(Rig):
         pybullet is not used from two threads: the look's capture runs while nothing steps."""
         work.result()
 
+    def object_name(self) -> str:
+        return self.spec.name
+
+    def report_extras(self) -> dict:
+        return {"yaw_drift_deg": self.yaw_drift_deg(), "sim_time_s": self.world.time}
+
     def ground_truth(self) -> dict:
         return dict(self.spec.truth())
 

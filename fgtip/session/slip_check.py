@@ -10,6 +10,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from core.models.irb120 import body_capsules
+from core.outcomes import Verdict
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.result import Perception
 from fgtip.perception.tilt import VisionTilt, tilt_from_clouds
@@ -30,7 +31,7 @@ class SlipCheckSettings:
 @dataclass(frozen=True)
 class Look:
     theta_cmd_rad: float  # the arc's angle when the clouds were taken
-    verdict: str  # "follows" | "finger_slipped" | "table_slid" | "unknown"
+    verdict: Verdict
     vision: VisionTilt | None
     detail: str = ""
 
@@ -41,17 +42,17 @@ def edge_rest(rest: Perception, pivot_point: np.ndarray, axis: np.ndarray) -> Pe
     return replace(rest, pivot_point=np.asarray(pivot_point, float), pivot_axis=np.asarray(axis, float))
 
 
-def verdict(theta_cmd: float, v: VisionTilt, s: SlipCheckSettings) -> tuple[str, str]:
+def verdict(theta_cmd: float, v: VisionTilt, s: SlipCheckSettings) -> tuple[Verdict, str]:
     """Whether the object follows the arc, from one vision tilt; and why not, in words."""
     if abs(v.pivot_shift_m) > s.slide_m:
-        return "table_slid", (f"the pivot moved {1e3 * v.pivot_shift_m:+.1f} mm along x_O at "
+        return Verdict.TABLE_SLID, (f"the pivot moved {1e3 * v.pivot_shift_m:+.1f} mm along x_O at "
                               f"{math.degrees(theta_cmd):.1f} deg of arc")
     tol = max(math.radians(s.tilt_tolerance_deg), s.tilt_tolerance_share * theta_cmd)
     lag = theta_cmd - v.tilt_rad
     if abs(lag) > tol:
-        return "finger_slipped", (f"vision sees {math.degrees(v.tilt_rad):.1f} deg of tilt where the arc is at "
+        return Verdict.FINGER_SLIPPED, (f"vision sees {math.degrees(v.tilt_rad):.1f} deg of tilt where the arc is at "
                                   f"{math.degrees(theta_cmd):.1f} deg: the fingertip left the object")
-    return "follows", ""
+    return Verdict.FOLLOWS, ""
 
 
 class SlipCheck:
@@ -78,7 +79,7 @@ class SlipCheck:
         try:
             v = tilt_from_clouds(clouds, self.rest, robot=robot, guess_tilt_rad=theta_cmd)
         except PerceptionError as e:
-            out = Look(theta_cmd, "unknown", None, str(e))
+            out = Look(theta_cmd, Verdict.UNKNOWN, None, str(e))
         else:
             name, why = verdict(theta_cmd, v, self.s)
             out = Look(theta_cmd, name, v, why)

@@ -11,8 +11,8 @@ import time
 
 from core.errors import FgtipError
 from core.interfaces import PointCloud
-from core.trial.records import Push
-from core.trial.writer import write_ft, write_json, write_pose, write_push, write_trial
+from core.trial.records import ObjectMeta, Push
+from core.trial.writer import meta_json, write_ft, write_json, write_pose, write_push, write_trial
 from fgtip.perception.clouds_file import save_clouds
 
 CLOUDS_FILE = "perception_clouds.npz"
@@ -44,11 +44,11 @@ class SessionDirectory:
         with open(self._log, "a") as f:
             f.write(json.dumps({"t_wall": round(time.time(), 3), "phase": phase, **info}, default=_plain) + "\n")
 
-    def meta(self, meta: dict, clouds: list[PointCloud] | None = None) -> None:
+    def meta(self, meta: ObjectMeta, clouds: list[PointCloud] | None = None) -> None:
         """meta.json, and beside it the depth clouds its vision pivot, width and x_c prior came
         from (perception_clouds.npz: perception can be run on them again offline; None keeps the
         clouds already written)."""
-        write_json(self.file("meta.json"), meta)
+        write_json(self.file("meta.json"), meta_json(meta))
         if clouds is not None:
             save_clouds(self.file(CLOUDS_FILE), clouds)
 

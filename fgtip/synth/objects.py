@@ -1,4 +1,4 @@
-"""Objects with known truth for synthetic trials: the paper's four (DESIGN.md Table 2) and more."""
+"""Objects with known truth for synthetic trials: the paper's four (docs/design.md's Table 2) and more."""
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -39,9 +39,9 @@ def main(argv=None) -> int:
     from core.errors import FgtipError
     from drivers.errors import DriverError
     try:
+        from core.cli import parse_pose
         from drivers.cell import load_cell
         from scenes.emulate.cell import EmulatedCell, EmulatorOptions
-        from scenes.show import parse_pose
         cell = load_cell(a.cell)
         faults = [LinkFaults(a.loss, a.reorder, a.delay_ms / 1e3, seed=a.seed + k) for k in (1, 2)]
         o = EmulatorOptions(a.object, tuple(parse_pose(a.pose)), a.seed, a.noise == "on", a.pace, faults[0], faults[1],

@@ -1,0 +1,66 @@
+"""What every command-line tool shares: an argparse parser whose errors are one line (UsageError),
+and the parsing of the X,Y,YAW and MEAN[,SD] options."""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import os
+import sys
+
+from core.errors import FgtipError
+
+
+class UsageError(FgtipError):
+    """A command-line option that cannot be used."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a bad option raises UsageError (one line, exit 2 from the tool's main)
+    instead of printing usage and exiting."""
+
+    def error(self, message):
+        raise UsageError(message)
+
+
+def parse_pose(text: str) -> tuple[float, float, float]:
+    """'X,Y,YAW' -> (x [m], y [m], yaw [rad])."""
+    try:
+        vals = tuple(float(p) for p in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+        raise UsageError(f"--pose: expected X,Y,YAW in metres and radians, got {text!r}")
+    return vals
+
+
+@contextlib.contextmanager
+def quiet_native_stderr():
+    """Silence fd 2 while a native library works: pybullet writes its build time (and URDF
+    importer chatter) straight to it, and a tool's contract is one line on stderr for a bad input."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 2)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def mean_sd(option: str, text: str | None, positive: bool = True) -> tuple[float, ...] | None:
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        vals = tuple(float(p) for p in parts)
+    except ValueError:
+        raise FgtipError(f"{option}: expected MEAN[,SD] in metres, got {text!r}") from None
+    if len(vals) not in (1, 2) or not all(math.isfinite(v) for v in vals):
+        raise FgtipError(f"{option}: expected MEAN[,SD] in metres, got {text!r}")
+    if positive and vals[0] <= 0:
+        raise FgtipError(f"{option}: MEAN must be > 0, got {vals[0]:g}")
+    if len(vals) == 2 and vals[1] < 0:
+        raise FgtipError(f"{option}: SD must be >= 0, got {vals[1]:g}")
+    return vals
