@@ -30,8 +30,8 @@ def true_values(prob: ObjectProblem, truth: dict, true_pivots: dict, base_values
     for p in prob.trials:
         tv = prob.trial_vars(p)
         fr_axis = p.frame_axis
-        O_R_B = pivot_R_base_from_axis(fr_axis)
-        d = O_R_B @ (np.asarray(true_pivots[p.index]["point"]) - p.vision_point)
+        pivot_R_base = pivot_R_base_from_axis(fr_axis)
+        d = pivot_R_base @ (np.asarray(true_pivots[p.index]["point"]) - p.vision_point)
         delta = np.array([d[0], d[2]])
         v.update(tv["delta"].key, delta)
         v.update(tv["radius"].key, float(np.linalg.norm(p.block.tip_q_rest - delta)))

@@ -63,7 +63,7 @@ class StreamingEstimator:
         self._windows = ()
         self._frozen_scales: tuple[float, float] | None = None
         self._posterior: Posterior | None = None
-        self._O_R_B = pivot_R_base_from_axis(meta.pivot.axis)
+        self._pivot_R_base = pivot_R_base_from_axis(meta.pivot.axis)
         self._tip_R_sensor = rotation_matrices(meta.tip_q_sensor)[0]
         self._base_R_sensor_tare = None  # shape=(1, 3, 3) once the first pose row is in
 
@@ -94,23 +94,24 @@ class StreamingEstimator:
         t = rows[:, 0]
         pos = np.column_stack([np.interp(t, P[:, 0], P[:, 1 + j]) for j in range(3)])
         k = np.clip(np.searchsorted(P[:, 0], t, side="right") - 1, 0, len(P) - 1)
-        R_tip = rotation_matrices(P[k, 4:8])
-        R_BS, t_BS = base_pose_sensor(pos, R_tip, self.meta.tip_t_sensor, self._tip_R_sensor)
+        base_R_tip = rotation_matrices(P[k, 4:8])
+        base_R_sensor, base_p_sensor = base_pose_sensor(pos, base_R_tip, self.meta.tip_t_sensor, self._tip_R_sensor)
         if self._base_R_sensor_tare is None:  # the tare was taken at the stream's first pose
             self._base_R_sensor_tare = base_pose_sensor(
                 P[:1, 1:4], rotation_matrices(P[:1, 4:8]), self.meta.tip_t_sensor, self._tip_R_sensor)[0]
         m = self.meta
         wrench = untare_orientation_change(np.vstack([np.zeros(6), rows[:, 1:7]]),
-                                           np.concatenate([self._base_R_sensor_tare, R_BS]),
+                                           np.concatenate([self._base_R_sensor_tare, base_R_sensor]),
                                            m.tool_mass, m.tool_com, m.gravity)[1:]
-        ball = deflected_tip(pos, R_BS, wrench[:, :3], m.pad_compliance)  # as pivot_frame does
-        R_OS = self._O_R_B @ R_BS
-        p_OS = (t_BS - m.pivot.point) @ self._O_R_B.T
-        f_O, tau_O = wrench_on_object(wrench, R_OS, p_OS)
-        tip = (ball - m.pivot.point) @ self._O_R_B.T
+        ball = deflected_tip(pos, base_R_sensor, wrench[:, :3], m.pad_compliance)  # as pivot_frame does
+        pivot_R_sensor = self._pivot_R_base @ base_R_sensor
+        pivot_p_sensor = (base_p_sensor - m.pivot.point) @ self._pivot_R_base.T
+        f_O, tau_O = wrench_on_object(wrench, pivot_R_sensor, pivot_p_sensor)
+        tip = (ball - m.pivot.point) @ self._pivot_R_base.T
         return PivotFrame(t=t, state=P[k, 8].astype(int), tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],
-                          tip_q=tip[:, [0, 2]], sensor_q=p_OS[:, [0, 2]],
-                          reading_O=np.column_stack([-f_O[:, 0], -f_O[:, 2], np.einsum("nj,nj->n", R_OS[:, 1], wrench[:, 3:])]),
+                          tip_q=tip[:, [0, 2]], sensor_q=pivot_p_sensor[:, [0, 2]],
+                          reading_O=np.column_stack([-f_O[:, 0], -f_O[:, 2],
+                                                     np.einsum("nj,nj->n", pivot_R_sensor[:, 1], wrench[:, 3:])]),
                           force_norm=np.linalg.norm(rows[:, 1:4], axis=1))
 
     def _init_rest(self) -> bool:

@@ -101,7 +101,7 @@ def press_orientations(x_O: np.ndarray, tilts_deg=(0.0, 30.0, 45.0, 60.0)) -> li
     return out
 
 
-def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, flange_T_tool: np.ndarray,
+def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, flange_T_tip: np.ndarray,
              q_seed: np.ndarray, orientations: list[np.ndarray], s: ArcSettings = ArcSettings(),
              theta_max_rad: float | None = None, approach_dir: np.ndarray = DOWN) -> ArcPlan:
     """The arc for a ball centre at contact [m] ({B}) about the pivot axis, with the first of the
@@ -129,15 +129,15 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
         retract = up.copy()
         retract[:3, 3] = contact - s.retract_m * approach_dir
         try:
-            q_up = K.inverse(up, flange_T_tool, seed)
+            q_up = K.inverse(up, flange_T_tip, seed)
             _check_limits(q_up, None, s)
-            _check_limits(K.inverse(retract, flange_T_tool, q_up), None, s)
+            _check_limits(K.inverse(retract, flange_T_tip, q_up), None, s)
             poses = np.array([_on_arc(pivot_point, axis, start, t, s.turn_with_object) for t in thetas])
-            qs = [K.inverse(poses[0], flange_T_tool, q_up)]
+            qs = [K.inverse(poses[0], flange_T_tip, q_up)]
             _check_wrist(qs[0], 0.0, s)
             _check_limits(qs[0], 0.0, s)
             for i, T in enumerate(poses[1:], start=1):
-                q = K.inverse(T, flange_T_tool, qs[-1])
+                q = K.inverse(T, flange_T_tip, qs[-1])
                 _check_wrist(q, thetas[i], s)
                 _check_limits(q, thetas[i], s)
                 rate = np.abs(q - qs[-1]) / dt[i - 1]
@@ -203,7 +203,7 @@ class EtaStop:
         return self.peak >= self.min_peak and value <= self.eta * self.peak
 
 
-def plan_longest_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, flange_T_tool: np.ndarray,
+def plan_longest_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, flange_T_tip: np.ndarray,
                      q_seed: np.ndarray, orientations: list[np.ndarray], s: ArcSettings = ArcSettings(),
                      min_theta_rad: float = math.radians(4.0), step_rad: float = math.radians(2.0),
                      approach_dir: np.ndarray = DOWN) -> ArcPlan:
@@ -215,7 +215,7 @@ def plan_longest_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndar
     first = None
     while theta >= min_theta_rad - 1e-9:
         try:
-            return plan_arc(pivot_point, axis, contact, flange_T_tool, q_seed, orientations, s, theta_max_rad=theta,
+            return plan_arc(pivot_point, axis, contact, flange_T_tip, q_seed, orientations, s, theta_max_rad=theta,
                             approach_dir=approach_dir)
         except ArcError as e:
             first = first or e

@@ -35,9 +35,9 @@ def capsules_hit_prism(capsules, hull_xy: np.ndarray, top_z: float, margin_m: fl
     return False
 
 
-def joint_path_hits(q0: np.ndarray, q1: np.ndarray, flange_T_tool: np.ndarray, hull_xy: np.ndarray, top_z: float,
+def joint_path_hits(q0: np.ndarray, q1: np.ndarray, flange_T_tip: np.ndarray, hull_xy: np.ndarray, top_z: float,
                     margin_m: float = 0.02, steps: int = 40) -> bool:
     """A straight joint-space move q0 -> q1 (every joint arriving together) sweeps the arm or tool
     within margin_m of the object's prism."""
-    return any(capsules_hit_prism(K.body_capsules(q0 + (q1 - q0) * k / steps, flange_T_tool), hull_xy, top_z, margin_m)
+    return any(capsules_hit_prism(K.body_capsules(q0 + (q1 - q0) * k / steps, flange_T_tip), hull_xy, top_z, margin_m)
                for k in range(steps + 1))

@@ -61,7 +61,7 @@ def tip_away_force(m, lever_m, push_height_m, g: float = G):
 
 
 def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: float, m_range: tuple[float, float],
-              lever_m: tuple[float, float], flange_T_tool: np.ndarray, q_seed: np.ndarray,
+              lever_m: tuple[float, float], flange_T_tip: np.ndarray, q_seed: np.ndarray,
               s: PushSettings = PushSettings(), seed: int = 0, table_z: float = 0.0,
               mu_t_range: tuple[float, float] = (0.05, 1.2),
               obstacle: tuple[np.ndarray, float] | None = None) -> PushPlan:
@@ -102,34 +102,34 @@ def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: 
     above = poses[0].copy()
     above[2, 3] += s.clearance_m
     try:
-        q_above, q0, q1 = _push_joints(above, poses, flange_T_tool, q_seed, s.limit_margin_deg)
+        q_above, q0, q1 = _push_joints(above, poses, flange_T_tip, q_seed, s.limit_margin_deg)
         if obstacle is not None:
             hull, top = np.asarray(obstacle[0], float)[:, :2], float(obstacle[1])
-            if joint_path_hits(np.asarray(q_seed, float), q_above, flange_T_tool, hull, top, s.approach_margin_m):
+            if joint_path_hits(np.asarray(q_seed, float), q_above, flange_T_tip, hull, top, s.approach_margin_m):
                 # a yawed object's corner in the way of the swing down: come from over its top, on
                 # the push's own arm configuration (seeded from its start: no wrist flip on the way down)
                 above[2, 3] = max(above[2, 3], top + s.clearance_m)
-                q_above = K.inverse(above, flange_T_tool, q0)
-                if joint_path_hits(np.asarray(q_seed, float), q_above, flange_T_tool, hull, top, s.approach_margin_m):
+                q_above = K.inverse(above, flange_T_tip, q0)
+                if joint_path_hits(np.asarray(q_seed, float), q_above, flange_T_tip, hull, top, s.approach_margin_m):
                     raise ArcError("no joint move to the push's start clears the object, not even over its top")
     except K.IKError as e:
         raise ArcError(f"the push cannot be reached: {e}") from None
     return PushPlan(contact, d, R, poses[0], poses[1], s.speed_m_s, stop, q0, q1, above, q_above)
 
 
-def _push_joints(above: np.ndarray, poses: list, flange_T_tool: np.ndarray, q_seed: np.ndarray,
+def _push_joints(above: np.ndarray, poses: list, flange_T_tip: np.ndarray, q_seed: np.ndarray,
                  margin_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Joints above the start, at the start and at the end, the push's two on one wrist branch (the
     one the inverse finds from q_seed, else the other), every joint margin_deg inside its limits."""
     m = math.radians(margin_deg)
-    q_first = K.inverse(above, flange_T_tool, q_seed)
+    q_first = K.inverse(above, flange_T_tip, q_seed)
     worst = None
     for branch in (q_first, wrist_flipped(q_first)):
         if not ((branch >= K.LOWER).all() and (branch <= K.UPPER).all()):
             continue
-        q_above = K.inverse(above, flange_T_tool, branch)
-        q0 = K.inverse(poses[0], flange_T_tool, q_above)
-        q1 = K.inverse(poses[1], flange_T_tool, q0)
+        q_above = K.inverse(above, flange_T_tip, branch)
+        q0 = K.inverse(poses[0], flange_T_tip, q_above)
+        q1 = K.inverse(poses[1], flange_T_tip, q0)
         qs = np.array([q_above, q0, q1])
         if np.abs(q1 - q0)[3:].max() > math.pi / 4:
             continue  # the inverse changed branch along the push: the servo would turn the wrist over

@@ -115,8 +115,8 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
     """Returns (FtStream, PoseStream, meta dict of the pivot and tool). clock, if given, receives
     the (state, sim time, wall time) of each phase start and a final (-1, ...) at the end."""
     edge_point, axis = obj.near_edge()
-    O_R_B = pivot_R_base_from_axis(axis)
-    x_O = O_R_B[0]
+    pivot_R_base = pivot_R_base_from_axis(axis)
+    x_O = pivot_R_base[0]
     r = world.settings.tool.tip_radius
     contact = edge_point - plan.a * x_O + np.array([0, 0, obj.spec.top_height])
     rest = contact + np.array([0, 0, r])
@@ -136,14 +136,14 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
         robot.servo(ServoCommand(tip_pose(touch), press, plan.press_N))
         rec.sample()
     # the arc about the edge, in the tipping plane: fingertip centre relative to the pivot
-    q0 = O_R_B @ (touch - edge_point)  # the commanded arc starts at the contact target
+    q0 = pivot_R_base @ (touch - edge_point)  # the commanded arc starts at the contact target
     R_arc = math.hypot(q0[0], q0[2])
     omega = plan.speed / R_arc
 
     def on_arc(theta):
         c, s = math.cos(theta), math.sin(theta)
         q = np.array([q0[0] * c + q0[2] * s, q0[1], -q0[0] * s + q0[2] * c])
-        return edge_point + O_R_B.T @ q
+        return edge_point + pivot_R_base.T @ q
 
     def finger(theta):
         if not plan.pitch_with_arc:
@@ -151,17 +151,18 @@ def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject,
         return rot_about_unit_axis(axis, theta) @ DOWN
 
     tool_weight = world.tool_gravity()
-    R_BS_tare = world.link_pose(world.ft_joint)[:3, :3]
+    base_R_sensor_at_tare = world.link_pose(world.ft_joint)[:3, :3]
 
     def moment(w):
         """Balancing moment about the edge from the latest samples, as the estimator sees it."""
         if len(w) == 0:
             return None
-        T_BS = world.link_pose(world.ft_joint)
-        R = np.stack([R_BS_tare, T_BS[:3, :3]])
+        base_T_sensor = world.link_pose(world.ft_joint)
+        R = np.stack([base_R_sensor_at_tare, base_T_sensor[:3, :3]])
         w = untare_orientation_change(np.vstack([np.zeros(6), w.mean(axis=0)]), R, tool_weight["mass"],
                                       np.asarray(tool_weight["com"]), world.settings.gravity)[1:]
-        _, tau = wrench_on_object(w, O_R_B @ T_BS[:3, :3], np.atleast_2d(O_R_B @ (T_BS[:3, 3] - edge_point)))
+        pivot_p_sensor = np.atleast_2d(pivot_R_base @ (base_T_sensor[:3, 3] - edge_point))
+        _, tau = wrench_on_object(w, pivot_R_base @ base_T_sensor[:3, :3], pivot_p_sensor)
         return float(tau[0, 1])
 
     rec.state = STATE_PULL

@@ -53,12 +53,12 @@ class TippedScene:
             T[:3, :3] = DOWN
             T[:3, 3] = self.pivot_point + R_turn @ (np.asarray(press_point) - self.pivot_point) \
                 + [0, 0, self.world.settings.tool.tip_radius + 0.001]
-            self.q = inverse(T, self.robot.flange_T_tool, self.q)
+            self.q = inverse(T, self.robot.flange_T_tip, self.q)
             for j in range(6):
                 pb.resetJointState(self.world.robot, j, self.q[j], physicsClientId=self.world.client)
 
     def robot_capsules(self) -> tuple:
-        return tuple(body_capsules(self.q, self.robot.flange_T_tool))
+        return tuple(body_capsules(self.q, self.robot.flange_T_tip))
 
     def close(self) -> None:
         self.world.close()

@@ -23,7 +23,7 @@ def test_force_through_pivot_has_no_moment():
     R = Rotation.random(random_state=1).as_matrix()
     p = rng.normal(size=(5, 3))
     f_obj_O = p * rng.uniform(-2, 2, size=(5, 1))  # along the line through O and the sensor origin
-    f_S = -(f_obj_O @ R)  # load on the tool in {S}: R_OS^T (-f)
+    f_S = -(f_obj_O @ R)  # load on the tool in {S}: pivot_R_sensor^T (-f)
     w = np.column_stack([f_S, np.zeros((5, 3))])
     f_O, tau_O = wrench_on_object(w, R, p)
     np.testing.assert_allclose(f_O, f_obj_O, atol=1e-12)

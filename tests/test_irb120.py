@@ -108,33 +108,33 @@ def test_unreachable_and_joint_limit_refusals():
 
 def test_the_servo_loops_fast_kinematics_match_joint_frames_and_jacobian():
     rng = np.random.default_rng(4)
-    flange_T_tool = np.eye(4)
-    flange_T_tool[:3, 3] = (0.1333, 0.0, 0.0)
+    flange_T_tip = np.eye(4)
+    flange_T_tip[:3, 3] = (0.1333, 0.0, 0.0)
     for q in [np.zeros(6), *rng.uniform(K.LOWER, K.UPPER, size=(20, 6))]:
-        T, J = K.tool_pose_and_jacobian(q, flange_T_tool)
-        np.testing.assert_allclose(T, K.tool_pose(q, flange_T_tool), atol=1e-12)
-        np.testing.assert_allclose(J, K.jacobian(q, flange_T_tool), atol=1e-12)
+        T, J = K.tool_pose_and_jacobian(q, flange_T_tip)
+        np.testing.assert_allclose(T, K.tool_pose(q, flange_T_tip), atol=1e-12)
+        np.testing.assert_allclose(J, K.jacobian(q, flange_T_tip), atol=1e-12)
 
 
 def test_servo_step_tracks_a_small_move_and_refuses_a_joint_limit():
-    flange_T_tool = np.eye(4)
+    flange_T_tip = np.eye(4)
     q = np.array([0.0, 0.35, 0.35, 0.0, 0.87, 0.0])
-    target = K.tool_pose(q, flange_T_tool)
+    target = K.tool_pose(q, flange_T_tip)
     target[:3, 3] += (2e-5, -1e-5, 1e-5)  # one 4 ms servo period at 5 mm/s
-    q1 = K.servo_step(target, flange_T_tool, q)
-    assert np.linalg.norm(K.tool_pose(q1, flange_T_tool)[:3, 3] - target[:3, 3]) < 1e-8
+    q1 = K.servo_step(target, flange_T_tip, q)
+    assert np.linalg.norm(K.tool_pose(q1, flange_T_tip)[:3, 3] - target[:3, 3]) < 1e-8
     near = q.copy()
     near[4] = K.UPPER[4] - 1e-6
-    beyond = K.tool_pose(near + np.r_[0, 0, 0, 0, 1e-4, 0], flange_T_tool)
+    beyond = K.tool_pose(near + np.r_[0, 0, 0, 0, 1e-4, 0], flange_T_tip)
     with pytest.raises(K.IKError):
-        K.servo_step(beyond, flange_T_tool, near)
+        K.servo_step(beyond, flange_T_tip, near)
 
 
 def test_servo_step_refuses_to_whip_the_wrist_near_its_singularity():
-    flange_T_tool = np.eye(4)
-    flange_T_tool[:3, 3] = (0.1333, 0.0, 0.0)
+    flange_T_tip = np.eye(4)
+    flange_T_tip[:3, 3] = (0.1333, 0.0, 0.0)
     q = np.array([0.0, 0.35, 0.35, 0.0, 1e-5, 0.0])  # wrist straight: joints 4 and 6 aligned
-    target = K.tool_pose(q, flange_T_tool)
+    target = K.tool_pose(q, flange_T_tip)
     target[:3, 3] += (0.0, 2e-5, 0.0)  # a sideways step the wrist can only make by spinning
     with pytest.raises(K.TooFast, match="joint_"):
-        K.servo_step(target, flange_T_tool, q)
+        K.servo_step(target, flange_T_tip, q)

@@ -51,8 +51,8 @@ def test_the_sim_pad_deflects_as_the_model_says_under_a_press():
     f_S = ft.latest(10).wrench[:, :3].mean(axis=0)
     reported = rob.tool_pose().t
     ball = np.array(pb.getLinkState(w.robot, w.tip_link, physicsClientId=w.client)[4])
-    R_BS = w.link_pose(w.ft_joint)[:3, :3]
-    model = deflected_tip(reported[None], R_BS[None], f_S[None], 1 / w.settings.tool.pad_stiffness)[0]
+    base_R_sensor = w.link_pose(w.ft_joint)[:3, :3]
+    model = deflected_tip(reported[None], base_R_sensor[None], f_S[None], 1 / w.settings.tool.pad_stiffness)[0]
     w.close()
     assert np.linalg.norm(ball - reported) > 5e-4  # 10 N on 1e4 N/m: the ball sits ~1 mm off
     np.testing.assert_allclose(ball, model, atol=5e-5)

@@ -127,8 +127,8 @@ def _one_attempt(rig, press_N, candidate=0, pull_max_N=40.0):
     rest = perceive(rig.capture())
     point, axis, cands = edge_geometry(rest, "near")
     contact = cands[candidate][2] + [0.0, 0.0, rig.tool.fingertip_radius]
-    arc = plan_longest_arc(point, axis, contact, rig.tool.flange_T_tool, rig.park_q, press_orientations(rest.x_O))
-    check = SlipCheck(rig.capture, edge_rest(rest, point, axis), rig.tool.flange_T_tool)
+    arc = plan_longest_arc(point, axis, contact, rig.tool.flange_T_tip, rig.park_q, press_orientations(rest.x_O))
+    check = SlipCheck(rig.capture, edge_rest(rest, point, axis), rig.tool.flange_T_tip)
     res = run_attempt(rig, arc, press_N, pull_max_N, check)
     return rest, cands[candidate], res
 
@@ -286,7 +286,7 @@ def test_the_live_posterior_updates_while_tipping_and_can_end_the_arc_early(box_
                                                                       "sd_m": 0.002},
                                "x_c": {"mean": rest.x_c_prior[0], "sd": rest.x_c_prior[1]}})
     streaming = StreamingEstimator(meta, resolve_priors(TrialSet("live", meta, (), None), EstimatorSettings()))
-    arc = plan_longest_arc(point, axis, cands[0][2] + [0, 0, rig.tool.fingertip_radius], rig.tool.flange_T_tool,
+    arc = plan_longest_arc(point, axis, cands[0][2] + [0, 0, rig.tool.fingertip_radius], rig.tool.flange_T_tip,
                            rig.park_q, press_orientations(rest.x_O))
     # z_c's SD is x_c's prior relative SD (~60 %) times z_c: a 0.15 m target is met a few degrees in
     res = run_attempt(rig, arc, 3.0, 40.0, None, streaming, dc_replace(AttemptSettings(), zc_sd_stop_m=0.15))

@@ -43,7 +43,7 @@ def _plan(w, robot, rest, stop_scale=1.0):
     V = rest.width * rest.width * rest.top_height  # vision's volume, a box around the footprint
     lever = rest.width - rest.x_c_prior[0]
     plan = plan_push(rest.push_point, rest.push_direction, w.settings.tool.tip_radius, (50 * V, 5000 * V),
-                     (lever, rest.x_c_prior[1]), robot.flange_T_tool, PARK)
+                     (lever, rest.x_c_prior[1]), robot.flange_T_tip, PARK)
     if stop_scale != 1.0:
         from dataclasses import replace
         plan = replace(plan, stop_force_N=stop_scale * plan.stop_force_N)

@@ -59,7 +59,7 @@ def test_the_live_load_of_a_force_through_the_pivot_has_no_moment():
     assert abs(got.moment_Nm) < 1e-9  # the line of action passes through the pivot
     # the same press 20 mm into the footprint resists tipping over the edge: tau_O,y = -F a
     off = Pose(down.t + [0.02, 0.0, 0.0], down.q_xyzw)
-    assert load.O_R_B[0] @ [-1.0, 0, 0] == pytest.approx(1.0)  # x_O towards the robot, over the edge
+    assert load.pivot_R_base[0] @ [-1.0, 0, 0] == pytest.approx(1.0)  # x_O towards the robot, over the edge
     assert load.at(w, off).moment_Nm == pytest.approx(-5.0 * 0.02, abs=1e-9)
     assert load.at(w, off).base_f == pytest.approx([0.0, 0.0, -5.0])
 

@@ -62,8 +62,8 @@ def test_low_push_slides_at_mu_m_g(name):
         rob.servo(ServoCommand(tip_at(start + [v * dt * (k + 1), 0, 0])))
         b = ft.read()
         if len(b.t):
-            R_BS = w.link_pose(w.ft_joint)[:3, :3]
-            forces.append(-(R_BS @ b.wrench[:, :3].mean(axis=0)))  # the finger's force on the object
+            base_R_sensor = w.link_pose(w.ft_joint)[:3, :3]
+            forces.append(-(base_R_sensor @ b.wrench[:, :3].mean(axis=0)))  # the finger's force on the object
     f = np.array(forces)[len(forces) // 2:]  # the second half: well past the slip onset
     f_t, f_down = f[:, 0].mean(), -f[:, 2].mean()
     # DESIGN's Mode 1 balance, and (the pad's compliance keeps the finger's vertical friction

@@ -63,8 +63,8 @@ def test_press_on_a_fixed_block_holds_the_commanded_force(cell):
         for _ in range(250):
             rob.servo(ServoCommand(target, press, F))
         batch = ft.read()
-        R_BS = w.link_pose(w.ft_joint)[:3, :3]
-        normal = -(batch.wrench[:, :3] @ R_BS.T) @ press  # force the finger applies, along the press
+        base_R_sensor = w.link_pose(w.ft_joint)[:3, :3]
+        normal = -(batch.wrench[:, :3] @ base_R_sensor.T) @ press  # force the finger applies, along the press
         assert normal.mean() == pytest.approx(F, rel=0.02)
 
 
@@ -142,8 +142,8 @@ def test_out_of_contact_the_sensor_carries_the_tools_weight(cell):
     T[:3, 3] = (0.42, 0.05, 0.25)
     rob.move_to(matrix_to_pose(T), 0.1)
     tool = w.tool_gravity()
-    R_BS = w.link_pose(w.ft_joint)[:3, :3]
-    expected = gravity_wrench_in_sensor(R_BS.T[None], tool["mass"], np.asarray(tool["com"]), 9.81)[0]
+    base_R_sensor = w.link_pose(w.ft_joint)[:3, :3]
+    expected = gravity_wrench_in_sensor(base_R_sensor.T[None], tool["mass"], np.asarray(tool["com"]), 9.81)[0]
     np.testing.assert_allclose(w.tool_load(), expected, atol=2e-3)
 
 

@@ -24,7 +24,7 @@ def test_the_egm_loop_answers_every_period_while_a_look_runs(tmp_path):
         rig = HardwareRig(load_cell(cell))
         try:
             rest = perceive(rig.capture())
-            check = SlipCheck(rig.capture, rest, rig.tool.flange_T_tool)
+            check = SlipCheck(rig.capture, rest, rig.tool.flange_T_tip)
             here = rig.robot.tool_pose()
             held = []
 

@@ -8,7 +8,7 @@ Z_UP = np.array([0.0, 0.0, 1.0])
 
 
 def pivot_R_base_from_axis(axis: np.ndarray) -> np.ndarray:
-    """O_R_B for a pivot whose edge direction is y_O = axis (made horizontal), z_O up,
+    """pivot_R_base for a pivot whose edge direction is y_O = axis (made horizontal), z_O up,
     x_O = y_O x z_O. shape=(3, 3); rows are x_O, y_O, z_O in {B}."""
     y = np.array([axis[0], axis[1], 0.0])
     y /= np.linalg.norm(y)

@@ -117,17 +117,17 @@ def flange_pose(q: np.ndarray) -> np.ndarray:
     return joint_frames(q)[-1]
 
 
-def tool_pose(q: np.ndarray, flange_T_tool: np.ndarray) -> np.ndarray:
-    return flange_pose(q) @ flange_T_tool
+def tool_pose(q: np.ndarray, flange_T_tip: np.ndarray) -> np.ndarray:
+    return flange_pose(q) @ flange_T_tip
 
 
-def jacobian(q: np.ndarray, flange_T_tool: np.ndarray) -> np.ndarray:
+def jacobian(q: np.ndarray, flange_T_tip: np.ndarray) -> np.ndarray:
     """Geometric Jacobian of the tool point: rows (v, omega) in {B}, shape=(6, 6)."""
-    return _jacobian_from_frames(joint_frames(q), flange_T_tool)
+    return _jacobian_from_frames(joint_frames(q), flange_T_tip)
 
 
-def _jacobian_from_frames(frames: list[np.ndarray], flange_T_tool: np.ndarray) -> np.ndarray:
-    p_tool = (frames[-1] @ flange_T_tool)[:3, 3]
+def _jacobian_from_frames(frames: list[np.ndarray], flange_T_tip: np.ndarray) -> np.ndarray:
+    p_tool = (frames[-1] @ flange_T_tip)[:3, 3]
     J = np.zeros((6, 6))
     for i, (axis, T) in enumerate(zip(_AXIS_INDEX, frames)):
         z = T[:3, axis]  # the joint axis in {B}: that column of the joint's rotation
@@ -143,28 +143,28 @@ def pose_error(T: np.ndarray, target: np.ndarray) -> np.ndarray:
     return np.concatenate((target[:3, 3] - T[:3, 3], dR))
 
 
-def inverse(target: np.ndarray, flange_T_tool: np.ndarray, seed: np.ndarray,
+def inverse(target: np.ndarray, flange_T_tip: np.ndarray, seed: np.ndarray,
             tol_m: float = 1e-6, tol_rad: float = 1e-5) -> np.ndarray:
     """Joint angles reaching base_T_tool = target, nearest the seed's branch, inside the limits.
 
     Raises OutOfReach when no joint angles reach the target at all, OutOfLimits when solutions
     exist only outside the joint limits."""
-    wrist = (target @ np.linalg.inv(flange_T_tool) @ _translation(-JOINTS[5].origin[0], 0, 0))[:3, 3]
+    wrist = (target @ np.linalg.inv(flange_T_tip) @ _translation(-JOINTS[5].origin[0], 0, 0))[:3, 3]
     d = np.linalg.norm(wrist - SHOULDER)
     if d > WRIST_REACH + 1e-9:
         raise OutOfReach(f"target {np.round(target[:3, 3], 4).tolist()} m: wrist centre {d:.3f} m from the "
                          f"shoulder, beyond the arm's {WRIST_REACH:.3f} m")
 
     def residual(q):
-        return pose_error(tool_pose(q, flange_T_tool), target) * np.r_[1, 1, 1, 0.1, 0.1, 0.1]
+        return pose_error(tool_pose(q, flange_T_tip), target) * np.r_[1, 1, 1, 0.1, 0.1, 0.1]
 
     def solve(q0, bounds):
-        sol = least_squares(residual, q0, bounds=bounds, jac=lambda q: -jacobian(q, flange_T_tool) *
+        sol = least_squares(residual, q0, bounds=bounds, jac=lambda q: -jacobian(q, flange_T_tip) *
                             np.r_[1, 1, 1, 0.1, 0.1, 0.1][:, None], xtol=1e-12, ftol=1e-12, gtol=1e-12)
-        e = pose_error(tool_pose(sol.x, flange_T_tool), target)
+        e = pose_error(tool_pose(sol.x, flange_T_tip), target)
         return sol.x, np.linalg.norm(e[:3]) <= tol_m and np.linalg.norm(e[3:]) <= tol_rad
     seed = np.clip(np.asarray(seed, float), LOWER + 1e-9, UPPER - 1e-9)
-    q = _newton(target, flange_T_tool, seed, tol_m, tol_rad)
+    q = _newton(target, flange_T_tip, seed, tol_m, tol_rad)
     if q is not None:
         return q
     seeds = (seed, *_seeds(seed, target[:3, 3]))
@@ -182,7 +182,7 @@ def inverse(target: np.ndarray, flange_T_tool: np.ndarray, seed: np.ndarray,
                      f"(orientation not achievable there)")
 
 
-def tool_pose_and_jacobian(q: np.ndarray, flange_T_tool: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def tool_pose_and_jacobian(q: np.ndarray, flange_T_tip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(base_T_tool shape=(4, 4), the geometric Jacobian shape=(6, 6)) in plain float
     arithmetic: the 250 Hz servo loops (sim and EGM) call this every period, and numpy's
     per-call overhead on 3x3 blocks made joint_frames + jacobian ~4x slower. Same model as
@@ -204,7 +204,7 @@ def tool_pose_and_jacobian(q: np.ndarray, flange_T_tool: np.ndarray) -> tuple[np
         origins.append((px, py, pz))
     base_T_flange = np.array([[cols[0][0], cols[1][0], cols[2][0], px], [cols[0][1], cols[1][1], cols[2][1], py],
                               [cols[0][2], cols[1][2], cols[2][2], pz], [0.0, 0.0, 0.0, 1.0]])
-    T = base_T_flange @ flange_T_tool
+    T = base_T_flange @ flange_T_tip
     tx, ty, tz = T[0, 3], T[1, 3], T[2, 3]
     J = []
     for (zx, zy, zz), (ox, oy, oz) in zip(axes, origins):
@@ -213,13 +213,13 @@ def tool_pose_and_jacobian(q: np.ndarray, flange_T_tool: np.ndarray) -> tuple[np
     return T, np.array(J).T
 
 
-def servo_step(target: np.ndarray, flange_T_tool: np.ndarray, q: np.ndarray, period_s: float = 0.004,
+def servo_step(target: np.ndarray, flange_T_tip: np.ndarray, q: np.ndarray, period_s: float = 0.004,
                max_step_m: float = 2e-3, max_step_rad: float = 0.02) -> np.ndarray:
     """Joint angles for a servo target one control period from the arm at q: one Gauss-Newton
     step when the target is near (the residual is then second order, < 1e-5 m for a 4 ms step),
     the full inverse otherwise. Refuses joint-limit violations like inverse(), and any joint
     motion faster than the joint's rated speed over the period (TooFast)."""
-    T, J = tool_pose_and_jacobian(q, flange_T_tool)
+    T, J = tool_pose_and_jacobian(q, flange_T_tip)
     e = pose_error(T, target)
     q_new = None
     if math.hypot(e[0], e[1], e[2]) <= max_step_m and math.hypot(e[3], e[4], e[5]) <= max_step_rad:
@@ -228,7 +228,7 @@ def servo_step(target: np.ndarray, flange_T_tool: np.ndarray, q: np.ndarray, per
         except np.linalg.LinAlgError:  # exactly singular: the damped general solver below
             pass
     if q_new is None or not ((q_new >= LOWER).all() and (q_new <= UPPER).all()):
-        q_new = inverse(target, flange_T_tool, q)  # says which joint, or finds another branch
+        q_new = inverse(target, flange_T_tip, q)  # says which joint, or finds another branch
     speed = np.abs(q_new - q) / period_s
     if (speed > MAX_SPEED).any():
         i = int(np.argmax(speed / MAX_SPEED))
@@ -239,16 +239,16 @@ def servo_step(target: np.ndarray, flange_T_tool: np.ndarray, q: np.ndarray, per
     return q_new
 
 
-def _newton(target, flange_T_tool, seed, tol_m, tol_rad, iterations: int = 8):
+def _newton(target, flange_T_tip, seed, tol_m, tol_rad, iterations: int = 8):
     """A few damped Gauss-Newton steps from a nearby seed (the servo's case: the previous
     solution, one 4 ms step away). None unless it converges inside the joint limits."""
     q = seed.copy()
     for _ in range(iterations):
         frames = joint_frames(q)
-        e = pose_error(frames[-1] @ flange_T_tool, target)
+        e = pose_error(frames[-1] @ flange_T_tip, target)
         if np.linalg.norm(e[:3]) <= tol_m and np.linalg.norm(e[3:]) <= tol_rad:
             return q if np.all(q >= LOWER) and np.all(q <= UPPER) else None
-        J = _jacobian_from_frames(frames, flange_T_tool)
+        J = _jacobian_from_frames(frames, flange_T_tip)
         q = q + np.linalg.solve(J.T @ J + 1e-9 * np.eye(6), J.T @ e)
     return None
 

@@ -18,6 +18,6 @@ def untare_orientation_change(wrench_S: np.ndarray, base_R_sensor: np.ndarray, m
     """Readings tared at sample tare_index, with the weight's change since then removed."""
     if mass == 0.0:
         return wrench_S
-    S_R_B = np.transpose(base_R_sensor, (0, 2, 1))
-    G = gravity_wrench_in_sensor(S_R_B, mass, com_S, g)
+    sensor_R_base = np.transpose(base_R_sensor, (0, 2, 1))
+    G = gravity_wrench_in_sensor(sensor_R_base, mass, com_S, g)
     return wrench_S - (G - G[tare_index])

@@ -60,12 +60,12 @@ class LinkStats:
 
 
 class EgmArm(Robot):
-    def __init__(self, ft: ForceTorqueSensor, rapid: RapidControl, flange_T_tool: np.ndarray,
-                 tool_R_sensor: np.ndarray, limits: ArmLimits, egm_port: int, rate_hz: float = 250.0,
+    def __init__(self, ft: ForceTorqueSensor, rapid: RapidControl, flange_T_tip: np.ndarray,
+                 tip_R_sensor: np.ndarray, limits: ArmLimits, egm_port: int, rate_hz: float = 250.0,
                  bind_host: str = "0.0.0.0"):
         self.ft, self.rapid, self.limits = ft, rapid, limits
-        self.flange_T_tool = np.asarray(flange_T_tool, float)
-        self.tool_R_sensor = np.asarray(tool_R_sensor, float)
+        self.flange_T_tip = np.asarray(flange_T_tip, float)
+        self.tip_R_sensor = np.asarray(tip_R_sensor, float)
         self.servo_rate_hz = rate_hz
         self.dt = 1.0 / rate_hz
         self.stats = LinkStats()
@@ -245,7 +245,7 @@ class EgmArm(Robot):
         Tk[:3, 3] += away * RETREAT_M * (k + 1) / n
         inside = np.all(Tk[:3, 3] >= self.limits.workspace_min) and np.all(Tk[:3, 3] <= self.limits.workspace_max)
         try:
-            q = _ik_servo(Tk, self.flange_T_tool, self._q_cmd, self.dt) if inside else None
+            q = _ik_servo(Tk, self.flange_T_tip, self._q_cmd, self.dt) if inside else None
         except DriverError:
             q = None
         if q is None or k + 1 >= n:
@@ -265,14 +265,14 @@ class EgmArm(Robot):
         if cmd is None:
             return self._q_cmd
         T = self._law.base_T_tip(cmd, pose_to_matrix(cmd.target), self.dt, self._force_along)
-        return _ik_servo(T, self.flange_T_tool, self._q_cmd, self.dt)
+        return _ik_servo(T, self.flange_T_tip, self._q_cmd, self.dt)
 
     def _force_along(self, direction: np.ndarray) -> float:
         """The finger's force on the environment along direction [N], from the newest samples."""
         batch = self.ft.latest(4)
         if not len(batch.t):
             return 0.0
-        base_R_sensor = K.tool_pose(self._fb.q, self.flange_T_tool)[:3, :3] @ self.tool_R_sensor
+        base_R_sensor = K.tool_pose(self._fb.q, self.flange_T_tip)[:3, :3] @ self.tip_R_sensor
         return float(-(base_R_sensor @ batch.wrench.mean(axis=0)[:3]) @ direction)
 
     def _check_wrench(self, fb: egm.RobotFeedback) -> None:
@@ -300,11 +300,11 @@ class EgmArm(Robot):
                 raise SafetyLimitError(f"wrist torque {tq:.2f} N m over the {self.limits.torque_Nm:.1f} N m limit")
 
     def _check_target(self, q: np.ndarray) -> None:
-        p = K.tool_pose(q, self.flange_T_tool)[:3, 3]
+        p = K.tool_pose(q, self.flange_T_tip)[:3, 3]
         if np.any(p < self.limits.workspace_min) or np.any(p > self.limits.workspace_max):
             raise SafetyLimitError(f"target {np.round(p, 3).tolist()} m outside the workspace "
                                    f"{self.limits.workspace_min.tolist()}..{self.limits.workspace_max.tolist()}")
-        v = float(np.linalg.norm(p - K.tool_pose(self._q_cmd, self.flange_T_tool)[:3, 3])) / self.dt
+        v = float(np.linalg.norm(p - K.tool_pose(self._q_cmd, self.flange_T_tip)[:3, 3])) / self.dt
         if v > 1.05 * self.limits.speed_m_s:
             raise SafetyLimitError(f"tool speed {v:.3f} m/s over the {self.limits.speed_m_s:.2f} m/s limit")
 
@@ -325,11 +325,11 @@ class EgmArm(Robot):
         """RETREAT_M along the load the environment puts on the finger (away from a contact),
         straight up without one (under 3 N: the tool weight's residual after the wrist turns is
         not a contact), at RETREAT_SPEED_M_S: (start pose, direction, periods, period done)."""
-        T = K.tool_pose(self._q_cmd, self.flange_T_tool)
+        T = K.tool_pose(self._q_cmd, self.flange_T_tip)
         away = np.array([0.0, 0.0, 1.0])
         batch = self.ft.latest(1)
         if len(batch.t):
-            f_env = T[:3, :3] @ self.tool_R_sensor @ batch.wrench[-1][:3]  # the load on the tool, {B}
+            f_env = T[:3, :3] @ self.tip_R_sensor @ batch.wrench[-1][:3]  # the load on the tool, {B}
             if np.linalg.norm(f_env) > 3.0:
                 away = f_env / np.linalg.norm(f_env)
         return T, away, max(1, int(math.ceil(RETREAT_M / (RETREAT_SPEED_M_S * self.dt)))), 0
@@ -378,7 +378,7 @@ class EgmArm(Robot):
         return JointState(t=fb.tm_ms / 1000.0, q=fb.q.copy(), qd=np.zeros(6))
 
     def tool_pose(self) -> Pose:
-        return matrix_to_pose(K.tool_pose((self._view or self._fb).q, self.flange_T_tool))
+        return matrix_to_pose(K.tool_pose((self._view or self._fb).q, self.flange_T_tip))
 
     def servo(self, command: ServoCommand) -> Pose:
         self._require_ft()
@@ -422,7 +422,7 @@ class EgmArm(Robot):
         out, prev = [], q0
         for q in qs:
             dq = np.max(np.abs(q - prev))
-            dp = np.linalg.norm(K.tool_pose(q, self.flange_T_tool)[:3, 3] - K.tool_pose(prev, self.flange_T_tool)[:3, 3])
+            dp = np.linalg.norm(K.tool_pose(q, self.flange_T_tip)[:3, 3] - K.tool_pose(prev, self.flange_T_tip)[:3, 3])
             n = max(1, int(math.ceil(max(dq / ((joint_speed or np.inf) * self.dt), dp / (v_max * self.dt),
                                          float(np.max(np.abs(q - prev) / (0.5 * K.MAX_SPEED * self.dt)))))))
             out.extend(prev + (q - prev) * (k / n) for k in range(1, n + 1))
@@ -432,7 +432,7 @@ class EgmArm(Robot):
     def move_to(self, target: Pose, speed: float) -> None:
         self._raise_fault()
         q0 = self._q_cmd.copy()
-        T0, T1 = K.tool_pose(q0, self.flange_T_tool), pose_to_matrix(target)
+        T0, T1 = K.tool_pose(q0, self.flange_T_tip), pose_to_matrix(target)
         n = max(1, int(math.ceil(np.linalg.norm(T1[:3, 3] - T0[:3, 3]) / 0.002)))
         from scipy.spatial.transform import Rotation, Slerp
         rots = Slerp([0, 1], Rotation.from_matrix([T0[:3, :3], T1[:3, :3]]))
@@ -441,7 +441,7 @@ class EgmArm(Robot):
             T = np.eye(4)
             T[:3, :3] = rots([s]).as_matrix()[0]
             T[:3, 3] = (1 - s) * T0[:3, 3] + s * T1[:3, 3]
-            seed = _ik(T, self.flange_T_tool, seed)
+            seed = _ik(T, self.flange_T_tip, seed)
             self._check_box(T[:3, 3])
             qs.append(seed)
         self._run_path(self._timed(qs, q0, None, speed))
@@ -452,7 +452,7 @@ class EgmArm(Robot):
         q0 = self._q_cmd.copy()
         legs = [q0 + (q - q0) * (k / 50) for k in range(1, 51)]
         for qk in legs:
-            self._check_box(K.tool_pose(qk, self.flange_T_tool)[:3, 3])
+            self._check_box(K.tool_pose(qk, self.flange_T_tip)[:3, 3])
         self._run_path(self._timed(legs, q0, speed, None))
 
     def _check_box(self, p: np.ndarray) -> None:
@@ -462,18 +462,18 @@ class EgmArm(Robot):
 
 
 
-def _ik(T, flange_T_tool, seed):
+def _ik(T, flange_T_tip, seed):
     try:
-        return K.inverse(T, flange_T_tool, seed)
+        return K.inverse(T, flange_T_tip, seed)
     except K.OutOfReach as e:
         raise UnreachableError(str(e)) from None
     except K.OutOfLimits as e:
         raise JointLimitError(str(e)) from None
 
 
-def _ik_servo(T, flange_T_tool, q, dt):
+def _ik_servo(T, flange_T_tip, q, dt):
     try:
-        return K.servo_step(T, flange_T_tool, q, dt)
+        return K.servo_step(T, flange_T_tip, q, dt)
     except K.OutOfReach as e:
         raise UnreachableError(str(e)) from None
     except K.OutOfLimits as e:

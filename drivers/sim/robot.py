@@ -23,7 +23,7 @@ class SimRobot(Robot):
     def __init__(self, world: SimWorld, sensor: ForceTorqueSensor | None = None, q0: np.ndarray = HOME,
                  max_force_N: float = 60.0):
         self.world, self.sensor = world, sensor
-        self.flange_T_tool = world.settings.tool.flange_T_tip()
+        self.flange_T_tip = world.settings.tool.flange_T_tip()
         self.max_force_N = max_force_N
         self._q_cmd = np.asarray(q0, float).copy()
         for i in range(6):
@@ -73,8 +73,8 @@ class SimRobot(Robot):
     def ik(self, T: np.ndarray, seed: np.ndarray | None = None, servo: bool = False) -> np.ndarray:
         try:
             if servo:
-                return K.servo_step(T, self.flange_T_tool, self._q_cmd, 1.0 / self.servo_rate_hz)
-            return K.inverse(T, self.flange_T_tool, self._q_cmd if seed is None else seed)
+                return K.servo_step(T, self.flange_T_tip, self._q_cmd, 1.0 / self.servo_rate_hz)
+            return K.inverse(T, self.flange_T_tip, self._q_cmd if seed is None else seed)
         except K.OutOfReach as e:
             raise UnreachableError(str(e)) from None
         except K.OutOfLimits as e:
@@ -86,7 +86,7 @@ class SimRobot(Robot):
     def plan_line(self, target: Pose, step_m: float = 0.002) -> list[np.ndarray]:
         """Joint waypoints of a straight Cartesian line from the current command to target, every
         one checked by IK before any motion."""
-        T0 = K.tool_pose(self._q_cmd, self.flange_T_tool)
+        T0 = K.tool_pose(self._q_cmd, self.flange_T_tip)
         T1 = pose_to_matrix(target)
         n = max(1, int(math.ceil(np.linalg.norm(T1[:3, 3] - T0[:3, 3]) / step_m)))
         rots = Slerp([0, 1], Rotation.from_matrix([T0[:3, :3], T1[:3, :3]]))
@@ -100,7 +100,7 @@ class SimRobot(Robot):
         return qs
 
     def move_to(self, target: Pose, speed: float) -> None:
-        T0 = K.tool_pose(self._q_cmd, self.flange_T_tool)
+        T0 = K.tool_pose(self._q_cmd, self.flange_T_tip)
         dist = float(np.linalg.norm(pose_to_matrix(target)[:3, 3] - T0[:3, 3]))
         qs = self.plan_line(target)
         steps = max(1, int(round(dist / max(speed, 1e-6) / self.world.settings.timestep_s / len(qs))))
@@ -125,8 +125,8 @@ class SimRobot(Robot):
         batch = self.sensor.latest(4)  # the last 8 ms at 500 Hz
         if len(batch.t):
             self._last_wrench = batch.wrench.mean(axis=0)
-        R_BS = self.world.link_pose(self.world.ft_joint)[:3, :3]
-        f_tool_B = R_BS @ self._last_wrench[:3]
+        base_R_sensor = self.world.link_pose(self.world.ft_joint)[:3, :3]
+        f_tool_B = base_R_sensor @ self._last_wrench[:3]
         if np.linalg.norm(f_tool_B) > self.max_force_N:
             self.stop()
             raise SafetyLimitError(f"wrist force {np.linalg.norm(f_tool_B):.1f} N over the {self.max_force_N:.0f} N limit")

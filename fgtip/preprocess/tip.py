@@ -104,14 +104,14 @@ def pivot_frame(trial: Trial, settings: EstimatorSettings,
     # the ball that rolls with the object sits off the reported (rigid-finger) point on a pad
     base_t_ball = deflected_tip(s.base_t_tip, base_R_sensor, raw[:, :3], meta.pad_compliance)
     axis = refined_axis(s.state, base_t_ball, meta.pivot.axis, warnings if warnings is not None else [])
-    O_R_B = pivot_R_base_from_axis(axis)
-    pivot_R_sensor = O_R_B @ base_R_sensor
-    pivot_t_sensor = (base_t_sensor - meta.pivot.point) @ O_R_B.T
+    pivot_R_base = pivot_R_base_from_axis(axis)
+    pivot_R_sensor = pivot_R_base @ base_R_sensor
+    pivot_t_sensor = (base_t_sensor - meta.pivot.point) @ pivot_R_base.T
     wrench = raw
     if settings.filter_fit:
         wrench = median_savgol(raw, settings.median_window, settings.sg_window, settings.sg_order)
     f_O, tau_O = wrench_on_object(wrench, pivot_R_sensor, pivot_t_sensor)
-    tip_O = (base_t_ball - meta.pivot.point) @ O_R_B.T
+    tip_O = (base_t_ball - meta.pivot.point) @ pivot_R_base.T
     f_read = np.einsum("nij,nj->ni", pivot_R_sensor, raw[:, :3])
     t_read = np.einsum("nij,nj->ni", pivot_R_sensor, raw[:, 3:])
     return axis, PivotFrame(t=s.t, state=s.state, tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],

@@ -77,7 +77,7 @@ class HardwareRig(Rig):
             cams = [camera_of(c) for c in cell.cameras]
             for c in cams:
                 self._closers.append(c.close)
-            calib = ToolCalibration(flange_T_tool=np.asarray(t.flange_T_tip, float), tip_t_sensor=t.tip_T_sensor[:3, 3].copy(),
+            calib = ToolCalibration(flange_T_tip=np.asarray(t.flange_T_tip, float), tip_t_sensor=t.tip_T_sensor[:3, 3].copy(),
                                     tip_q_sensor=quat_xyzw_from_matrix(t.tip_T_sensor[:3, :3]),
                                     fingertip_radius=t.fingertip_radius, pad_stiffness=t.pad_stiffness)
             super().__init__(robot, ft, cams, calib, cell.robot.park_q, gravity)
@@ -90,7 +90,7 @@ class HardwareRig(Rig):
         the arm first goes to the park pose by a joint move)."""
         c = self.tool
         w = identify_tool(self.robot, self.ft, self.park_q, c.tip_q_sensor, self.gravity)
-        self.tool = ToolCalibration(c.flange_T_tool, c.tip_t_sensor, c.tip_q_sensor, c.fingertip_radius,
+        self.tool = ToolCalibration(c.flange_T_tip, c.tip_t_sensor, c.tip_q_sensor, c.fingertip_radius,
                                     w.mass, w.com, c.pad_stiffness)
 
     def close(self) -> None:

@@ -30,7 +30,7 @@ class LiveLoad:
                  gravity: float):
         self.tool, self.g = tool, gravity
         self.point = np.asarray(pivot_point, float)
-        self.O_R_B = pivot_R_base_from_axis(axis)
+        self.pivot_R_base = pivot_R_base_from_axis(axis)
         self._tip_R_sensor = rotation_matrices(tool.tip_q_sensor)[0]
         self._R_tare = self._sensor(tare_pose)[0]
 
@@ -41,8 +41,9 @@ class LiveLoad:
 
     def at(self, wrench_S: np.ndarray, pose: Pose) -> PivotLoad:
         """wrench_S: shape=(6,) the tared reading [N, N m]; pose: the tool pose it was read at."""
-        R_BS, t_BS = self._sensor(pose)
-        w = untare_orientation_change(np.vstack([np.zeros(6), wrench_S]), np.stack([self._R_tare, R_BS]),
+        base_R_sensor, base_p_sensor = self._sensor(pose)
+        w = untare_orientation_change(np.vstack([np.zeros(6), wrench_S]), np.stack([self._R_tare, base_R_sensor]),
                                       self.tool.mass, self.tool.com, self.g)[1:]
-        f, tau = wrench_on_object(w, self.O_R_B @ R_BS, np.atleast_2d(self.O_R_B @ (t_BS - self.point)))
-        return PivotLoad(float(f[0, 0]), float(-f[0, 2]), float(tau[0, 1]), self.O_R_B.T @ f[0])
+        pivot_p_sensor = np.atleast_2d(self.pivot_R_base @ (base_p_sensor - self.point))
+        f, tau = wrench_on_object(w, self.pivot_R_base @ base_R_sensor, pivot_p_sensor)
+        return PivotLoad(float(f[0, 0]), float(-f[0, 2]), float(tau[0, 1]), self.pivot_R_base.T @ f[0])

@@ -84,7 +84,7 @@ class AttemptResult:
     fault: Exception | None = None
 
 
-def raised(T: np.ndarray, flange_T_tool: np.ndarray, q_seed: np.ndarray, clearance_m: float,
+def raised(T: np.ndarray, flange_T_tip: np.ndarray, q_seed: np.ndarray, clearance_m: float,
            steps: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """T raised by clearance_m, or by less where the arm does not reach that high (a tall
     object's top): (base_T_tool, its joint angles). The last try is T itself."""
@@ -92,7 +92,7 @@ def raised(T: np.ndarray, flange_T_tool: np.ndarray, q_seed: np.ndarray, clearan
         up = T.copy()
         up[2, 3] += clearance_m * k / steps
         try:
-            return up, K.inverse(up, flange_T_tool, q_seed)
+            return up, K.inverse(up, flange_T_tip, q_seed)
         except K.IKError as e:
             err = e
     raise FgtipError(f"the pose above the press point is out of reach: {err}")
@@ -150,7 +150,7 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
 
     theta, T_touch = 0.0, arc.approach
     try:
-        robot.move_joints(raised(arc.approach, rig.tool.flange_T_tool, arc.q_approach, s.clearance_m)[1],
+        robot.move_joints(raised(arc.approach, rig.tool.flange_T_tip, arc.q_approach, s.clearance_m)[1],
                           s.joint_speed_rad_s)
         robot.move_to(matrix_to_pose(arc.approach), s.approach_speed_m_s)
         ft.tare()

@@ -18,7 +18,7 @@ class ToolCalibration:
     """What the estimator and the live monitor need of the tool: the sensor in the fingertip
     frame, the weight behind the gauges (a tool identification), the fingertip pad."""
 
-    flange_T_tool: np.ndarray  # shape=(4, 4) the fingertip ball centre at the flange
+    flange_T_tip: np.ndarray  # shape=(4, 4) the fingertip ball centre at the flange
     tip_t_sensor: np.ndarray  # shape=(3,) [m]
     tip_q_sensor: np.ndarray  # shape=(4,) x, y, z, w
     fingertip_radius: float  # [m]

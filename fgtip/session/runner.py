@@ -142,7 +142,7 @@ class Session:
     def park(self) -> None:
         """Up off the work, then a joint move to the park pose (out of the cameras' view)."""
         robot = self.rig.robot
-        up, _ = raised(pose_to_matrix(robot.tool_pose()), self.rig.tool.flange_T_tool, robot.joint_state().q,
+        up, _ = raised(pose_to_matrix(robot.tool_pose()), self.rig.tool.flange_T_tip, robot.joint_state().q,
                        self.s.attempt.clearance_m)
         self._phase("move", robot.move_to, matrix_to_pose(up), self.s.attempt.approach_speed_m_s)
         self._phase("move", robot.move_joints, self.rig.park_q, self.s.attempt.joint_speed_rad_s)
@@ -246,7 +246,7 @@ class Session:
                  rest.x_c_prior[1])
         try:
             plan = plan_push(rest.push_point, rest.push_direction, rig.tool.fingertip_radius, self.m_range(rest),
-                             lever, rig.tool.flange_T_tool, rig.park_q, s.push, seed=s.seed,
+                             lever, rig.tool.flange_T_tip, rig.park_q, s.push, seed=s.seed,
                              obstacle=(rest.footprint_hull, rest.top_height))
         except ArcError as e:
             self.rec.fault = f"Mode 1: {e}"
@@ -306,7 +306,7 @@ class Session:
 
     def _arc(self, point, axis, press_point, rest, s: ArcSettings | None = None):
         contact = np.asarray(press_point) + [0.0, 0.0, self.rig.tool.fingertip_radius]
-        return plan_longest_arc(point, axis, contact, self.rig.tool.flange_T_tool, self.rig.park_q,
+        return plan_longest_arc(point, axis, contact, self.rig.tool.flange_T_tip, self.rig.park_q,
                                 press_orientations(rest.x_O), s or self.s.arc,
                                 min_theta_rad=math.radians(self.s.far_min_tilt_deg))
 
@@ -334,7 +334,7 @@ class Session:
             x_c = None if meta.x_c is not None else self._x_c_for_planning(rest)
             priors = resolve_priors(TrialSet("<session>", meta, (), None), s.estimator, x_c=x_c)
             streaming = StreamingEstimator(meta, priors, self.slip, s.estimator, trial_index=index)
-        check = (SlipCheck(self.rig.capture, edge_rest(rest, point, axis), self.rig.tool.flange_T_tool, s.slip)
+        check = (SlipCheck(self.rig.capture, edge_rest(rest, point, axis), self.rig.tool.flange_T_tip, s.slip)
                  if s.vision_checks else None)
         res = self._phase("mode2", run_attempt, self.rig, arc, press_N, s.planner.pull_max_N, check,
                           streaming, s.attempt, on_look=self.recording.look if self.recording else None)
@@ -389,7 +389,7 @@ class Session:
                 continue
             contact = face - (r + 0.001) * d
             try:
-                arc = plan_longest_arc(point, axis, contact, self.rig.tool.flange_T_tool, self.rig.park_q,
+                arc = plan_longest_arc(point, axis, contact, self.rig.tool.flange_T_tip, self.rig.park_q,
                                        [push_orientation(d, deg) for deg in (45.0, 30.0, 60.0, 15.0)], s.arc,
                                        min_theta_rad=math.radians(s.far_min_tilt_deg), approach_dir=d)
             except ArcError as e:

@@ -38,7 +38,7 @@ class SimRig(Rig):
             # the tool's weight from the sensor itself, as a real cell identifies it (not pybullet's masses)
             weight = identify_tool(robot, ft, PARK, tip_q_sensor, w.settings.gravity)
             calib = ToolCalibration(
-                flange_T_tool=robot.flange_T_tool, tip_t_sensor=np.array([-tool.finger_length, 0.0, 0.0]),
+                flange_T_tip=robot.flange_T_tip, tip_t_sensor=np.array([-tool.finger_length, 0.0, 0.0]),
                 tip_q_sensor=tip_q_sensor, fingertip_radius=tool.tip_radius,
                 mass=weight.mass, com=weight.com, pad_stiffness=tool.pad_stiffness)
             super().__init__(robot, ft, cell_cameras(w, seed=seed, noise=noise), calib, PARK, w.settings.gravity)

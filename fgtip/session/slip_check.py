@@ -63,9 +63,9 @@ class SlipCheck:
     while the rig holds the servo loop at the arc's angle (fgtip.session.mode2, Rig.hold_while);
     the sim's world waits for it instead, so sim runs stay deterministic."""
 
-    def __init__(self, capture, rest_edge: Perception, flange_T_tool: np.ndarray,
+    def __init__(self, capture, rest_edge: Perception, flange_T_tip: np.ndarray,
                  s: SlipCheckSettings = SlipCheckSettings()):
-        self.capture, self.rest, self.flange_T_tool, self.s = capture, rest_edge, flange_T_tool, s
+        self.capture, self.rest, self.flange_T_tip, self.s = capture, rest_edge, flange_T_tip, s
         self.looks: list[Look] = []
         self._next = math.radians(s.first_deg)
 
@@ -75,7 +75,7 @@ class SlipCheck:
     def look(self, theta_cmd: float, q: np.ndarray) -> Look:
         self._next = theta_cmd + math.radians(self.s.every_deg)
         clouds = self.capture()
-        robot = tuple(body_capsules(q, self.flange_T_tool))
+        robot = tuple(body_capsules(q, self.flange_T_tip))
         try:
             v = tilt_from_clouds(clouds, self.rest, robot=robot, guess_tilt_rad=theta_cmd)
         except PerceptionError as e:

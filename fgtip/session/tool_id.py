@@ -1,6 +1,6 @@
 """The tool's weight behind the sensor's gauges, identified from the F/T readings in free space:
 tared at one wrist orientation, read at a few others. The change of the reading is the change of
-the tool's gravity wrench seen in {S}: with u_k = S_R_B,k (0, 0, -g), f_k - f_0 = m (u_k - u_0)
+the tool's gravity wrench seen in {S}: with u_k = sensor_R_base,k (0, 0, -g), f_k - f_0 = m (u_k - u_0)
 (linear in the mass) and tau_k - tau_0 = c x (f_k - f_0) (linear in the CoM c in {S}). The
 estimator needs both once the wrist turns after a tare (the arc turns the finger with the object)."""
 from __future__ import annotations
@@ -47,8 +47,8 @@ def identify_tool(robot: Robot, ft: ForceTorqueSensor, q_park: np.ndarray, tip_q
         ft.stop()
         if len(batch.t) == 0:
             raise FgtipError("tool identification: the F/T sensor sent nothing")
-        R_BS = rotation_matrices(pose.q_xyzw)[0] @ tip_R_sensor
-        u.append(R_BS.T @ np.array([0.0, 0.0, -gravity]))
+        base_R_sensor = rotation_matrices(pose.q_xyzw)[0] @ tip_R_sensor
+        u.append(base_R_sensor.T @ np.array([0.0, 0.0, -gravity]))
         w.append(batch.wrench.mean(axis=0))
     robot.move_joints(q_park, joint_speed_rad_s)
     du = np.array(u[1:]) - u[0]

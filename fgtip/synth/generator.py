@@ -55,7 +55,7 @@ class TrialSpec:
 
 
 def edge_frame(obj: SynthObject, spec: TrialSpec, edge: str) -> tuple[np.ndarray, np.ndarray]:
-    """(pivot point in {B}, O_R_B) of the true near or far edge."""
+    """(pivot point in {B}, pivot_R_base) of the true near or far edge."""
     x_near = np.array([-math.cos(spec.yaw), -math.sin(spec.yaw), 0.0])
     p = np.asarray(spec.near_edge_point, float)
     x = x_near if edge == "near" else -x_near
@@ -78,11 +78,12 @@ def sensor_wrench(contact_B: np.ndarray, force_on_object_B: np.ndarray, ball_B: 
                   spec: TrialSpec) -> np.ndarray:
     """Exact load on the tool in {S} about {S} for a point contact. shape=(N, 6)."""
     R_tip = base_R_tip(spec)
-    R_BS = R_tip @ Rotation.from_quat(TIP_Q_SENSOR).as_matrix()
+    base_R_sensor = R_tip @ Rotation.from_quat(TIP_Q_SENSOR).as_matrix()
     sensor_B = ball_B + R_tip @ TIP_T_SENSOR
     f_tool = -force_on_object_B
     tau_tool = np.cross(contact_B - sensor_B, f_tool)
-    return np.column_stack([f_tool @ R_BS, tau_tool @ R_BS])  # rows times R_BS == R_SB applied
+    # rows times base_R_sensor: sensor_R_base applied to each
+    return np.column_stack([f_tool @ base_R_sensor, tau_tool @ base_R_sensor])
 
 
 def stop_angle(x_arm: float, z_c: float, eta: float) -> float:
@@ -151,30 +152,30 @@ def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np
                           fx=np.where(contact, Fu, 0.0), fz=np.where(contact, -Fpress, 0.0)))
         t0 += n / spec.fs
     cat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-    point, O_R_B = edge_frame(obj, spec, spec.edge)
+    point, pivot_R_base = edge_frame(obj, spec, spec.edge)
     zeros = np.zeros_like(cat["t"])
 
     def to_B(x, z):
-        return point + np.column_stack([x, zeros, z]) @ O_R_B
+        return point + np.column_stack([x, zeros, z]) @ pivot_R_base
 
     contact_B, ball_B = to_B(cat["cx"], cat["cz"]), to_B(cat["bx"], cat["bz"])
-    f_B = np.column_stack([cat["fx"], zeros, cat["fz"]]) @ O_R_B
+    f_B = np.column_stack([cat["fx"], zeros, cat["fz"]]) @ pivot_R_base
     w = sensor_wrench(contact_B, f_B, ball_B, spec)
     reading = sensor_reading(w, cat["t"], noise, rng)
     q = Rotation.from_matrix(base_R_tip(spec)).as_quat()
     pose = PoseStream(t=cat["t"].copy(), base_t_tip=ball_B + rng.normal(size=ball_B.shape) * noise.pose_sd,
                       base_q_tip=np.tile(q, (len(cat["t"]), 1)), state=cat["state"].astype(int))
     ft = FtStream(t=cat["t"].copy(), wrench=reading)
-    vision = vision_pivot(point, O_R_B, noise, rng)
-    return ft, pose, vision, {"point": point.tolist(), "axis": O_R_B[1].tolist(), "hysteresis_Nm": b,
+    vision = vision_pivot(point, pivot_R_base, noise, rng)
+    return ft, pose, vision, {"point": point.tolist(), "axis": pivot_R_base[1].tolist(), "hysteresis_Nm": b,
                               "stop_angle_rad": th_max}
 
 
-def vision_pivot(point: np.ndarray, O_R_B: np.ndarray, noise: NoiseModel, rng) -> dict:
+def vision_pivot(point: np.ndarray, pivot_R_base: np.ndarray, noise: NoiseModel, rng) -> dict:
     e = np.array([rng.normal(0, noise.pivot_sd), rng.uniform(-0.02, 0.02), rng.normal(0, noise.pivot_sd)])
     yaw = rng.normal(0, noise.axis_sd)
-    axis = Rotation.from_euler("z", yaw).as_matrix() @ O_R_B[1]
-    return {"point": (point + e @ O_R_B).tolist(), "axis": axis.tolist(),
+    axis = Rotation.from_euler("z", yaw).as_matrix() @ pivot_R_base[1]
+    return {"point": (point + e @ pivot_R_base).tolist(), "axis": axis.tolist(),
             "sd_m": max(noise.pivot_sd, 1e-4)}
 
 
@@ -182,8 +183,8 @@ def simulate_push(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np.
     """Mode 1: push low on the near face, away from the robot.
     Returns (FtStream, PoseStream, truth {"f_t", "f_down"} [N])."""
     g, v, r = spec.gravity, spec.speed, spec.fingertip_radius
-    point, O_R_B = edge_frame(obj, spec, "near")
-    u = -O_R_B[0]  # into the object
+    point, pivot_R_base = edge_frame(obj, spec, "near")
+    u = -pivot_R_base[0]  # into the object
     kdown = 0.05  # the finger's friction presses down a little: f_down = kdown * f_t
     f_slip = obj.mu_t * obj.m * g / (1 - obj.mu_t * kdown)
     t_ramp = f_slip / (spec.contact_stiffness * v)
@@ -206,7 +207,7 @@ def simulate_push(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np.
         t0 += n / spec.fs
         x0 = x[-1] + (v / spec.fs if moving else 0.0)
     t, state, f, x = map(np.concatenate, (ts, states, F, xs))
-    start = point - O_R_B[0] * 0.0 + Z_UP * spec.push_height + (-u) * (r + gap)
+    start = point - pivot_R_base[0] * 0.0 + Z_UP * spec.push_height + (-u) * (r + gap)
     ball_B = start + x[:, None] * u
     contact_B = ball_B + r * u
     f_B = f[:, None] * u - (kdown * f)[:, None] * Z_UP

@@ -184,15 +184,15 @@ def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, real: R
         dx, dz = comp * Fu, -comp * c["Fp"]
     Fz = np.where(c["contact"], -c["Fp"], 0.0)
     ball_x, ball_z = cx + r * nx, cz + r * nz + c["lift"]
-    point, O_R_B = edge_frame(obj, replace(spec, near_edge_point=RELEASE_EDGE, yaw=0.0), edge)
-    point = point + placement * O_R_B[0]
+    point, pivot_R_base = edge_frame(obj, replace(spec, near_edge_point=RELEASE_EDGE, yaw=0.0), edge)
+    point = point + placement * pivot_R_base[0]
     zeros = np.zeros_like(th)
 
     def to_B(x, z):
-        return point + np.column_stack([x, zeros, z]) @ O_R_B
+        return point + np.column_stack([x, zeros, z]) @ pivot_R_base
 
     contact_B, ball_B = to_B(cx, cz), to_B(ball_x, ball_z)
-    f_B = np.column_stack([Fu, zeros, Fz]) @ O_R_B
+    f_B = np.column_stack([Fu, zeros, Fz]) @ pivot_R_base
     w = _sensor_wrench(contact_B, f_B, ball_B)
     t_end = float(c["t"][-1])
     t_ft = _clock(t_end, real.ft_rate_hz, real.clock_jitter_frac, rng)
@@ -204,7 +204,7 @@ def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, real: R
     q = Rotation.from_matrix(RELEASE_BASE_R_TIP).as_quat()
     pose = PoseStream(t=t_pose, base_t_tip=pos + rng.normal(size=pos.shape) * noise.pose_sd,
                       base_q_tip=np.tile(q, (len(t_pose), 1)), state=c["state"][k].astype(int))
-    truth = {"point": point.tolist(), "axis": O_R_B[1].tolist(), "hysteresis_Nm": b, "stop_angle_rad": th_max,
+    truth = {"point": point.tolist(), "axis": pivot_R_base[1].tolist(), "hysteresis_Nm": b, "stop_angle_rad": th_max,
              "press_a_m": a, "press_N": Fp, "skid_frac": skid, "creep_m": creep, "compliance_m_per_N": comp}
     return FtStream(t=t_ft, wrench=reading), pose, truth
 
@@ -230,8 +230,8 @@ def simulate_push(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, real: Re
     ph = rng.uniform(0, 2 * math.pi, 3)
     wob = 1 + real.friction_wobble_rel * np.sqrt(2 / 3) * np.sin(np.outer(t, 2 * math.pi * k) + ph).sum(axis=1)
     f = f_slip * shape * np.where(shape >= 1, wob, 1.0)
-    point, O_R_B = edge_frame(obj, replace(spec, near_edge_point=RELEASE_EDGE, yaw=0.0), "near")
-    u_dir = -O_R_B[0]  # into the object, away from the robot
+    point, pivot_R_base = edge_frame(obj, replace(spec, near_edge_point=RELEASE_EDGE, yaw=0.0), "near")
+    u_dir = -pivot_R_base[0]  # into the object, away from the robot
     ball_B = point + np.array([0, 0, spec.push_height]) - u_dir * real.fingertip_radius_m + 0 * t[:, None]
     contact_B = ball_B + real.fingertip_radius_m * u_dir
     f_B = f[:, None] * u_dir - (kdown * f)[:, None] * np.array([0, 0, 1.0])

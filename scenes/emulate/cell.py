@@ -107,7 +107,7 @@ class EmulatedCell:
             self.http = NetFtHttp(cal, host=n.address, port=n.http_port)
             self._closers.append(self.http.close)
             w.every(n.rate_hz, lambda world: self.rdt.publish(self.ft.raw(), world.time))
-            self.controller = EmulatedController(cell.robot.park_q, self.arm.flange_T_tool,
+            self.controller = EmulatedController(cell.robot.park_q, self.arm.flange_T_tip,
                                                  ("127.0.0.1", cell.robot.egm_port), o.egm_faults,
                                                  period_s=1.0 / cell.egm_hz)
             self._closers.append(self.controller.close)

@@ -33,12 +33,12 @@ class EmulatedController:
     the "egm" command, takes the newest EgmSensor as the joint target. A target further than the
     joints can turn in one period is clipped (the real controller's speed supervision would stop)."""
 
-    def __init__(self, q0: np.ndarray, flange_T_tool: np.ndarray, egm_address: tuple[str, int],
+    def __init__(self, q0: np.ndarray, flange_T_tip: np.ndarray, egm_address: tuple[str, int],
                  faults: LinkFaults = LinkFaults(), reply_timeout_s: float = 0.05, period_s: float = 0.004):
         self.state = RapidState()
         self.lock = threading.Lock()  # RWS threads and the period
         self.q_target = np.asarray(q0, float).copy()
-        self.flange_T_tool = flange_T_tool
+        self.flange_T_tip = flange_T_tip
         self.period_s, self.reply_timeout_s = period_s, reply_timeout_s
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._sock.bind(("127.0.0.1", 0))
@@ -150,14 +150,14 @@ class EmulatedController:
 
     def _retreat_step(self, q: np.ndarray) -> None:
         if not self._retreat:
-            T = K.tool_pose(q, self.flange_T_tool)
+            T = K.tool_pose(q, self.flange_T_tip)
             n = int(np.ceil(RETREAT_M / (RETREAT_SPEED_M_S * self.period_s)))
             seed, path = q, []
             for k in range(1, n + 1):
                 Tk = T.copy()
                 Tk[2, 3] += RETREAT_M * k / n
                 try:
-                    seed = K.servo_step(Tk, self.flange_T_tool, seed, self.period_s)
+                    seed = K.servo_step(Tk, self.flange_T_tip, seed, self.period_s)
                 except K.IKError:
                     break
                 path.append(seed)
