@@ -55,11 +55,11 @@ def main(argv=None) -> int:
             ap.error("--realism goes with the coverage bench")
         a.which = "realism"
     bench = importlib.import_module(f"fgtip.bench.{a.which}")
+    origin = provenance(list(sys.argv[1:] if argv is None else argv), 0.0)  # the tree as the run starts
     t0 = time.perf_counter()
     r = bench.run(**BENCHES[a.which](a))
     print(bench.report(r))
-    r["provenance"] = provenance(list(sys.argv[1:] if argv is None else argv), time.perf_counter() - t0)
-    r["provenance"]["bench"] = a.which
+    r["provenance"] = {**origin, "bench": a.which, "wall_s": round(time.perf_counter() - t0, 1)}
     if a.json:
         with open(a.json, "w") as f:
             json.dump(r, f, indent=2)

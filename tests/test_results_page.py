@@ -1,0 +1,48 @@
+"""docs/results.md and the README table come from the benches' JSON (fgtip.bench.results)."""
+import json
+
+import pytest
+
+from fgtip.bench import results
+
+pytestmark = pytest.mark.unit
+
+PROV = {"bench": "session", "command": "python -m fgtip.bench session --json s.json", "commit": "abc1234",
+        "local_changes": False, "date": "2026-12-17 09:00 UTC", "machine": "x86_64, 2 cores", "wall_s": 1200.0}
+
+
+def _session():
+    fused = {"m": {"mean": 0.68, "sd": 0.0093, "truth": 0.676, "rel_err": 0.68 / 0.676 - 1, "in_ci95": True},
+             "z_c": {"mean": 0.1499, "sd": 0.0021, "truth": 0.15, "rel_err": 0.1499 / 0.15 - 1, "in_ci95": True},
+             "mu_t": {"mean": 0.15, "sd": 0.0022, "truth": 0.156, "rel_err": 0.15 / 0.156 - 1, "in_ci95": False}}
+    box = {"trials": 10, "trials_complete": 9, "fused": fused, "pivots": 2, "attempts": 20, "edges": 20,
+           "wall_s": 440.0, "yaw_drift_deg": None}
+    return {"objects": {"box": box}, "n_covered": 29, "coverage_95": 29 / 30, "trial_wall_s": 44.0,
+            "sim_realtime_factor": 3.6, "poses": "default", "out": "/tmp/x", "provenance": PROV}
+
+
+def test_the_readme_table_says_what_the_json_holds():
+    table = results.session_table(_session())
+    row = next(line for line in table.splitlines() if line.startswith("| box"))
+    assert "9/10" in row and "0.68 ± 0.0093 kg (+0.59 %)" in row and "outside its 95 %" in row
+    assert "+4.59 % / +0.67 % / −4.49 %" in row  # the paper's box against the same truth
+    assert "at abc1234, 2026-12-17 09:00 UTC" in table and "29 of the per-trial" in table
+
+
+def test_a_file_without_provenance_is_one_line_naming_it(tmp_path):
+    (tmp_path / "old.json").write_text(json.dumps({"objects": {}}))
+    with pytest.raises(SystemExit, match=r"old\.json: provenance\.bench"):
+        results.main([str(tmp_path), "--out", str(tmp_path / "r.md")])
+
+
+def test_the_readme_block_is_replaced_and_the_rest_kept(tmp_path):
+    (tmp_path / "json").mkdir()
+    (tmp_path / "json" / "session.json").write_text(json.dumps(_session()))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"before\n{results.BEGIN}\nold table\n{results.END}\nafter\n")
+    assert results.main([str(tmp_path / "json"), "--out", str(tmp_path / "r.md"), "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert text.startswith("before\n") and text.endswith("after\n") and "old table" not in text and "| box" in text
+    page = (tmp_path / "r.md").read_text()
+    assert "abc1234" in page and "Not run for this page" in page
+    assert "m 0.68±0.0093 (+0.59%)*" in page  # the bench's own report, rendered from the JSON
