@@ -19,7 +19,7 @@ class Outcome(StrEnum):
         return Outcome.ABORTED if self is Outcome.PULL_LIMITED else self
 
 
-class Stop(StrEnum):
+class ArcStop(StrEnum):
     """Why an attempt's arc ended."""
     THETA_MAX = "theta_max"  # the planned arc's end
     ETA = "eta"  # the balancing moment fell to eta of its peak

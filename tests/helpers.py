@@ -74,8 +74,10 @@ def independent_fit(directory: str) -> dict:
     """m, z_c, mu_t of a session's trial directory without the factor graph: per trial the linear
     moment fit tau = A cos(theta) - B sin(theta) (+ sign b) about the arc's circle-fit pivot
     (A = m g x_arm, B = m g z_c), the near and far edges' A summed over the width (x_arm + x_arm'
-    = W), z_c from B, mu_t from the push's slip force. Shares the lifting of the samples into the
-    pivot frame with the estimator; not its fusion, its nuisance terms or its noise model."""
+    = W), z_c from B, mu_t from the push's slip force. It shares the estimator's preprocessing
+    (the samples lifted into the pivot frame; the same fit seeds the graph) but not the graph, the
+    pivot offsets, bias drift and hysteresis priors, the noise scales or the fusion: it checks
+    that those do not move the estimate away from what the samples say, not the lifting."""
     import numpy as np
 
     from core.trial.reader import read_trial_set

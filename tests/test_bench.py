@@ -26,11 +26,13 @@ def test_planner_bench_writes_the_issue_s_keys():
     assert {"planner_mean_attempts", "paper_rule_mean_attempts", "planner_mean_force_N", "paper_rule_mean_force_N",
             "force_limit_violations", "solve_ms_median", "objects"} <= set(r)
     # (no check of force_limit_violations: the solver's bounds make it 0 whatever the planner does)
-    assert len(r["objects"]) == 12 and r["n_objects"] == 12
-    assert r["tippable"] + r["untippable"] == 12 and r["planner_tipped"] <= r["tippable"]
-    # every untippable object stops, saying why; the planner tips the tippable ones in fewer attempts
+    assert len(r["objects"]) == 12
+    # the planner tips every object that can be tipped within the limits, in fewer attempts and with
+    # less press than the paper's rule; every other object stops, saying why
+    assert r["planner_tipped"] == r["tippable"] > 0
+    assert r["planner_mean_attempts"] < r["paper_rule_mean_attempts"]
+    assert r["planner_mean_total_force_N"] < r["paper_rule_mean_total_force_N"]
     assert r["untippable_stopped_with_reason"] == r["untippable"]
-    assert r["planner_mean_attempts"] <= r["paper_rule_mean_attempts"]
     assert math.isfinite(r["planner_mean_attempts"]) and "paper rule" in planner.report(r)
 
 

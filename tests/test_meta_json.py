@@ -46,3 +46,29 @@ def test_a_pad_stiffness_and_no_optional_keys():
     out = meta_json(parse_meta("meta.json", d))
     assert out["tool"]["pad_stiffness"] == pytest.approx(1e4, rel=1e-12)
     assert not {"x_c", "width", "fingertip_radius", "ground_truth", "object"} & set(out)
+
+
+def test_the_session_writes_what_it_measured_and_refuses_what_the_reader_would():
+    from types import SimpleNamespace
+
+    from core.errors import TrialFormatError
+    from fgtip.session.rig import ToolCalibration
+    from fgtip.session.runner import object_meta
+
+    tool = ToolCalibration(np.eye(4), np.array([-0.1, 0.0, 0.0]), np.array([0.0, 0.0, 0.0, 1.0]), 0.005,
+                           mass=0.2, com=np.array([0.0, 0.0, 0.03]), pad_stiffness=7000.0)
+    rest = SimpleNamespace(pivot_point=np.array([0.4, 0.0, 0.0]), pivot_axis=np.array([0.0, 1.0, 0.0]),
+                           width=0.1, width_sd=0.0014, x_c_prior=(0.05, 0.029))
+    truth = {"m": 0.676, "x_c": 0.05, "z_c": 0.15}
+    d = meta_json(object_meta(tool, 9.81, rest, 0.002, None, "box", truth))
+    assert d["tool"] == {"mass": 0.2, "com": [0.0, 0.0, 0.03], "pad_stiffness": 7000.0}
+    assert d["tip_T_sensor"] == {"xyz": [-0.1, 0.0, 0.0], "qxyzw": [0.0, 0.0, 0.0, 1.0]}
+    assert d["pivot"] == {"point": [0.4, 0.0, 0.0], "axis": [0.0, 1.0, 0.0], "sd_m": 0.002}
+    assert d["width"] == {"mean": 0.1, "sd": 0.0014} and "x_c" not in d and d["fingertip_radius"] == 0.005
+    assert d["vision_x_c_prior"]["mean"] == 0.05 and d["object"] == "box"
+    assert d["ground_truth"]["theta_star"] == pytest.approx(np.arctan2(0.05, 0.15))
+    one_pivot = meta_json(object_meta(tool, 9.81, rest, 0.002, (0.05, 0.0), "box", None))
+    assert one_pivot["x_c"] == {"mean": 0.05, "sd": 0.0} and "ground_truth" not in one_pivot
+    tilted = SimpleNamespace(**{**vars(rest), "pivot_axis": np.array([0.0, 0.9, 0.44])})
+    with pytest.raises(TrialFormatError, match="meta.json: pivot.axis: not horizontal"):
+        object_meta(tool, 9.81, tilted, 0.002, None, "box", None)

@@ -17,7 +17,7 @@ from fgtip.perception.pipeline import perceive
 from fgtip.session.__main__ import main
 from fgtip.session.execute import execute
 from fgtip.session.mode2 import run_attempt
-from fgtip.session.runner import SessionSettings, edge_geometry
+from fgtip.session.runner import SessionSettings, edge_geometry, object_meta
 from fgtip.session.sim_rig import SimRig
 from fgtip.session.slip_check import SlipCheck, edge_rest
 from fgtip.session.trial_dir import CLOUDS_FILE, SessionDirectory
@@ -270,10 +270,10 @@ def test_the_issue_bar_four_objects_ten_trials_each(tmp_path, poses):
 
 
 def test_the_live_posterior_updates_while_tipping_and_can_end_the_arc_early(box_cell):
+    from dataclasses import replace
     from dataclasses import replace as dc_replace
 
-    from core.trial.reader import parse_meta
-    from core.trial.records import TrialSet
+    from core.trial.records import Pivot, TrialSet
     from fgtip.estimator import resolve_priors
     from fgtip.session.mode2 import AttemptSettings
     from fgtip.settings import EstimatorSettings
@@ -282,9 +282,8 @@ def test_the_live_posterior_updates_while_tipping_and_can_end_the_arc_early(box_
     rig.robot.move_joints(rig.park_q, 0.8)
     rest = perceive(rig.capture())
     point, axis, cands = edge_geometry(rest, "near")
-    meta = parse_meta("live", {**rig.tool.meta(rig.gravity), "pivot": {"point": point.tolist(), "axis": axis.tolist(),
-                                                                      "sd_m": 0.002},
-                               "x_c": {"mean": rest.x_c_prior[0], "sd": rest.x_c_prior[1]}})
+    meta = replace(object_meta(rig.tool, rig.gravity, rest, 0.002, rest.x_c_prior, "box", None),
+                   pivot=Pivot(point, axis, 0.002))
     streaming = StreamingEstimator(meta, resolve_priors(TrialSet("live", meta, (), None), EstimatorSettings()))
     arc = plan_longest_arc(point, axis, cands[0][2] + [0, 0, rig.tool.fingertip_radius], rig.tool.flange_T_tip,
                            rig.park_q, press_orientations(rest.x_O))

@@ -91,3 +91,12 @@ def test_streaming_sd_stays_honest_under_correlated_noise():
         s, b = live.estimate(k), batch.estimate(k)
         assert s.sd >= 0.7 * b.sd, k
         assert abs(s.mean - gt[k]) < 3 * s.sd and abs(b.mean - gt[k]) < 3 * b.sd, k
+
+
+def test_finish_estimates_the_whole_trial(streamed):
+    ds, ts, se, history = streamed
+    fin, gt = se.finish().fused, ds.meta["ground_truth"]
+    for k in ("m", "z_c", "mu_t"):
+        e = fin.estimate(k)
+        assert abs(e.mean - gt[k]) < 3 * e.sd, k
+        assert e.sd < se.posterior().estimate(k).sd * 1.1  # the offline pipeline is at least as sure

@@ -1,6 +1,8 @@
 """The vision look runs on a worker thread: on the emulated cell (real-time pace, the drivers over
-loopback) the EGM loop answers the controller every period and the session's servo loop keeps
-holding the press while a look runs."""
+loopback) the session's servo loop keeps holding and recording, period after period, while a look
+runs, and the EGM loop answers every message as promptly as without a look. (The EGM loop has its
+own thread, so it would answer during an inline look too: what tells the two apart is the
+session's loop.)"""
 import time
 
 import numpy as np

@@ -23,21 +23,21 @@ def rotation_matrices(q_xyzw: np.ndarray) -> np.ndarray:
 
 def base_pose_sensor(base_t_tip: np.ndarray, base_R_tip: np.ndarray,
                      tip_t_sensor: np.ndarray, tip_R_sensor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """base_T_sensor = base_T_tip * tip_T_sensor. Returns (base_R_sensor (N,3,3), base_t_sensor (N,3))."""
+    """base_T_sensor = base_T_tip * tip_T_sensor. Returns (base_R_sensor (N,3,3), base_p_sensor (N,3))."""
     base_R_sensor = base_R_tip @ tip_R_sensor
-    base_t_sensor = base_t_tip + base_R_tip @ tip_t_sensor
-    return base_R_sensor, base_t_sensor
+    base_p_sensor = base_t_tip + base_R_tip @ tip_t_sensor
+    return base_R_sensor, base_p_sensor
 
 
 def wrench_on_object(wrench_S: np.ndarray, pivot_R_sensor: np.ndarray,
-                     pivot_t_sensor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                     pivot_p_sensor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Load the tool applies on the object, in {O}, about the origin of {O}.
 
     wrench_S: shape=(N, 6) load the environment applies to the tool in {S} about {S} [N, N m].
-    pivot_R_sensor: shape=(N, 3, 3) or (3, 3). pivot_t_sensor: shape=(N, 3) [m].
+    pivot_R_sensor: shape=(N, 3, 3) or (3, 3). pivot_p_sensor: shape=(N, 3) [m].
     f_O = -R f_S;  tau_O = -(R tau_S + p x R f_S). Returns (f_O (N,3) [N], tau_O (N,3) [N m]).
     """
     R = np.broadcast_to(pivot_R_sensor, (len(wrench_S), 3, 3))
     f_in_O = np.einsum("nij,nj->ni", R, wrench_S[:, :3])
     t_in_O = np.einsum("nij,nj->ni", R, wrench_S[:, 3:])
-    return -f_in_O, -(t_in_O + np.cross(pivot_t_sensor, f_in_O))
+    return -f_in_O, -(t_in_O + np.cross(pivot_p_sensor, f_in_O))

@@ -69,7 +69,7 @@ def meta_json(m: ObjectMeta) -> dict:
     if m.pad_compliance_range is not None:
         tool["pad_compliance_m_per_N"] = vec(m.pad_compliance_range)
     elif m.pad_compliance > 0:
-        tool["pad_stiffness"] = 1.0 / m.pad_compliance
+        tool["pad_stiffness"] = float(f"{1.0 / m.pad_compliance:.12g}")  # the k it came from, not 1/(1/k)
     if m.skid_frac is not None:
         tool["skid_frac"] = vec(m.skid_frac)
     d["tool"] = tool
@@ -87,4 +87,4 @@ def meta_json(m: ObjectMeta) -> dict:
         d["push_base_q_tip"] = vec(m.push_base_q_tip)
     if m.ground_truth is not None:
         d["ground_truth"] = dict(m.ground_truth)
-    return {**d, **m.extra}
+    return {**m.extra, **d}  # a carried key never overrides one the reader interprets

@@ -2,6 +2,9 @@
 again offline (`load_clouds` gives back the PointClouds that `perceive` takes)."""
 from __future__ import annotations
 
+import os
+import zipfile
+
 import numpy as np
 
 from core.errors import FgtipError
@@ -17,7 +20,10 @@ def save_clouds(path: str, clouds: list[PointCloud]) -> None:
         arrays[f"{i}_serial"] = np.array(c.serial)
         arrays[f"{i}_intrinsics"] = np.array(c.intrinsics if c.intrinsics is not None else [], float)
         arrays[f"{i}_image_size"] = np.array(c.image_size if c.image_size is not None else [], int)
-    np.savez(path, **arrays)  # float noise does not compress: zlib saved 8 % for 1.5 s
+    part = path + ".part"
+    with open(part, "wb") as f:
+        np.savez(f, **arrays)  # float noise does not compress: zlib saved 8 % for 1.5 s
+    os.replace(part, path)
 
 
 def load_clouds(path: str) -> list[PointCloud]:
@@ -32,5 +38,5 @@ def load_clouds(path: str) -> list[PointCloud]:
                                       intrinsics=tuple(float(v) for v in intr) if len(intr) else None,
                                       image_size=tuple(int(v) for v in size) if len(size) else None))
             return out
-    except (OSError, KeyError, ValueError) as e:
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as e:
         raise FgtipError(f"{path}: not a clouds file ({e})") from None

@@ -98,7 +98,7 @@ def pivot_frame(trial: Trial, settings: EstimatorSettings,
     s = sync(trial.ft, trial.pose)
     meta = trial.meta
     base_R_tip = rotation_matrices(s.base_q_tip)
-    base_R_sensor, base_t_sensor = base_pose_sensor(
+    base_R_sensor, base_p_sensor = base_pose_sensor(
         s.base_t_tip, base_R_tip, meta.tip_t_sensor, rotation_matrices(meta.tip_q_sensor)[0])
     raw = untare_orientation_change(s.wrench, base_R_sensor, meta.tool_mass, meta.tool_com, meta.gravity)
     # the ball that rolls with the object sits off the reported (rigid-finger) point on a pad
@@ -106,16 +106,16 @@ def pivot_frame(trial: Trial, settings: EstimatorSettings,
     axis = refined_axis(s.state, base_t_ball, meta.pivot.axis, warnings if warnings is not None else [])
     pivot_R_base = pivot_R_base_from_axis(axis)
     pivot_R_sensor = pivot_R_base @ base_R_sensor
-    pivot_t_sensor = (base_t_sensor - meta.pivot.point) @ pivot_R_base.T
+    pivot_p_sensor = (base_p_sensor - meta.pivot.point) @ pivot_R_base.T
     wrench = raw
     if settings.filter_fit:
         wrench = median_savgol(raw, settings.median_window, settings.sg_window, settings.sg_order)
-    f_O, tau_O = wrench_on_object(wrench, pivot_R_sensor, pivot_t_sensor)
+    f_O, tau_O = wrench_on_object(wrench, pivot_R_sensor, pivot_p_sensor)
     tip_O = (base_t_ball - meta.pivot.point) @ pivot_R_base.T
     f_read = np.einsum("nij,nj->ni", pivot_R_sensor, raw[:, :3])
     t_read = np.einsum("nij,nj->ni", pivot_R_sensor, raw[:, 3:])
     return axis, PivotFrame(t=s.t, state=s.state, tau_y=tau_O[:, 1], force_xz=f_O[:, [0, 2]],
-                      tip_q=tip_O[:, [0, 2]], sensor_q=pivot_t_sensor[:, [0, 2]],
+                      tip_q=tip_O[:, [0, 2]], sensor_q=pivot_p_sensor[:, [0, 2]],
                       reading_O=np.column_stack([f_read[:, 0], f_read[:, 2], t_read[:, 1]]),
                       force_norm=np.linalg.norm(s.wrench[:, :3], axis=1))
 

@@ -17,7 +17,7 @@ import time
 
 from core.cli import OneLineParser, UsageError, mean_sd, parse_pose, quiet_native_stderr
 from core.errors import FgtipError
-from drivers.cell import CellError
+from drivers.cell import CellError, load_cell
 from fgtip.report import format_table
 from fgtip.session.execute import execute
 from fgtip.session.report import EXIT_BAD_INPUT, EXIT_FAILED
@@ -81,8 +81,7 @@ def open_rig(a):
 
 def open_hardware(a):
     """The cell file checked, then everything connected (nothing moves yet)."""
-    from drivers.cell import load_cell
-    from fgtip.session.hardware_rig import HardwareRig
+    from fgtip.session.hardware_rig import HardwareRig  # here: the sim needs none of the real drivers
     if not a.cell:
         raise UsageError("--driver hardware needs --cell CELL.toml")
     if a.pose:

@@ -16,7 +16,7 @@ import numpy as np
 from core.errors import FgtipError
 from core.interfaces import Pose, ServoCommand, matrix_to_pose, pose_to_matrix
 from core.models import irb120 as K
-from core.outcomes import Outcome, Stop, Verdict
+from core.outcomes import ArcStop, Outcome, Verdict
 from core.trial.records import STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream
 from drivers.errors import DriverError
 from fgtip.session.live_load import LiveLoad
@@ -74,7 +74,7 @@ class AttemptResult:
     press_N: float  # commanded [N]
     peak_pull_N: float  # the largest pull along x_O [N]
     theta_reached_rad: float  # the arc's angle at the stop
-    stop: Stop
+    stop: ArcStop
     looks: list[Look]
     ft: FtStream | None
     pose: PoseStream | None
@@ -119,7 +119,7 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
     t_wall = time.perf_counter()
     rec = StreamRecorder(robot, ft)
     dt = 1.0 / robot.servo_rate_hz
-    res = AttemptResult(Outcome.ABORTED, press_N or 0.0, 0.0, 0.0, Stop.FAULT, check.looks if check else [], None, None)
+    res = AttemptResult(Outcome.ABORTED, press_N or 0.0, 0.0, 0.0, ArcStop.FAULT, check.looks if check else [], None, None)
     d = arc.approach_dir
 
     def cmd(T, force=press_N, arc_phase=False):
@@ -170,7 +170,7 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
         radius = float(np.linalg.norm(np.cross(arc.axis, touch - arc.pivot_point)))
         omega = arc.speed_m_s / radius  # [rad/s] the planned speed on the circle the finger is on
         eta, recent, step = EtaStop(s.eta, min_peak=0.0), [], 0
-        outcome, stop, detail = Outcome.TIPPED, Stop.THETA_MAX, ""
+        outcome, stop, detail = Outcome.TIPPED, ArcStop.THETA_MAX, ""
         while theta < arc.thetas[-1]:
             theta = min(theta + omega * dt, arc.thetas[-1])
             robot.servo(cmd(arc.pose_at(theta, T_touch), arc_phase=True))
@@ -181,29 +181,29 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
                 zc = res.track[-1][2].get("z_c") if res.track else None
                 if (s.zc_sd_stop_m and zc and zc[1] is not None and zc[1] < s.zc_sd_stop_m
                         and theta > math.radians(s.zc_stop_from_deg)):
-                    stop = Stop.ZC_SD
+                    stop = ArcStop.ZC_SD
                     break
             if step % s.look_every == 0:
                 now = _mean_load(load, w, robot.tool_pose())
                 if now is not None:
                     res.peak_pull_N = max(res.peak_pull_N, now.pull_N)
                     if now.pull_N >= pull_max_N:
-                        outcome, stop, detail = Outcome.PULL_LIMITED, Stop.PULL_LIMIT, (
+                        outcome, stop, detail = Outcome.PULL_LIMITED, ArcStop.PULL_LIMIT, (
                             f"the pull reached its {pull_max_N:.0f} N limit at {math.degrees(theta):.1f} deg of arc")
                         break
                     if now.pull_N < -s.hold_back_share * res.peak_pull_N and theta > math.radians(s.eta_from_deg):
-                        stop = Stop.HOLD_BACK
+                        stop = ArcStop.HOLD_BACK
                         break
                     recent = (recent + [now.moment_Nm])[-s.median_looks:]
                     if eta.update(float(np.median(recent))) and theta > math.radians(s.eta_from_deg):
-                        stop = Stop.ETA
+                        stop = ArcStop.ETA
                         break
             if check is not None and check.due(theta):
                 look = look_while_holding(rig, check, theta, hold)
                 if on_look:
                     on_look(look)
                 if look.verdict in (Verdict.FINGER_SLIPPED, Verdict.TABLE_SLID):
-                    outcome, stop, detail = Outcome(look.verdict), Stop.VISION, look.detail
+                    outcome, stop, detail = Outcome(look.verdict), ArcStop.VISION, look.detail
                     break
         res.theta_reached_rad = theta
         if outcome == Outcome.TIPPED and check is not None:  # the object is where the arc says, at the stop
@@ -226,11 +226,11 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
         res.outcome, res.stop, res.detail = outcome, stop, detail
     except (DriverError, FgtipError) as e:
         robot.stop()
-        res.outcome, res.stop, res.fault, res.detail = Outcome.ABORTED, Stop.FAULT, e, str(e)
+        res.outcome, res.stop, res.fault, res.detail = Outcome.ABORTED, ArcStop.FAULT, e, str(e)
         res.theta_reached_rad = res.theta_reached_rad or theta
     except Exception as e:  # a bug or a library's error mid-contact: stop, keep the streams, say what
         robot.stop()
-        res.outcome, res.stop, res.fault = Outcome.ABORTED, Stop.FAULT, e
+        res.outcome, res.stop, res.fault = Outcome.ABORTED, ArcStop.FAULT, e
         res.detail, res.theta_reached_rad = f"internal error: {type(e).__name__}: {e}", res.theta_reached_rad or theta
     except BaseException:  # Ctrl-C: stop the arm first
         robot.stop()

@@ -4,11 +4,13 @@ exit code, the attempts that did not tip, Mode 1's outcome, the phases' wall tim
 sim, the truth for comparison."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from core.outcomes import EdgeStatus, SessionStatus
 from core.trial.reader import read_trial_set
 from core.trial.records import TrialSet
+from fgtip import __version__
 from fgtip.estimator import Result, estimate
 from fgtip.report import build_report
 from fgtip.session.runner import SessionRecord, SessionSettings
@@ -57,6 +59,7 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
         ts = read_trial_set(path)
     except Exception as e:  # nothing recorded yet (a fault before the push): the report says so
         rep = {"schema": "fgtip.report/1", "object": rec.meta.object if rec.meta else None, "driver": driver,
+               "fgtip_version": __version__, "settings": dataclasses.asdict(s.estimator),
                "estimates": {k: {"mean": None, "sd": None, "ci95": None, "unit": ""}
                              for k in ("m", "z_c", "x_c", "mu_t", "theta_star")},
                "covariance": None, "x_c_source": None, "trials": [], "ground_truth": rec.meta.ground_truth if rec.meta else None,

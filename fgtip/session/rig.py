@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.interfaces import DepthCamera, ForceTorqueSensor, Robot
-from core.trial.records import SCHEMA
 
 
 @dataclass(frozen=True)
@@ -25,16 +24,6 @@ class ToolCalibration:
     mass: float = 0.0  # [kg] behind the sensor's gauges
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))  # in {S} [m]
     pad_stiffness: float | None = None  # [N/m]; None: a rigid fingertip
-
-    def meta(self, gravity: float) -> dict:
-        """The meta.json keys that describe the tool."""
-        tool = {"mass": self.mass, "com": [float(c) for c in self.com]}
-        if self.pad_stiffness:
-            tool["pad_stiffness"] = self.pad_stiffness
-        return {"schema": SCHEMA, "gravity": gravity, "fingertip_radius": self.fingertip_radius,
-                "tip_T_sensor": {"xyz": [float(v) for v in self.tip_t_sensor],
-                                 "qxyzw": [float(v) for v in self.tip_q_sensor]},
-                "tool": tool}
 
 
 class Rig:
@@ -52,9 +41,10 @@ class Rig:
         return [c.capture() for c in self.cameras]
 
     def hold_while(self, work: Future, hold: Callable[[], None]) -> None:
-        """Run hold() - one servo period at the hold target - until work, running on another
-        thread (a vision look: 0.1-0.6 s), is done. A real arm's stream must be answered every
-        period, and the recording and the force regulation go on meanwhile."""
+        """Run hold() - one servo period at the hold target, recorded - until work, running on
+        another thread (a vision look: 0.1-0.6 s), is done. The EGM arm answers the controller on
+        its own thread either way; what the loop keeps going is the session's side: the F/T and
+        pose streams recorded every period, the servo command current, the session responsive."""
         while not work.done():
             hold()
 

@@ -13,7 +13,9 @@ import numpy as np
 from core.errors import FgtipError
 from core.interfaces import matrix_to_pose, pose_to_matrix
 from core.outcomes import EdgeStatus, Outcome
+from core.trial.reader import parse_meta
 from core.trial.records import Gaussian1, ObjectMeta, Pivot, TrialSet
+from core.trial.writer import meta_json
 from fgtip.estimator import resolve_priors
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.near_face import near_face_point
@@ -22,7 +24,7 @@ from fgtip.perception.result import Perception
 from fgtip.preprocess.push import SlipMeasurement
 from fgtip.session.mode1 import PushOutcome, run_push
 from fgtip.session.mode2 import AttemptResult, AttemptSettings, raised, run_attempt
-from fgtip.session.rig import Rig
+from fgtip.session.rig import Rig, ToolCalibration
 from fgtip.session.slip_check import SlipCheck, SlipCheckSettings, edge_rest
 from fgtip.session.trial_dir import SessionDirectory
 from fgtip.settings import EstimatorSettings
@@ -90,6 +92,31 @@ def footprint_area(hull: np.ndarray) -> float:
     return 0.5 * abs(float(x @ np.roll(y, -1) - np.roll(x, -1) @ y))
 
 
+def object_meta(tool: ToolCalibration, gravity: float, rest: Perception, pivot_sd_m: float,
+                x_c: tuple[float, float] | None, name: str, ground_truth: dict | None) -> ObjectMeta:
+    """The session's meta.json record from what it measured: the tool's calibration, perception's
+    pivot, width and x_c prior (x_c: the (mean, sd) prior to write, None for none), checked as the
+    reader checks it. ground_truth: the sim's, for comparison only."""
+    gt = ground_truth
+    return checked(ObjectMeta(
+        gravity=gravity, fingertip_radius=tool.fingertip_radius, tip_t_sensor=np.asarray(tool.tip_t_sensor, float),
+        tip_q_sensor=np.asarray(tool.tip_q_sensor, float), pivot=Pivot(rest.pivot_point, rest.pivot_axis, pivot_sd_m),
+        x_c=None if x_c is None else Gaussian1(*x_c),
+        width=None if rest.width is None else Gaussian1(rest.width, rest.width_sd),
+        tool_mass=tool.mass, tool_com=np.asarray(tool.com, float),
+        pad_compliance=1.0 / tool.pad_stiffness if tool.pad_stiffness else 0.0,
+        ground_truth=None if gt is None else {**gt, "theta_star": math.atan2(gt["x_c"], gt["z_c"])},
+        object=name,
+        extra={"vision_x_c_prior": {"mean": rest.x_c_prior[0], "sd": rest.x_c_prior[1],
+                                    "note": "uniform over the footprint: vision cannot see the density"}}), "meta.json")
+
+
+def checked(m: ObjectMeta, what: str) -> ObjectMeta:
+    """m as the reader will see it (an axis not horizontal, a width <= 0, ... raise
+    TrialFormatError naming what): nothing moves on a meta the estimator would refuse."""
+    return replace(parse_meta(what, meta_json(m)), edge=m.edge, group=m.group)
+
+
 def edge_geometry(rest: Perception, edge: str, width: float | None = None
                   ) -> tuple[np.ndarray, np.ndarray, list[tuple[float, float, np.ndarray]]]:
     """(pivot point, axis y_O, press candidates (h, a from that edge, point)) for the near edge, or
@@ -116,6 +143,7 @@ class Session:
         self.slip: SlipMeasurement | None = None
         self.width: float | None = None  # W [m] from the perception after the push: the object's, all session
         self.clouds: list = []  # the newest perception's depth clouds
+        self.meta_rest: Perception | None = None  # the perception meta.json was made from
 
     # ---- phases ----------------------------------------------------------------------------
     def _phase(self, name: str, fn, *a, **kw):
@@ -213,7 +241,7 @@ class Session:
             return
         if any(e.edge == "far" and e.status == EdgeStatus.TIPPED for e in self.rec.edges):
             return
-        self.rec.meta = replace(self.rec.meta, x_c=Gaussian1(*self.x_c_prior(self.rec.rests[0])))
+        self.rec.meta = checked(replace(self.rec.meta, x_c=Gaussian1(*self.x_c_prior(self.meta_rest))), "meta.json")
         self.out.meta(self.rec.meta)
         self.rec.pivots_reason += "; no far edge tipped: x_c from the prior"
         self.out.log("pivots", n=1, why="no far edge tipped: x_c from the prior")
@@ -221,23 +249,15 @@ class Session:
     def meta(self, rest: Perception) -> ObjectMeta:
         """meta.json: the tool, the vision pivot (each trial's own in its trial_XX_meta.json),
         the width (two pivots), the x_c prior (one pivot, or the user's), the truth (sim)."""
-        rig, tool = self.rig, self.rig.tool
-        x_c = Gaussian1(*self.x_c_prior(rest)) if self.s.x_c is not None or self.rec.pivots == 1 else None
-        gt = rig.ground_truth()
-        return ObjectMeta(
-            gravity=rig.gravity, fingertip_radius=tool.fingertip_radius, tip_t_sensor=tool.tip_t_sensor,
-            tip_q_sensor=tool.tip_q_sensor, pivot=Pivot(rest.pivot_point, rest.pivot_axis, self.s.pivot_sd_m),
-            x_c=x_c, width=None if rest.width is None else Gaussian1(rest.width, rest.width_sd),
-            tool_mass=tool.mass, tool_com=np.asarray(tool.com, float),
-            pad_compliance=1.0 / tool.pad_stiffness if tool.pad_stiffness else 0.0,
-            ground_truth=None if gt is None else {**gt, "theta_star": math.atan2(gt["x_c"], gt["z_c"])},
-            object=rig.object_name() or "object",
-            extra={"vision_x_c_prior": {"mean": rest.x_c_prior[0], "sd": rest.x_c_prior[1],
-                                        "note": "uniform over the footprint: vision cannot see the density"}})
+        rig = self.rig
+        self.meta_rest = rest  # the perception meta.json (and perception_clouds.npz) is of
+        x_c = self.x_c_prior(rest) if self.s.x_c is not None or self.rec.pivots == 1 else None
+        return object_meta(rig.tool, rig.gravity, rest, self.s.pivot_sd_m, x_c, rig.object_name() or "object",
+                           rig.ground_truth())
 
     def trial_meta(self, rest: Perception, edge: str) -> ObjectMeta:
         point, axis, _ = edge_geometry(rest, edge, self.width)
-        return replace(self.rec.meta, pivot=Pivot(point, axis, self.s.pivot_sd_m), edge=edge)
+        return checked(replace(self.rec.meta, pivot=Pivot(point, axis, self.s.pivot_sd_m), edge=edge), f"{edge} edge")
 
     # ---- Mode 1 ------------------------------------------------------------------------------
     def mode1(self, rest: Perception) -> None:

@@ -60,8 +60,8 @@ class SlipCheck:
     clouds now.
 
     A look takes 0.1-0.6 s (capture and registration). The session runs it on a worker thread
-    while the rig holds the servo loop at the arc's angle (fgtip.session.mode2, Rig.hold_while);
-    the sim's world waits for it instead, so sim runs stay deterministic."""
+    while the rig holds the servo loop at the arc's angle and records (fgtip.session.mode2,
+    Rig.hold_while); the sim's world waits for it instead, so sim runs stay deterministic."""
 
     def __init__(self, capture, rest_edge: Perception, flange_T_tip: np.ndarray,
                  s: SlipCheckSettings = SlipCheckSettings()):
