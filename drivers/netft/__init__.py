@@ -2,18 +2,18 @@
 (calibration) and the ForceTorqueSensor over UDP (sensor)."""
 from drivers.netft.calibration import Calibration, CalibrationError, fetch_calibration, netftapi2_xml, parse_netftapi2
 from drivers.netft.rdt import (
-                               BIAS,
-                               BUFFERED,
-                               REALTIME,
-                               STOP,
-                               RdtParseError,
-                               RdtRecord,
-                               describe_status,
-                               pack_record,
-                               parse_record,
-                               parse_records,
-                               parse_request,
-                               request,
+    BIAS,
+    BUFFERED,
+    REALTIME,
+    STOP,
+    RdtParseError,
+    RdtRecord,
+    describe_status,
+    pack_record,
+    parse_record,
+    parse_records,
+    parse_request,
+    request,
 )
 from drivers.netft.sensor import NetFtError, NetFtSensor, NetFtStats
 
