@@ -7,11 +7,26 @@ import numpy as np
 import open3d as o3d
 
 
+def segment_plane(points: np.ndarray, distance_m: float, iterations: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """open3d's RANSAC plane: ((a, b, c, d), the inliers' indices). points shape=(N, 3).
+
+    On one thread: open3d's multithreaded segment_plane is not reproducible even when seeded
+    (isl-org/Open3D#7270) - with the machine loaded, one cloud gave two top heights 2 um apart
+    and two runs of one seeded sim session planned different presses."""
+    threads = o3d.utility.get_max_threads()
+    o3d.utility.set_max_threads(1)
+    try:
+        o3d.utility.random.seed(seed)
+        pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+        plane, inliers = pc.segment_plane(distance_m, 3, iterations)
+    finally:
+        o3d.utility.set_max_threads(threads)
+    return np.asarray(plane, float), np.asarray(inliers)
+
+
 def ransac_plane(points: np.ndarray, distance_m: float, iterations: int = 300, seed: int = 0) -> np.ndarray:
     """Indices of RANSAC's inliers. points shape=(N, 3)."""
-    o3d.utility.random.seed(seed)
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    return np.asarray(pc.segment_plane(distance_m, 3, iterations)[1])
+    return segment_plane(points, distance_m, iterations, seed)[1]
 
 
 def refit_face(points: np.ndarray, inliers: np.ndarray, band_m: float = 0.009, inner: float = 0.85,

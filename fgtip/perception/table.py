@@ -3,19 +3,16 @@ x_T the projection of x_B, origin below the robot base's origin."""
 from __future__ import annotations
 
 import numpy as np
-import open3d as o3d
 
 from fgtip.perception.errors import NoTableError
+from fgtip.perception.plane import segment_plane
 from fgtip.perception.settings import PerceptionSettings
 
 
 def table_plane(points: np.ndarray, s: PerceptionSettings, seed: int = 0, refine_band_m: float = 0.012) -> np.ndarray:
     """(a, b, c, d) with a x + b y + c z + d = 0, (a, b, c) the unit normal pointing up. The
     dominant plane must be near-horizontal and hold a good share of the points."""
-    o3d.utility.random.seed(seed)
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    plane, inliers = pc.segment_plane(s.table_distance_m, 3, s.table_iterations)
-    plane = np.asarray(plane, float)
+    plane, inliers = segment_plane(points, s.table_distance_m, s.table_iterations, seed)
     plane /= np.linalg.norm(plane[:3])
     if plane[2] < 0:
         plane = -plane
