@@ -81,6 +81,23 @@ def project_pinhole(base_T_camera: np.ndarray, intrinsics: tuple[float, float, f
     return np.column_stack([fx * camera_p[:, 0] / z + cx, fy * camera_p[:, 1] / z + cy, z])
 
 
+def region_window(base_T_camera: np.ndarray, intrinsics: tuple[float, float, float, float],
+                  image_size: tuple[int, int], region_B: np.ndarray,
+                  margin_px: int = 16) -> tuple[int, int, int, int] | None:
+    """The pixel window (u0, v0, u1, v1), ends exclusive, that holds the pinhole projections of
+    the points region_B shape=(N, 3) in {B} with margin_px around them, clipped to the image of
+    image_size (width, height); None when no point is in front of the camera or the window
+    misses the image."""
+    u, v, z = project_pinhole(base_T_camera, intrinsics, region_B).T
+    ok = z > 0
+    if not ok.any():
+        return None
+    w, h = image_size
+    u0, u1 = max(int(np.floor(u[ok].min())) - margin_px, 0), min(int(np.ceil(u[ok].max())) + margin_px + 1, w)
+    v0, v1 = max(int(np.floor(v[ok].min())) - margin_px, 0), min(int(np.ceil(v[ok].max())) + margin_px + 1, h)
+    return (u0, v0, u1, v1) if u1 > u0 and v1 > v0 else None
+
+
 class ForceTorqueSensor(abc.ABC):
     rate_hz: float = 500.0
 
@@ -170,4 +187,7 @@ class DepthCamera(abc.ABC):
     serial: str
 
     @abc.abstractmethod
-    def capture(self) -> PointCloud: ...
+    def capture(self, region_B: np.ndarray | None = None) -> PointCloud:
+        """The newest depth as points in {B}. region_B: points shape=(N, 3) in {B} around what
+        the caller needs (a look at the tipping object); the cloud then holds only the pixels
+        of their image window (core.interfaces.region_window), each as the whole image has it."""

@@ -49,7 +49,7 @@ class ServoLaw:
             d = np.asarray(command.force_direction, float)
             d = d / np.linalg.norm(d)
             wanted = self.offset_m + self.gain_m_per_s_per_N * (command.force_N - force_along(d)) * dt_s
-            self.offset_m = float(np.clip(wanted, -self.max_offset_m, self.max_offset_m))
+            self.offset_m = min(max(wanted, -self.max_offset_m), self.max_offset_m)
             self.saturations += int(self.offset_m != wanted)
             T[:3, 3] += self.offset_m * d
         else:
@@ -59,7 +59,7 @@ class ServoLaw:
             d = np.asarray(d, float) / np.linalg.norm(d)
             o = self.yield_offsets_m.get(i, 0.0)
             o -= self.gain_m_per_s_per_N * (force_along(d) + command.yield_stiffness_N_per_m * o) * dt_s
-            offsets[i] = float(np.clip(o, -self.max_offset_m, self.max_offset_m))
+            offsets[i] = min(max(o, -self.max_offset_m), self.max_offset_m)
             T[:3, 3] += offsets[i] * d
         self.yield_offsets_m = offsets
         return T

@@ -48,12 +48,13 @@ class PressPull:
 
 class Recorder:
     """F/T at the sensor's rate, pose at the servo rate, with the controller state; each state
-    change is logged with the sim and wall clocks (the sim benchmark's phases)."""
+    change is logged with the sim clock, the wall clock and the wall time spent in the physics
+    (the sim benchmark's phases)."""
 
     def __init__(self, world: SimWorld, robot: SimRobot, ft: SimForceTorque):
         self.world, self.robot, self.ft = world, robot, ft
         self.t_ft, self.w_ft, self.t_pose, self.pose = [], [], [], []
-        self.clock: list[tuple[int, float, float]] = []  # (state, sim time [s], wall time [s])
+        self.clock: list[tuple[int, float, float, float]] = []  # (state, sim [s], wall [s], physics wall [s])
         self.state = STATE_PRESS
 
     @property
@@ -66,8 +67,8 @@ class Recorder:
         self.mark(s)
 
     def mark(self, label) -> None:
-        """Log an event (a state, or a label such as "touch") with both clocks."""
-        self.clock.append((label, self.world.time, time.perf_counter()))
+        """Log an event (a state, or a label such as "touch") with the clocks."""
+        self.clock.append((label, self.world.time, time.perf_counter(), self.world.physics_wall_s))
 
     def sample(self) -> np.ndarray:
         b = self.ft.read()
@@ -113,7 +114,8 @@ def descend_until_contact(world: SimWorld, robot: SimRobot, ft: SimForceTorque, 
 def run(world: SimWorld, robot: SimRobot, ft: SimForceTorque, obj: PlacedObject, plan: PressPull = PressPull(),
         clock: list | None = None):
     """Returns (FtStream, PoseStream, meta dict of the pivot and tool). clock, if given, receives
-    the (state, sim time, wall time) of each phase start and a final (-1, ...) at the end."""
+    the (state, sim time, wall time, physics wall time) of each phase start and a final (-1, ...)
+    at the end."""
     edge_point, axis = obj.near_edge()
     pivot_R_base = pivot_R_base_from_axis(axis)
     x_O = pivot_R_base[0]

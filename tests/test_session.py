@@ -59,6 +59,13 @@ def test_the_box_session_estimates_within_3_percent_and_the_directory_reproduces
         assert t["status"] == "ok" and t["press_attempts"][-1]["outcome"] == "tipped"
         assert all(a["outcome"] in ("tipped", "table_slid", "finger_slipped", "aborted") for a in t["press_attempts"])
     assert abs(rep["session"]["yaw_drift_deg"]) < 2.0
+    # the sim's clocks per phase: the simulated time the phases account for is the session's
+    # (the rest went on the rig's set-up), and the physics took part of each phase's wall time
+    clocks, walls = rep["session"]["phases_clocks"], rep["session"]["phases_wall_s"]
+    assert set(clocks) == set(walls) >= {"move", "perceive", "mode1", "mode2"}
+    assert 0 < rep["session"]["sim_time_s"] - sum(c["sim_s"] for c in clocks.values()) < 20
+    assert clocks["perceive"]["sim_s"] == 0 and clocks["mode2"]["sim_s"] > 30
+    assert all(0 <= c["physics_wall_s"] < walls[k] for k, c in clocks.items())
     for name in ("report.html", "recording.rrd", "session.jsonl", "meta.json", "push_ft.csv.gz", "trial_01_ft.csv.gz",
                  "trial_02_meta.json"):
         assert (out / name).stat().st_size > 0, name

@@ -8,6 +8,7 @@ import numpy as np
 import pybullet as pb
 import pytest
 
+from core.interfaces import region_window
 from core.models import irb120 as K
 from drivers.sim.camera import SimDepthCamera, look_at
 from drivers.sim.robot import SimRobot
@@ -218,3 +219,41 @@ def test_rendered_monitor_is_whole_and_parked_arm_out_of_view():
 def test_park_is_within_joint_limits():
     assert np.all((K.LOWER < PARK) & (PARK < K.UPPER))
     assert math.isclose(PARK[1] + PARK[2] + PARK[4], math.pi / 2, abs_tol=0.01)  # finger straight down
+
+
+def _box_corners(w, body) -> np.ndarray:
+    lo, hi = pb.getAABB(body, physicsClientId=w.client)
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
+@pytest.mark.parametrize("which", ["low", "top"])
+def test_a_window_render_is_the_full_renders_pixels(cell, which):
+    """A look renders only the object's window (an off-axis frustum): inside it the depth is
+    the full render's to a few micrometres and the holes are the same pixels; outside, nothing."""
+    cam, full = cell[which], cell[f"{which}_frame"]
+    win = region_window(cam.base_T_camera, cam.intrinsics, (cam.model.width, cam.model.height),
+                        _box_corners(cell["world"], cell["box"].body))
+    u0, v0, u1, v1 = win
+    assert (u1 - u0) * (v1 - v0) < 0.2 * cam.model.width * cam.model.height  # a window, not the image
+    part = cam.render(win)
+    a, b = full.depth[v0:v1, u0:u1], part.depth[v0:v1, u0:u1]
+    assert np.array_equal(np.isnan(a), np.isnan(b))
+    assert np.nanmax(np.abs(a - b)) < 1e-5
+    assert np.array_equal(full.body[v0:v1, u0:u1], part.body[v0:v1, u0:u1])
+    outside = np.ones(part.depth.shape, bool)
+    outside[v0 - 1:v1 + 1, u0 - 1:u1 + 1] = False  # the window and its one-pixel ring
+    assert not np.isfinite(part.depth[outside]).any()
+
+
+def test_window_renders_keep_the_noise_stream_of_full_renders(cell):
+    """The noise is drawn for the whole image whatever the window: a camera that rendered a
+    window sees, in its next full render, the noise of one that rendered the whole image."""
+    w = cell["world"]
+    a, b = (cell_cameras(w, seed=4, noise=True)[0] for _ in range(2))
+    win = region_window(a.base_T_camera, a.intrinsics, (a.model.width, a.model.height), _box_corners(w, cell["box"].body))
+    first_a, first_b = a.render(), b.render(win)
+    u0, v0, u1, v1 = win
+    inner = (slice(v0, v1), slice(u0, u1))
+    assert np.array_equal(np.isnan(first_a.depth[inner]), np.isnan(first_b.depth[inner]))
+    assert np.nanmax(np.abs(first_a.depth[inner] - first_b.depth[inner])) < 1e-5
+    np.testing.assert_array_equal(a.render().depth, b.render().depth)

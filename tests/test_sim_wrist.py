@@ -85,6 +85,27 @@ def test_same_seed_same_numbers_and_noise_off():
     assert np.ptp(clean, axis=0).max() < 1e-6  # at rest without noise the reading is constant
 
 
+def test_readings_in_blocks_are_the_sample_by_sample_readings():
+    """The sensor model runs on the samples pending when a reading is asked for: a sensor asked
+    after every physics step and one asked once, fed the same loads with the same seed, report
+    the same numbers (drift, noise across a 500-row block of draws, quantisation), and latest()
+    is the newest of them."""
+    w = SimWorld()
+    each, block = SimForceTorque(w, NoiseModel(), seed=5), SimForceTorque(w, NoiseModel(), seed=5)
+    SimRobot(w, each).move_to(above(0.45, 0.0, 0.2), 0.1)
+    each.start(), block.start()
+    rows = []
+    for _ in range(1200):
+        w.step(1)
+        rows.append(each.read().wrench)
+    newest = block.latest(3)
+    a, b = np.vstack(rows), block.read().wrench
+    w.close()
+    assert a.shape == (600, 6)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(newest.wrench, b[-3:])
+
+
 def test_unreachable_move_is_refused_before_moving(cell):
     w, ft, rob = cell
     q0 = rob.joint_state().q

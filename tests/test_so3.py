@@ -1,4 +1,5 @@
-"""The fast single-rotation conversions agree with scipy, at identity, near pi and in general."""
+"""The fast single-rotation conversions agree with scipy, at identity, near pi and in general; the
+fast cross product with numpy's."""
 import math
 
 import numpy as np
@@ -6,6 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from core.models.so3 import matrix_from_quat_xyzw, quat_xyzw_from_matrix, rot_about_unit_axis, rotvec_from_matrix
+from core.models.vec3 import cross
 
 pytestmark = pytest.mark.unit
 
@@ -35,3 +37,11 @@ def test_random_rotations_round_trip():
 def test_rodrigues_matches_scipy(axis, angle):
     a = np.asarray(axis, float)
     np.testing.assert_allclose(rot_about_unit_axis(a, angle), Rotation.from_rotvec(a * angle).as_matrix(), atol=1e-12)
+
+
+@pytest.mark.parametrize("shapes", [((3,), (3,)), ((1, 3), (3,)), ((50, 3), (3,)), ((50, 3), (50, 3)), ((4, 1, 3), (5, 3))])
+def test_vec3_cross_is_numpys_cross(shapes):
+    """The per-sample paths' cross product: numpy's numbers, element for element, broadcast alike."""
+    rng = np.random.default_rng(len(shapes[0]))
+    a, b = rng.normal(size=shapes[0]), rng.normal(size=shapes[1])
+    np.testing.assert_array_equal(cross(a, b), np.cross(a, b))

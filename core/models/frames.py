@@ -4,6 +4,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from core.models.vec3 import cross
+
 Z_UP = np.array([0.0, 0.0, 1.0])
 
 
@@ -12,7 +14,7 @@ def pivot_R_base_from_axis(axis: np.ndarray) -> np.ndarray:
     x_O = y_O x z_O. shape=(3, 3); rows are x_O, y_O, z_O in {B}."""
     y = np.array([axis[0], axis[1], 0.0])
     y /= np.linalg.norm(y)
-    x = np.cross(y, Z_UP)
+    x = cross(y, Z_UP)
     return np.vstack([x, y, Z_UP])
 
 
@@ -40,4 +42,4 @@ def wrench_on_object(wrench_S: np.ndarray, pivot_R_sensor: np.ndarray,
     R = np.broadcast_to(pivot_R_sensor, (len(wrench_S), 3, 3))
     f_in_O = np.einsum("nij,nj->ni", R, wrench_S[:, :3])
     t_in_O = np.einsum("nij,nj->ni", R, wrench_S[:, 3:])
-    return -f_in_O, -(t_in_O + np.cross(pivot_p_sensor, f_in_O))
+    return -f_in_O, -(t_in_O + cross(pivot_p_sensor, f_in_O))

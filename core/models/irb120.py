@@ -213,6 +213,9 @@ def tool_pose_and_jacobian(q: np.ndarray, flange_T_tip: np.ndarray) -> tuple[np.
     return T, np.array(J).T
 
 
+_LIMITS = tuple(zip(LOWER.tolist(), UPPER.tolist(), MAX_SPEED.tolist()))
+
+
 def servo_step(target: np.ndarray, flange_T_tip: np.ndarray, q: np.ndarray, period_s: float = 0.004,
                max_step_m: float = 2e-3, max_step_rad: float = 0.02) -> np.ndarray:
     """Joint angles for a servo target one control period from the arm at q: one Gauss-Newton
@@ -227,15 +230,15 @@ def servo_step(target: np.ndarray, flange_T_tip: np.ndarray, q: np.ndarray, peri
             q_new = q + np.linalg.solve(J, e)
         except np.linalg.LinAlgError:  # exactly singular: the damped general solver below
             pass
-    if q_new is None or not ((q_new >= LOWER).all() and (q_new <= UPPER).all()):
+    if q_new is None or not all(lo <= x <= hi for x, (lo, hi, _) in zip(q_new.tolist(), _LIMITS)):
         q_new = inverse(target, flange_T_tip, q)  # says which joint, or finds another branch
-    speed = np.abs(q_new - q) / period_s
-    if (speed > MAX_SPEED).any():
-        i = int(np.argmax(speed / MAX_SPEED))
+    speeds = [abs(a - b) / period_s for a, b in zip(q_new.tolist(), q.tolist())]
+    if any(v > v_max for v, (_, _, v_max) in zip(speeds, _LIMITS)):
+        i = max(range(6), key=lambda j: speeds[j] / _LIMITS[j][2])
         raise TooFast(f"target {np.round(target[:3, 3], 4).tolist()} m: {JOINTS[i].name} would turn "
                       f"{math.degrees(q_new[i] - q[i]):.1f} deg in one {1e3 * period_s:.0f} ms period "
-                      f"({math.degrees(speed[i]):.0f} deg/s, rated {math.degrees(MAX_SPEED[i]):.0f}): "
-                      f"a singularity or a change of arm configuration")
+                      f"({math.degrees(abs(q_new[i] - q[i]) / period_s):.0f} deg/s, rated "
+                      f"{math.degrees(MAX_SPEED[i]):.0f}): a singularity or a change of arm configuration")
     return q_new
 
 

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.models.vec3 import cross
+
 
 def gravity_wrench_in_sensor(sensor_R_base: np.ndarray, mass: float, com_S: np.ndarray,
                              g: float) -> np.ndarray:
     """Load the tool's weight applies at the sensor, in {S} about its origin.
     sensor_R_base: shape=(N, 3, 3); returns shape=(N, 6) [N, N m]."""
     f = sensor_R_base @ np.array([0.0, 0.0, -mass * g])
-    return np.column_stack([f, np.cross(com_S, f)])
+    return np.column_stack([f, cross(com_S, f)])
 
 
 def untare_orientation_change(wrench_S: np.ndarray, base_R_sensor: np.ndarray, mass: float, com_S: np.ndarray,

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from core.interfaces import DepthCamera, PointCloud, project_pinhole
+from core.interfaces import DepthCamera, PointCloud, project_pinhole, region_window
 from drivers.errors import DriverError
 from drivers.sim.world import SimWorld
 
@@ -122,29 +122,62 @@ class SimDepthCamera(DepthCamera):
         return np.dstack([(u - cx) / fx, (v - cy) / fy, np.ones(u.shape)])
 
     # ---- rendering ---------------------------------------------------------------------
-    def render(self) -> Frame:
-        """Render the world now (it is not stepped); depth carries the noise and holes."""
+    def _window_projection(self, u0: int, v0: int, u1: int, v1: int) -> list[float]:
+        """The off-axis frustum whose render is pixels [u0, u1) x [v0, v1) of the full image: the
+        full frustum's pixel pitch at the near plane, shifted (the tiny renderer samples a
+        window's pixels where it samples the full image's)."""
         m = self.model
+        top = m.near_m * math.tan(math.radians(m.vfov_deg) / 2)
+        right = top * m.width / m.height
+        du, dv = 2 * right / m.width, 2 * top / m.height
+        left_w, top_w = -right + u0 * du, top - v0 * dv
+        return pb.computeProjectionMatrix(left_w, left_w + (u1 - u0) * du, top_w - (v1 - v0) * dv, top_w,
+                                          m.near_m, m.far_m, physicsClientId=self.world.client)
+
+    def render(self, window: tuple[int, int, int, int] | None = None) -> Frame:
+        """Render the world now (it is not stepped); depth carries the noise and holes. window:
+        (u0, v0, u1, v1) renders only those pixels (a look's region: core.interfaces.region_window);
+        the frame keeps the full image's shape with no return (NaN depth, body -1) outside,
+        and its pixels inside are the full render's, noise included: the noise is drawn for
+        the whole image either way, so a sequence of renders gets the same noise whatever
+        their windows."""
+        m = self.model
+        u0, v0, u1, v1 = window or (0, 0, m.width, m.height)
+        if window is None:
+            w, h, projection = m.width, m.height, self._projection
+        else:
+            # one pixel more on each side: the grazing test's central differences at the
+            # window's border (that extra ring itself comes out as holes)
+            u0, v0, u1, v1 = max(u0 - 1, 0), max(v0 - 1, 0), min(u1 + 1, m.width), min(v1 + 1, m.height)
+            w, h, projection = u1 - u0, v1 - v0, self._window_projection(u0, v0, u1, v1)
         _, _, rgba, buffer, seg = pb.getCameraImage(
-            m.width, m.height, self._view, self._projection, lightDirection=[0.4, -0.3, 1.0],
+            w, h, self._view, projection, lightDirection=[0.4, -0.3, 1.0],
             renderer=pb.ER_TINY_RENDERER, physicsClientId=self.world.client)
-        rgb = np.asarray(rgba, np.uint8).reshape(m.height, m.width, 4)[:, :, :3].copy()
-        buffer = np.asarray(buffer, float).reshape(m.height, m.width)
-        body = np.asarray(seg, int).reshape(m.height, m.width)
-        depth = metric_depth(buffer, m.near_m, m.far_m)
-        depth[buffer >= 1.0 - 1e-6] = np.nan  # nothing in front of the far plane
+        buffer = np.asarray(buffer, float).reshape(h, w)
+        part = metric_depth(buffer, m.near_m, m.far_m)
+        part[buffer >= 1.0 - 1e-6] = np.nan  # nothing in front of the far plane
+        depth = np.full((m.height, m.width), np.nan)
+        depth[v0:v1, u0:u1] = part
+        rgb = np.zeros((m.height, m.width, 3), np.uint8)
+        rgb[v0:v1, u0:u1] = np.asarray(rgba, np.uint8).reshape(h, w, 4)[:, :, :3]
+        body = np.full((m.height, m.width), -1, int)
+        body[v0:v1, u0:u1] = np.asarray(seg, int).reshape(h, w)
         if self.noise.enabled:
-            depth = self._noisy(depth)
+            depth = self._noisy(depth, (u0, v0, u1, v1))
         return Frame(self.world.time, rgb, depth, body)
 
-    def _noisy(self, depth: np.ndarray) -> np.ndarray:
-        """Holes at grazing angles (from the clean depth), then noise along each ray."""
+    def _noisy(self, depth: np.ndarray, window: tuple[int, int, int, int]) -> np.ndarray:
+        """Holes at grazing angles (from the clean depth), then noise along each ray; only the
+        window's pixels are computed, but the noise is drawn for the whole image."""
+        u0, v0, u1, v1 = window
+        noise = self._rng.standard_normal(depth.shape)  # z scales the ray: noise along it
         out = depth.copy()
-        out[self._grazing(depth)] = np.nan
-        sd = self.noise.sd_per_m2 * out ** 2
-        return out + sd * self._rng.standard_normal(out.shape)  # z scales the ray: noise along it
+        part = out[v0:v1, u0:u1]
+        part[self._grazing(depth[v0:v1, u0:u1], self._rays[v0:v1, u0:u1])] = np.nan
+        part += self.noise.sd_per_m2 * part ** 2 * noise[v0:v1, u0:u1]
+        return out
 
-    def _grazing(self, depth: np.ndarray) -> np.ndarray:
+    def _grazing(self, depth: np.ndarray, rays: np.ndarray) -> np.ndarray:
         """Pixels whose surface normal, from the depth gradients, is more than grazing_deg from
         the ray. shape=(H, W) bool; the one-pixel border (no central difference) counts as a hole.
 
@@ -155,7 +188,7 @@ class SimDepthCamera(DepthCamera):
         z = depth[1:-1, 1:-1]
         g_u = fx * (depth[1:-1, 2:] - depth[1:-1, :-2]) / 2
         g_v = fy * (depth[2:, 1:-1] - depth[:-2, 1:-1]) / 2
-        a, b = self._rays[1:-1, 1:-1, 0], self._rays[1:-1, 1:-1, 1]
+        a, b = rays[1:-1, 1:-1, 0], rays[1:-1, 1:-1, 1]
         n_norm = np.sqrt(g_u ** 2 + g_v ** 2 + (a * g_u + b * g_v + z) ** 2)
         cos = z / (n_norm * np.sqrt(a ** 2 + b ** 2 + 1))
         grazing = np.ones(depth.shape, bool)
@@ -184,5 +217,10 @@ class SimDepthCamera(DepthCamera):
         return PointCloud(t=frame.t, points=self.unproject(frame.depth), base_T_camera=self.base_T_camera.copy(),
                           serial=self.serial, intrinsics=self.intrinsics, image_size=(self.model.width, self.model.height))
 
-    def capture(self) -> PointCloud:
-        return self.cloud(self.render())
+    def capture(self, region_B: np.ndarray | None = None) -> PointCloud:
+        if region_B is None:
+            return self.cloud(self.render())
+        window = region_window(self.base_T_camera, self.intrinsics, (self.model.width, self.model.height), region_B)
+        if window is None:  # nothing of it in view: an empty cloud, as an empty render gives
+            window = (0, 0, 1, 1)
+        return self.cloud(self.render(window))

@@ -65,10 +65,13 @@ class SimRobot(Robot):
         q_old = self._q_cmd
         dq = q_new - q_old
         qd = (dq / (steps * self.world.settings.timestep_s)).tolist()
-        for i in range(1, steps + 1):
-            self._q_cmd = q_old + dq * (i / steps)
-            self._command(qd)
-            self.world.step(1)
+        targets = q_old + dq * (np.arange(1, steps + 1) / steps)[:, None]  # the same numbers as step by step
+        c, robot, JOINTS, step = self.world.client, self.world.robot, self._JOINTS, self.world.step
+        for q_cmd, q in zip(targets, targets.tolist()):
+            self._q_cmd = q_cmd
+            pb.setJointMotorControlArray(robot, JOINTS, pb.POSITION_CONTROL, targetPositions=q, targetVelocities=qd,
+                                         forces=self._FORCES, positionGains=self._GAINS, physicsClientId=c)
+            step(1)
 
     def ik(self, T: np.ndarray, seed: np.ndarray | None = None, servo: bool = False) -> np.ndarray:
         try:
@@ -120,17 +123,19 @@ class SimRobot(Robot):
         self._command()
         self.world.step(200)  # settle
 
-    def _force_along(self, direction: np.ndarray) -> float:
-        """Force the finger applies on the environment along direction [N] (latest sample)."""
+    def _tool_force_B(self) -> np.ndarray:
+        """The force the environment applies on the tool in {B} [N], from the last 8 ms of F/T
+        samples (the previous estimate when none arrived); refuses one over the force limit."""
         batch = self.sensor.latest(4)  # the last 8 ms at 500 Hz
         if len(batch.t):
             self._last_wrench = batch.wrench.mean(axis=0)
-        base_R_sensor = self.world.link_pose(self.world.ft_joint)[:3, :3]
-        f_tool_B = base_R_sensor @ self._last_wrench[:3]
+        q_sensor = pb.getLinkState(self.world.robot, self.world.ft_joint, computeForwardKinematics=True,
+                                   physicsClientId=self.world.client)[5]
+        f_tool_B = np.array(pb.getMatrixFromQuaternion(q_sensor)).reshape(3, 3) @ self._last_wrench[:3]
         if np.linalg.norm(f_tool_B) > self.max_force_N:
             self.stop()
             raise SafetyLimitError(f"wrist force {np.linalg.norm(f_tool_B):.1f} N over the {self.max_force_N:.0f} N limit")
-        return float(-f_tool_B @ direction)
+        return f_tool_B
 
     def servo(self, command: ServoCommand) -> Pose:
         T = pose_to_matrix(command.target)
@@ -138,7 +143,14 @@ class SimRobot(Robot):
             self._law.reset()
         else:
             dt = self._steps_per_servo * self.world.settings.timestep_s
-            T = self._law.base_T_tip(command, T, dt, self._force_along)
+            f_tool_B = []  # measured once a period, on the law's first question
+
+            def force_along(direction: np.ndarray) -> float:
+                """Force the finger applies on the environment along direction [N]."""
+                if not f_tool_B:
+                    f_tool_B.append(self._tool_force_B())
+                return float(-f_tool_B[0] @ direction)
+            T = self._law.base_T_tip(command, T, dt, force_along)
         self._track(self.ik(T, servo=True), self._steps_per_servo)
         return self.tool_pose()
 

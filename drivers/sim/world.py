@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,10 +65,13 @@ class SimWorld:
         self._tool_masses = np.array([pb.getDynamicsInfo(self.robot, i, physicsClientId=c)[0] for i in self._tool_links])
         m_pad = self._tool_masses[-3:]  # pad_x, pad_y, fingertip
         self._pad_mass_below = np.array([m_pad.sum(), m_pad[1:].sum(), m_pad[2]])
+        self._g = np.array([0.0, 0.0, -settings.gravity])
+        self._tool_weights = [tuple(w) for w in (self._tool_masses[:, None] * self._g).tolist()]  # [N] in {B}
         # without a friction anchor the sphere contact drags the object sideways (~2 N)
         pb.changeDynamics(self.robot, self.tip_link, frictionAnchor=1, contactStiffness=t.tip_contact_stiffness,
                           contactDamping=t.tip_contact_damping, physicsClientId=c)
         self.time = 0.0
+        self.physics_wall_s = 0.0  # wall time spent inside stepSimulation: the cell's physics alone
         self._callbacks: list[tuple[int, callable]] = []
         self._step = 0
 
@@ -76,11 +80,14 @@ class SimWorld:
         self._callbacks.append((max(1, int(round(1.0 / (rate_hz * self.settings.timestep_s)))), fn))
 
     def step(self, n: int = 1) -> None:
+        c, dt, callbacks = self.client, self.settings.timestep_s, self._callbacks
         for _ in range(n):
-            pb.stepSimulation(physicsClientId=self.client)
+            t0 = time.perf_counter()
+            pb.stepSimulation(physicsClientId=c)
+            self.physics_wall_s += time.perf_counter() - t0
             self._step += 1
-            self.time = self._step * self.settings.timestep_s
-            for period, fn in self._callbacks:
+            self.time = self._step * dt
+            for period, fn in callbacks:
                 if self._step % period == 0:
                     fn(self)
 
@@ -101,7 +108,7 @@ class SimWorld:
         states = pb.getJointStates(self.robot, self._pad, physicsClientId=c)
         links = pb.getLinkStates(self.robot, self._tool_links, computeForwardKinematics=True, physicsClientId=c)
         R_t = np.array(pb.getMatrixFromQuaternion(links[2][5])).reshape(3, 3)  # tool_point: the pad's axes
-        g = np.array([0.0, 0.0, -self.settings.gravity])
+        g = self._g
         spring = np.clip([-t.pad_stiffness * q - t.pad_damping * v for q, v, *_ in states],
                          -PAD_MAX_FORCE_N, PAD_MAX_FORCE_N)
         below = self._pad_mass_below * (R_t.T @ g)  # weight of the links below each spring, along its axis
@@ -111,11 +118,21 @@ class SimWorld:
         # on the ball's surface, where the tool is loaded (the soft contact puts the object's
         # point up to ~1 mm away; taking that one instead put light boxes' z_c 6-13 % high)
         p_contact = (sum(cp[9] * np.array(cp[5]) for cp in cps) / n) if n > 0 else np.array(links[-1][0])
-        p_s = np.array(links[0][4])  # {S}: the sensor link's frame
-        coms = np.array([ls[0] for ls in links])
-        weights = self._tool_masses[:, None] * g
-        force = f_contact + weights.sum(axis=0)
-        moment = np.cross(p_contact - p_s, f_contact) + np.cross(coms - p_s, weights).sum(axis=0)
+        sx, sy, sz = links[0][4]  # {S}: the sensor link's frame
+        fx, fy, fz = f_contact.tolist()
+        # The cross products in plain floats: np.cross costs ~20-50 us on 3-vectors, most of a
+        # sample. The same operations in the same order as np.cross and numpy's sums: the same
+        # numbers to the last bit (the sim's runs are chaotic enough that an ulp moves a heart
+        # estimate by a percent: docs/decisions/sim-speed.md).
+        rx, ry, rz = p_contact[0] - sx, p_contact[1] - sy, p_contact[2] - sz
+        mx, my, mz = ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx
+        wx = wy = wz = Wx = Wy = Wz = 0.0
+        for (cx, cy, cz), (gx, gy, gz) in zip((ls[0] for ls in links), self._tool_weights):
+            rx, ry, rz = cx - sx, cy - sy, cz - sz
+            wx, wy, wz = wx + (ry * gz - rz * gy), wy + (rz * gx - rx * gz), wz + (rx * gy - ry * gx)
+            Wx, Wy, Wz = Wx + gx, Wy + gy, Wz + gz
+        force = f_contact + np.array((Wx, Wy, Wz))
+        moment = np.array((mx, my, mz)) + np.array((wx, wy, wz))
         R_s = np.array(pb.getMatrixFromQuaternion(links[0][5])).reshape(3, 3)
         return np.concatenate([R_s.T @ force, R_s.T @ moment])
 

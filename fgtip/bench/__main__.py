@@ -1,4 +1,4 @@
-"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session|random] [--json FILE]
+"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session|random|profile] [--json FILE]
 [--repeats N] [--seeds N] [--realism] [--trials N] [--poses default|random] [--objects A,B | N] [--seed S] [--out DIR]
 
 Benchmarks print figures (and write JSON); they are not timed tests."""
@@ -18,7 +18,8 @@ BENCHES = {"estimator": lambda a: {"repeats": a.repeats}, "coverage": lambda a: 
            "accuracy": lambda a: {}, "sim": lambda a: {}, "perception": lambda a: {}, "planner": lambda a: {},
            "session": lambda a: {"trials": a.trials, "poses": a.poses, "out": a.out,
                                  **({"objects": tuple(a.objects.split(","))} if a.objects else {})},
-           "random": lambda a: {"objects": _count(a.objects or "24"), "seed": a.seed, "out": a.out}}
+           "random": lambda a: {"objects": _count(a.objects or "24"), "seed": a.seed, "out": a.out},
+           "profile": lambda a: {"objects": tuple((a.objects or "box").split(","))}}
 
 
 def _count(text: str) -> int:
@@ -42,7 +43,7 @@ def main(argv=None) -> int:
     ap.add_argument("--trials", type=int, default=10, help="session: trials per object")
     ap.add_argument("--poses", choices=("default", "random"), default="default", help="session: object poses")
     ap.add_argument("--objects", help="session: a comma-separated subset of box,heart,flashlight,monitor; "
-                    "random: how many objects (default 24)")
+                    "random: how many objects (default 24); profile: the object (default box)")
     ap.add_argument("--seed", type=int, default=1, help="random: the draw's seed (default 1)")
     ap.add_argument("--first-seed", type=int, default=0, help="coverage --realism: the first seed (an independent set)")
     ap.add_argument("--realism", action="store_true",

@@ -24,6 +24,7 @@ SECTIONS = {
     "perception": "Perception",
     "planner": "Planner",
     "sim": "Sim cell speed",
+    "profile": "Where a session trial's time goes",
     "estimator": "Estimator: posterior against a scipy point fit, streaming latency",
     "accuracy": "Estimator on the exact synthetic generator (the estimator's own model)",
     "coverage": "Coverage and the Cramér–Rao bound (the estimator's own model)",

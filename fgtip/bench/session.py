@@ -40,7 +40,9 @@ def run_one(name: str, pose: tuple[float, float, float], trials: int, seed: int,
     t0 = time.perf_counter()
     rig = SimRig(name, pose, seed=seed)
     try:
+        setup = {"wall_s": time.perf_counter() - t0, **rig.clocks()}  # the world, the tool's identification
         rep, rec = execute(rig, SessionDirectory(out), SessionSettings(trials=trials, seed=seed), record=False)
+        total_physics_s = rig.clocks()["physics_wall_s"]
     finally:
         rig.close()
     wall = time.perf_counter() - t0
@@ -50,7 +52,8 @@ def run_one(name: str, pose: tuple[float, float, float], trials: int, seed: int,
            "pivots": rep["session"]["pivots"], "x_c_source": rep["x_c_source"], "wall_s": wall,
            "sim_time_s": rep["session"].get("sim_time_s"), "yaw_drift_deg": rep["session"].get("yaw_drift_deg"),
            "max_trial_yaw_drift_deg": max((abs(e.yaw_drift_deg) for e in rec.edges if e.yaw_drift_deg is not None), default=None),
-           "attempts": sum(len(e.attempts) for e in rec.edges), "edges": len(rec.edges), "fused": {}, "per_trial": []}
+           "attempts": sum(len(e.attempts) for e in rec.edges), "edges": len(rec.edges), "fused": {}, "per_trial": [],
+           "physics_wall_s": total_physics_s, "phases": _phases(setup, rep["session"], wall)}
     for k in PARAMS:
         e = rep["estimates"][k]
         row["fused"][k] = None if e["mean"] is None else {
@@ -65,6 +68,18 @@ def run_one(name: str, pose: tuple[float, float, float], trials: int, seed: int,
         row["per_trial"].append({k: (None if est[k]["mean"] is None else
                                      bool(est[k]["ci95"][0] <= gt[k] <= est[k]["ci95"][1])) for k in PARAMS})
     return row
+
+
+def _phases(setup: dict, session: dict, wall_s: float) -> dict:
+    """Wall, sim and physics-wall seconds per phase of one run: the rig's set-up (world, tool
+    identification), the session's phases, and the rest (estimate, report, writing, closing)."""
+    out = {"setup": {"wall_s": setup["wall_s"], "sim_s": setup["sim_s"], "physics_wall_s": setup["physics_wall_s"]}}
+    clocks = session.get("phases_clocks", {})
+    for name, w in session["phases_wall_s"].items():
+        out[name] = {"wall_s": w, **clocks.get(name, {})}
+    rest = wall_s - sum(p["wall_s"] for p in out.values())
+    out["estimate, report"] = {"wall_s": rest, "sim_s": 0.0, "physics_wall_s": 0.0}
+    return out
 
 
 def run(trials: int = 10, seed: int = 0, poses: str = "default", objects=OBJECTS, out: str | None = None,
@@ -83,6 +98,8 @@ def run(trials: int = 10, seed: int = 0, poses: str = "default", objects=OBJECTS
     cover = [v for r in rows for t in r["per_trial"] for v in t.values() if v is not None]
     return {"trial_wall_s": one_trial_s,
             "sim_realtime_factor": (single["sim_time_s"] or 0.0) / single["wall_s"],
+            "physics_realtime_factor": (single["sim_time_s"] or 0.0) / single["physics_wall_s"],
+            "trial_phases": single["phases"],
             "objects": {r["object"]: r for r in rows},
             "coverage_95": float(np.mean(cover)) if cover else None, "n_covered": len(cover),
             "poses": poses, "out": out}
@@ -90,8 +107,16 @@ def run(trials: int = 10, seed: int = 0, poses: str = "default", objects=OBJECTS
 
 def report(r: dict) -> str:
     lines = [f"One session trial (perceive, Mode 1, near + far press-and-pull, estimate) on the box: "
-             f"{r['trial_wall_s']:.1f} s wall, sim at {r['sim_realtime_factor']:.1f}x real time",
-             f"{r['poses']} poses; fused estimate (rel. error) | paper Table 2 (rel. error); truth in the fused 95 %: *"]
+             f"{r['trial_wall_s']:.1f} s wall, sim at {r['sim_realtime_factor']:.1f}x real time, its physics alone "
+             f"at {r.get('physics_realtime_factor', float('nan')):.1f}x (the wall time inside stepSimulation)"]
+    if r.get("trial_phases"):
+        lines.append(f"  {'phase':<17} {'wall s':>7} {'sim s':>7} {'physics s':>10} {'cell':>7} {'physics':>8}")
+        for name, p in r["trial_phases"].items():
+            sim, phys = p.get("sim_s", 0.0), p.get("physics_wall_s", 0.0)
+            cell = f"{sim / p['wall_s']:.1f}x" if sim > 0 and p["wall_s"] > 0 else "-"
+            ph = f"{sim / phys:.1f}x" if sim > 0 and phys > 0 else "-"
+            lines.append(f"  {name:<17} {p['wall_s']:>7.2f} {sim:>7.1f} {phys:>10.2f} {cell:>7} {ph:>8}")
+    lines.append(f"{r['poses']} poses; fused estimate (rel. error) | paper Table 2 (rel. error); truth in the fused 95 %: *")
     for name, row in r["objects"].items():
         cells = []
         for k, f in (("m", 1), ("z_c", 100), ("mu_t", 1)):

@@ -1,6 +1,13 @@
 """Sim cell benchmark: how much faster than real time the pybullet cell runs a scripted
-press-and-pull, per phase, next to the physics alone (stepSimulation with the same scene and
-no Python control) measured in the same run as the ceiling."""
+press-and-pull, per phase, beside the rate of its physics alone in the same run.
+
+Two physics figures, both measured in the run itself:
+- in the phase: the wall time spent inside stepSimulation during that phase (SimWorld counts
+  it), so the ceiling of that very phase, contacts and all; cell/physics is the share of the
+  phase's wall time that is physics;
+- at rest: bare stepSimulation for 5 s of sim after the trial (the object on the table, the arm
+  retracted, no Python control), the figure earlier versions printed; it has no finger contact,
+  so it is cheaper than a contact phase's physics and overstates that ceiling."""
 from __future__ import annotations
 
 import time
@@ -18,20 +25,25 @@ from scenes.cell import place
 from scenes.objects import load_spec
 
 
-def _phase_factors(clock: list) -> dict:
-    """sim seconds / wall seconds for contact (from the touch to the end of the return: the
-    descent through air is not contact) and the retract."""
-    at = {label: (t, w) for label, t, w in clock}  # each label once per run
+def _rates(sim_s: float, wall_s: float, physics_s: float) -> dict:
+    """A phase's clocks and the rates from them (nan where a clock did not move)."""
+    nan = float("nan")
+    return {"sim_s": sim_s, "wall_s": wall_s, "physics_wall_s": physics_s,
+            "realtime_factor": sim_s / wall_s if wall_s > 0 else nan,
+            "physics_realtime_factor": sim_s / physics_s if physics_s > 0 else nan,
+            "cell_over_physics": physics_s / wall_s if wall_s > 0 else nan}
+
+
+def _phase_rates(clock: list) -> dict:
+    """Contact (from the touch to the end of the return: the descent through air is not
+    contact) and the retract, from the recorder's (label, sim, wall, physics) marks."""
+    at = {label: (t, w, p) for label, t, w, p in clock}  # each label once per run
     spans = {"contact": ("touch", STATE_RETRACT), "retract": (STATE_RETRACT, -1)}
-    out = {}
-    for name, (a, b) in spans.items():
-        sim, wall = at[b][0] - at[a][0], at[b][1] - at[a][1]
-        out[name] = {"sim_s": sim, "wall_s": wall, "realtime_factor": sim / wall if wall > 0 else float("nan")}
-    return out
+    return {name: _rates(*(at[b][i] - at[a][i] for i in range(3))) for name, (a, b) in spans.items()}
 
 
-def _physics_only(world: SimWorld, steps: int = 5000) -> float:
-    """Real-time factor of bare stepSimulation in this world (no callbacks, no control)."""
+def _physics_at_rest(world: SimWorld, steps: int = 5000) -> float:
+    """Real-time factor of bare stepSimulation in this world now (no callbacks, no control)."""
     t0 = time.perf_counter()
     for _ in range(steps):
         pb.stepSimulation(physicsClientId=world.client)
@@ -43,15 +55,14 @@ def run_object(name: str, seed: int = 0) -> dict:
     ft = SimForceTorque(w, NoiseModel(), seed=seed)
     rob = SimRobot(w, ft)
     spec = load_spec(name)
-    t0, s0 = time.perf_counter(), w.time
+    t0, s0, p0 = time.perf_counter(), w.time, w.physics_wall_s
     rob.move_to(scripted.tip_pose(np.array([0.40, 0.0, spec.top_height + 0.06])), 0.1)
-    approach = {"sim_s": w.time - s0, "wall_s": time.perf_counter() - t0}
-    approach["realtime_factor"] = approach["sim_s"] / approach["wall_s"]
+    approach = _rates(w.time - s0, time.perf_counter() - t0, w.physics_wall_s - p0)
     obj = place(w, spec, 0.40 + spec.near_edge_x, 0.0, 0.0)
     w.step(300)
     clock: list = []
     scripted.run(w, rob, ft, obj, clock=clock)
-    r = {"object": name, "approach": approach, **_phase_factors(clock), "physics_only_realtime_factor": _physics_only(w)}
+    r = {"object": name, "approach": approach, **_phase_rates(clock), "physics_at_rest_realtime_factor": _physics_at_rest(w)}
     w.close()
     return r
 
@@ -60,19 +71,22 @@ def run(objects=("box", "flashlight")) -> dict:
     rows = [run_object(n) for n in objects]
     return {"objects": rows,
             "contact_realtime_factor_min": min(r["contact"]["realtime_factor"] for r in rows),
+            "contact_over_physics_min": min(r["contact"]["cell_over_physics"] for r in rows),
             "timestep_s": WorldSettings().timestep_s}
 
 
 def report(r: dict) -> str:
-    lines = ["sim cell: scripted press-and-pull, noise on; real-time factor = sim s / wall s",
-             f"{'object':<11} {'approach':>9} {'contact':>9} {'(sim s)':>8} {'retract':>9} {'physics only':>13} "
-             f"{'contact/physics':>16}"]
+    lines = ["sim cell: scripted press-and-pull, noise on; real-time factor = sim s / wall s; physics = the wall",
+             "time inside stepSimulation in that phase; cell/physics = the share of the phase's wall time that is physics",
+             f"{'object':<11} {'phase':<9} {'sim s':>6} {'wall s':>7} {'cell':>8} {'physics':>8} {'cell/physics':>13}"]
     for o in r["objects"]:
-        c = o["contact"]
-        lines.append(f"{o['object']:<11} {o['approach']['realtime_factor']:>8.2f}x {c['realtime_factor']:>8.2f}x "
-                     f"{c['sim_s']:>8.1f} {o['retract']['realtime_factor']:>8.2f}x "
-                     f"{o['physics_only_realtime_factor']:>12.1f}x "
-                     f"{c['realtime_factor'] / o['physics_only_realtime_factor']:>16.2f}")
-    lines.append(f"minimum during contact: {r['contact_realtime_factor_min']:.2f}x real time "
+        for phase in ("approach", "contact", "retract"):
+            p = o[phase]
+            lines.append(f"{o['object']:<11} {phase:<9} {p['sim_s']:>6.1f} {p['wall_s']:>7.2f} {p['realtime_factor']:>7.2f}x "
+                         f"{p['physics_realtime_factor']:>7.2f}x {p['cell_over_physics']:>13.2f}")
+        lines.append(f"{o['object']:<11} physics at rest after the trial (no finger contact, no control): "
+                     f"{o['physics_at_rest_realtime_factor']:.1f}x")
+    lines.append(f"contact: at least {r['contact_realtime_factor_min']:.2f}x real time, at least "
+                 f"{100 * r['contact_over_physics_min']:.0f} % of the physics rate of the same phase "
                  f"(physics at {1 / r['timestep_s']:.0f} Hz, F/T 500 Hz, servo 250 Hz)")
     return "\n".join(lines)

@@ -63,6 +63,15 @@ def tilt_from_clouds(clouds: list[PointCloud], rest: Perception, s: PerceptionSe
                       float((pivot - rest.pivot_point) @ rest.x_O), m.fitness, guess_tilt_rad)
 
 
+def look_region(rest: Perception, tilt_rad: float, s: PerceptionSettings = PerceptionSettings()) -> np.ndarray:
+    """Points in {B} around where a look must see the object: its rest cloud (voxelised) at rest
+    and turned by tilt_rad about the pivot, so that an object left behind by a slipping finger
+    is in the region as well as one that follows the arc. shape=(N, 3)."""
+    rest_p = voxel_grid(rest.object_points, s.cluster_voxel_m)
+    T = _about_pivot(rest, tilt_rad)
+    return np.vstack([rest_p, rest_p @ T[:3, :3].T + T[:3, 3]])
+
+
 def _about_pivot(rest: Perception, tilt: float) -> np.ndarray:
     """now_T_rest of a turn by tilt about the rest pivot's axis. shape=(4, 4)."""
     T = np.eye(4)

@@ -86,8 +86,12 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
     if bound:
         rep["mu_t_lower_bound"] = bound
     phases: dict[str, float] = {}
-    for name, _, dt in rec.phases:
+    clocks: dict[str, dict[str, float]] = {}
+    for name, _, dt, advanced in rec.phases:
         phases[name] = phases.get(name, 0.0) + dt
+        for k, v in advanced.items():
+            clocks.setdefault(name, {}).setdefault(k, 0.0)
+            clocks[name][k] += v
     groups = sorted({e.group for e in rec.edges})
     rep["session"] = {
         "status": status, "exit_code": code, "why": why,
@@ -99,6 +103,8 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
         "unrecorded_trials": sorted({e.trial_index for e in rec.edges} - recorded),
         "wall_s": wall_s, "phases_wall_s": phases, "seed": s.seed,
     }
+    if clocks:  # the rig's own clocks per phase (the sim: sim time, physics wall time)
+        rep["session"]["phases_clocks"] = clocks
     if extra:
         rep["session"].update(extra)
     if res is not None and res.fused is not None and rep.get("ground_truth"):

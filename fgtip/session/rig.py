@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.interfaces import DepthCamera, ForceTorqueSensor, Robot
+from core.interfaces import DepthCamera, ForceTorqueSensor, PointCloud, Robot
 
 
 @dataclass(frozen=True)
@@ -37,8 +37,10 @@ class Rig:
         self.park_q = np.asarray(park_q, float)
         self.gravity = gravity
 
-    def capture(self):
-        return [c.capture() for c in self.cameras]
+    def capture(self, region_B: np.ndarray | None = None) -> list[PointCloud]:
+        """Every camera's cloud now; region_B: only the pixels around these points in {B}
+        (DepthCamera.capture)."""
+        return [c.capture(region_B) for c in self.cameras]
 
     def hold_while(self, work: Future, hold: Callable[[], None]) -> None:
         """Run hold() - one servo period at the hold target, recorded - until work, running on
@@ -47,6 +49,11 @@ class Rig:
         pose streams recorded every period, the servo command current, the session responsive."""
         while not work.done():
             hold()
+
+    def clocks(self) -> dict[str, float]:
+        """Counters that only this rig has, read at the start and end of each session phase (the
+        sim: its simulated time and the wall time its physics took, both [s]); none on hardware."""
+        return {}
 
     def object_name(self) -> str | None:
         """The object's name where the rig knows it (the sim's scene); None: the caller's."""

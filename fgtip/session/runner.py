@@ -81,7 +81,8 @@ class SessionRecord:
     pivots: int = 1
     pivots_reason: str = ""
     edges: list[EdgeRun] = field(default_factory=list)
-    phases: list[tuple[str, float, float]] = field(default_factory=list)  # (name, start, seconds) wall
+    # (name, wall start, wall seconds, what the rig's clocks advanced by in it: Rig.clocks)
+    phases: list[tuple[str, float, float, dict[str, float]]] = field(default_factory=list)
     fault: str | None = None
     meta: ObjectMeta | None = None
 
@@ -147,11 +148,12 @@ class Session:
 
     # ---- phases ----------------------------------------------------------------------------
     def _phase(self, name: str, fn, *a, **kw):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), self.rig.clocks()
         try:
             return fn(*a, **kw)
         finally:
-            self.rec.phases.append((name, t0, time.perf_counter() - t0))
+            c1 = self.rig.clocks()
+            self.rec.phases.append((name, t0, time.perf_counter() - t0, {k: c1[k] - c0[k] for k in c0}))
 
     def perceive(self, why: str) -> Perception:
         clouds = self._phase("perceive", self.rig.capture)

@@ -54,6 +54,9 @@ class SimRig(Rig):
         pybullet is not used from two threads: the look's capture runs while nothing steps."""
         work.result()
 
+    def clocks(self) -> dict[str, float]:
+        return {"sim_s": self.world.time, "physics_wall_s": self.world.physics_wall_s}
+
     def object_name(self) -> str:
         return self.spec.name
 

@@ -13,7 +13,7 @@ from core.models.irb120 import body_capsules
 from core.outcomes import Verdict
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.result import Perception
-from fgtip.perception.tilt import VisionTilt, tilt_from_clouds
+from fgtip.perception.tilt import VisionTilt, look_region, tilt_from_clouds
 
 
 @dataclass(frozen=True)
@@ -74,7 +74,7 @@ class SlipCheck:
 
     def look(self, theta_cmd: float, q: np.ndarray) -> Look:
         self._next = theta_cmd + math.radians(self.s.every_deg)
-        clouds = self.capture()
+        clouds = self.capture(look_region(self.rest, theta_cmd))
         robot = tuple(body_capsules(q, self.flange_T_tip))
         try:
             v = tilt_from_clouds(clouds, self.rest, robot=robot, guess_tilt_rad=theta_cmd)
