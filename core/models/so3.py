@@ -21,20 +21,21 @@ def rot_about_unit_axis(axis: np.ndarray, angle: float) -> np.ndarray:
 def quat_xyzw_from_matrix(R: np.ndarray) -> np.ndarray:
     """Unit quaternion (x, y, z, w) with w >= 0 of a rotation matrix (Shepperd's method: the
     largest diagonal term picks the well-conditioned branch). shape=(4,)."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    d = (R[0, 0], R[1, 1], R[2, 2], tr)
+    M = R.tolist() if isinstance(R, np.ndarray) else R  # Python floats: numpy's element access is ~10x slower
+    tr = M[0][0] + M[1][1] + M[2][2]
+    d = (M[0][0], M[1][1], M[2][2], tr)
     i = d.index(max(d))
     if i == 3:
         w = math.sqrt(max(1.0 + tr, 0.0)) / 2
-        q = np.array([(R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w), w])
+        q = np.array([(M[2][1] - M[1][2]) / (4 * w), (M[0][2] - M[2][0]) / (4 * w), (M[1][0] - M[0][1]) / (4 * w), w])
     else:
         j, k = (i + 1) % 3, (i + 2) % 3
-        v = math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 0.0)) / 2
+        v = math.sqrt(max(1.0 + M[i][i] - M[j][j] - M[k][k], 0.0)) / 2
         q = np.empty(4)
         q[i] = v
-        q[j] = (R[j, i] + R[i, j]) / (4 * v)
-        q[k] = (R[k, i] + R[i, k]) / (4 * v)
-        q[3] = (R[k, j] - R[j, k]) / (4 * v)
+        q[j] = (M[j][i] + M[i][j]) / (4 * v)
+        q[k] = (M[k][i] + M[i][k]) / (4 * v)
+        q[3] = (M[k][j] - M[j][k]) / (4 * v)
     q /= np.linalg.norm(q)
     return -q if q[3] < 0 else q
 

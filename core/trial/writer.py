@@ -11,8 +11,10 @@ from core.trial.records import FT_COLUMNS, POSE_COLUMNS, SCHEMA, FtStream, Objec
 
 
 def write_csv(path: str, columns: tuple[str, ...], rows: np.ndarray, fmt: list[str]) -> None:
-    opener = gzip.open if path.endswith(".gz") else open
     tmp = path + ".part"
+    # gzip level 6 (zlib's default) rather than gzip.open's 9: compression in about half the
+    # time for ~1 % more bytes (a 22 000-row F/T stream)
+    opener = (lambda p, mode: gzip.open(p, mode, compresslevel=6)) if path.endswith(".gz") else open
     with opener(tmp, "wt") as f:
         f.write(",".join(columns) + "\n")
         np.savetxt(f, rows, delimiter=",", fmt=fmt)

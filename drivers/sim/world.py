@@ -65,6 +65,7 @@ class SimWorld:
         self._tool_masses = np.array([pb.getDynamicsInfo(self.robot, i, physicsClientId=c)[0] for i in self._tool_links])
         m_pad = self._tool_masses[-3:]  # pad_x, pad_y, fingertip
         self._pad_mass_below = np.array([m_pad.sum(), m_pad[1:].sum(), m_pad[2]])
+        self._pad_mass_below_list = self._pad_mass_below.tolist()
         self._g = np.array([0.0, 0.0, -settings.gravity])
         self._tool_weights = [tuple(w) for w in (self._tool_masses[:, None] * self._g).tolist()]  # [N] in {B}
         # without a friction anchor the sphere contact drags the object sideways (~2 N)
@@ -107,17 +108,23 @@ class SimWorld:
         c, t = self.client, self.settings.tool
         states = pb.getJointStates(self.robot, self._pad, physicsClientId=c)
         links = pb.getLinkStates(self.robot, self._tool_links, computeForwardKinematics=True, physicsClientId=c)
-        R_t = np.array(pb.getMatrixFromQuaternion(links[2][5])).reshape(3, 3)  # tool_point: the pad's axes
-        g = self._g
-        spring = np.clip([-t.pad_stiffness * q - t.pad_damping * v for q, v, *_ in states],
-                         -PAD_MAX_FORCE_N, PAD_MAX_FORCE_N)
-        below = self._pad_mass_below * (R_t.T @ g)  # weight of the links below each spring, along its axis
-        f_contact = R_t @ -(spring + below)  # on the tip, {B}
+        q_t = pb.getMatrixFromQuaternion(links[2][5])  # tool_point: the pad's axes, row by row
+        G, lim = self.settings.gravity, PAD_MAX_FORCE_N
+        # in floats where numpy's result is the plain left-to-right arithmetic (clip; R^T v with
+        # g = (0, 0, -G); the weighted mean of the contact points); R v stays numpy's (its BLAS
+        # sums otherwise): the same numbers to the last bit
+        spring = [min(max(-t.pad_stiffness * q - t.pad_damping * v, -lim), lim) for q, v, *_ in states]
+        mb = self._pad_mass_below_list
+        u = np.array([-(spring[i] + mb[i] * (q_t[6 + i] * -G)) for i in range(3)])
+        f_contact = np.array(q_t).reshape(3, 3) @ u  # on the tip, {B}
         cps = pb.getContactPoints(bodyA=self.robot, linkIndexA=self.tip_link, physicsClientId=c)
         n = sum(cp[9] for cp in cps)
         # on the ball's surface, where the tool is loaded (the soft contact puts the object's
         # point up to ~1 mm away; taking that one instead put light boxes' z_c 6-13 % high)
-        p_contact = (sum(cp[9] * np.array(cp[5]) for cp in cps) / n) if n > 0 else np.array(links[-1][0])
+        if n > 0:
+            p_contact = [sum(cp[9] * cp[5][k] for cp in cps) / n for k in range(3)]
+        else:
+            p_contact = links[-1][0]
         sx, sy, sz = links[0][4]  # {S}: the sensor link's frame
         fx, fy, fz = f_contact.tolist()
         # The cross products in plain floats: np.cross costs ~20-50 us on 3-vectors, most of a
@@ -131,10 +138,11 @@ class SimWorld:
             rx, ry, rz = cx - sx, cy - sy, cz - sz
             wx, wy, wz = wx + (ry * gz - rz * gy), wy + (rz * gx - rx * gz), wz + (rx * gy - ry * gx)
             Wx, Wy, Wz = Wx + gx, Wy + gy, Wz + gz
-        force = f_contact + np.array((Wx, Wy, Wz))
-        moment = np.array((mx, my, mz)) + np.array((wx, wy, wz))
-        R_s = np.array(pb.getMatrixFromQuaternion(links[0][5])).reshape(3, 3)
-        return np.concatenate([R_s.T @ force, R_s.T @ moment])
+        Fx, Fy, Fz = fx + Wx, fy + Wy, fz + Wz
+        Mx, My, Mz = mx + wx, my + wy, mz + wz
+        s00, s01, s02, s10, s11, s12, s20, s21, s22 = pb.getMatrixFromQuaternion(links[0][5])  # base_R_sensor
+        return np.array((s00 * Fx + s10 * Fy + s20 * Fz, s01 * Fx + s11 * Fy + s21 * Fz, s02 * Fx + s12 * Fy + s22 * Fz,
+                         s00 * Mx + s10 * My + s20 * Mz, s01 * Mx + s11 * My + s21 * Mz, s02 * Mx + s12 * My + s22 * Mz))
 
     def link_pose(self, link: int) -> np.ndarray:
         s = pb.getLinkState(self.robot, link, computeForwardKinematics=True, physicsClientId=self.client)
