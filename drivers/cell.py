@@ -11,7 +11,6 @@ flange's on the sim tool), {S} the F/T sensor, a camera's optical frame. Units: 
 [N m], [rad]); the file holds the park pose in [deg] because the controller shows degrees."""
 from __future__ import annotations
 
-import datetime
 import difflib
 import ipaddress
 import math
@@ -23,6 +22,15 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from core.models.irb120 import JOINTS, LOWER, UPPER, tool_pose
+from core.validate import MISSING as _MISSING
+from core.validate import Fields
+from core.validate import entries as _entries
+from core.validate import key_text as _key_text
+from core.validate import kind as _kind
+from core.validate import one_line as _one_line
+from core.validate import path_name as _path_name
+from core.validate import show as _show
+from core.validate import shown_suffix as _shown_suffix
 from drivers.errors import DriverError
 
 
@@ -231,13 +239,12 @@ _KEYS = {
     "limits": ("force_N", "torque_Nm", "speed_m_s", "workspace_min", "workspace_max"),
     "rates": ("egm_hz",),
 }
-_MISSING = object()
 
 
 def _cell(name: str, d) -> Cell:
     if not isinstance(d, dict):
         raise CellError(f"{name}: the cell must be a table of sections, not {_kind(d)}")
-    _no_unknown(name, "", d, _SECTIONS)
+    _no_unknown_section(name, d)
     robot = _robot(_section(name, d, "robot"))
     netft = _netft(_section(name, d, "netft"))
     cameras = _cameras(name, d)
@@ -252,19 +259,12 @@ def _cell(name: str, d) -> Cell:
     return cell
 
 
-@dataclass(frozen=True)
-class _Table:
-    """One section of the file as read, with what the messages call it."""
-
-    file: str
-    label: str  # "[robot]", "[[camera]] #2"
-    items: dict
-
-    def error(self, key: str, what: str) -> CellError:
-        return CellError(f"{self.file}: {self.label} {key} {what}")
+def _Table(file: str, label: str, items: dict) -> Fields:
+    """One section of the file as read, with what the messages call it ("[robot]", "[[camera]] #2")."""
+    return Fields(file, f"{label} ", items, CellError)
 
 
-def _section(name: str, d: dict, key: str, required: bool = True) -> _Table:
+def _section(name: str, d: dict, key: str, required: bool = True) -> Fields:
     label = f"[{key}]"
     if key not in d:
         if required:
@@ -273,21 +273,18 @@ def _section(name: str, d: dict, key: str, required: bool = True) -> _Table:
     v = d[key]
     if not isinstance(v, dict):
         raise CellError(f"{name}: {label} must be a table, not {_kind(v)}")
-    _no_unknown(name, label, v, _KEYS[key])
-    return _Table(name, label, v)
+    t = _Table(name, label, v)
+    t.no_unknown(_KEYS[key])
+    return t
 
 
-def _no_unknown(name: str, label: str, d: dict, known: tuple) -> None:
+def _no_unknown_section(name: str, d: dict) -> None:
     for k in d:
-        if k in known:
+        if k in _SECTIONS:
             continue
-        text = k if isinstance(k, str) else str(k)
-        close = difflib.get_close_matches(text, known, n=1)
-        if label:
-            hint = f" (did you mean {close[0]}?)" if close else f" (known: {', '.join(known)})"
-            raise CellError(f"{name}: unknown key {label} {_key_text(k)}{hint}")
+        close = difflib.get_close_matches(k if isinstance(k, str) else str(k), _SECTIONS, n=1)
         hint = f" (did you mean {_section_text(close[0])}?)" if close else \
-            f" (known: {', '.join(_section_text(s) for s in known)})"
+            f" (known: {', '.join(_section_text(s) for s in _SECTIONS)})"
         raise CellError(f"{name}: unknown section {_section_text(_key_text(k))}{hint}")
 
 
@@ -295,7 +292,7 @@ def _section_text(s: str) -> str:
     return "[[camera]]" if s == "camera" else f"[{s}]"
 
 
-def _robot(t: _Table) -> RobotConfig:
+def _robot(t: Fields) -> RobotConfig:
     deg = _vector(t, "park_q_deg", 6)
     for i, (x, j) in enumerate(zip(deg, JOINTS)):
         if not LOWER[i] <= math.radians(x) <= UPPER[i]:
@@ -313,7 +310,7 @@ def _robot(t: _Table) -> RobotConfig:
         park_q=np.radians(deg), egm_timeout_s=_positive(t, "egm_timeout_s", 0.1))
 
 
-def _netft(t: _Table) -> NetFtConfig:
+def _netft(t: Fields) -> NetFtConfig:
     address = _string(t, "address")
     _check_host(t, "address", address, address)
     rate = _positive(t, "rate_hz")
@@ -325,7 +322,7 @@ def _netft(t: _Table) -> NetFtConfig:
         range_N=_positive_vector(t, "range_N", 3), range_Nm=_positive_vector(t, "range_Nm", 3))
 
 
-def _calibration(t: _Table) -> str:
+def _calibration(t: Fields) -> str:
     cal = _string(t, "calibration")
     if cal == DEVICE:
         return cal
@@ -353,8 +350,9 @@ def _cameras(name: str, d: dict) -> tuple:
         label = f"[[camera]] #{k}"
         if not isinstance(c, dict):
             raise CellError(f"{name}: {label} must be a table, not {_kind(c)}")
-        _no_unknown(name, label, c, _KEYS["camera"])
-        cams.append(_camera(_Table(name, label, c)))
+        t = _Table(name, label, c)
+        t.no_unknown(_KEYS["camera"])
+        cams.append(_camera(t))
     a, b = cams
     if a.serial == b.serial:
         raise CellError(f"{name}: [[camera]] #2 serial = {_show(b.serial)} is the same as #1's; serials are unique")
@@ -363,7 +361,7 @@ def _cameras(name: str, d: dict) -> tuple:
     return tuple(cams)
 
 
-def _camera(t: _Table) -> CameraConfig:
+def _camera(t: Fields) -> CameraConfig:
     serial = _string(t, "serial")
     if any(ch.isspace() for ch in serial):
         raise t.error("serial", f"= {_show(serial)} contains white space")
@@ -382,7 +380,7 @@ def _camera(t: _Table) -> CameraConfig:
                         fps=_count(t, "fps"), base_T_camera=T)
 
 
-def _tool(t: _Table) -> ToolConfig:
+def _tool(t: Fields) -> ToolConfig:
     transforms = {}
     for key in ("flange_T_tip", "tip_T_sensor"):
         T = _rigid(t, key)
@@ -402,7 +400,7 @@ def _length(v) -> float:
     return math.hypot(*v)  # no overflow for the 1e300 a typo can give
 
 
-def _limits(t: _Table) -> Limits:
+def _limits(t: Fields) -> Limits:
     lo = _vector(t, "workspace_min", 3)
     hi = _vector(t, "workspace_max", 3)
     for i, axis in enumerate("xyz"):
@@ -435,50 +433,23 @@ def _check_cross(c: Cell) -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# Field readers: each returns the value or raises a CellError naming the field
+# Field readers (core.validate's, with the cell's own: a count, a port, a transform, a host)
 
 
-def _raw(t: _Table, key: str, default=_MISSING):
-    if key in t.items:
-        return t.items[key]
-    if default is _MISSING:
-        raise CellError(f"{t.file}: missing {t.label} {key}")
-    return default
+_raw = Fields.raw
+_number_value = Fields.number_value
+_positive = Fields.positive
+_string = Fields.string
+_vector = Fields.vector
+_positive_vector = Fields.positive_vector
 
 
-def _number_value(t: _Table, key: str, v) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise t.error(key, f"must be a number, not {_kind(v)}{_shown_suffix(v)}")
-    try:
-        x = float(v)
-    except OverflowError:
-        raise t.error(key, "is too large a number") from None
-    if not math.isfinite(x):
-        raise t.error(key, f"must be finite, not {x}")
-    return x
+def _count(t: Fields, key: str) -> int:
+    return t.integer(key, 1, 100_000)
 
 
-def _positive(t: _Table, key: str, default=_MISSING) -> float | None:
-    v = _raw(t, key, default)
-    if v is None and default is None:
-        return None
-    x = _number_value(t, key, v)
-    if not x > 0:
-        raise t.error(key, f"= {_show(x)} must be > 0")
-    return x
-
-
-def _count(t: _Table, key: str) -> int:
-    v = _raw(t, key)
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise t.error(key, f"must be an integer, not {_kind(v)}{_shown_suffix(v)}")
-    if not 1 <= v <= 100_000:
-        raise t.error(key, f"= {_show(v)} must be an integer in 1..100000")
-    return v
-
-
-def _port(t: _Table, key: str, default=_MISSING) -> int:
-    v = _raw(t, key, default)
+def _port(t: Fields, key: str, default=_MISSING) -> int:
+    v = t.raw(key, default)
     if isinstance(v, bool) or not isinstance(v, int):
         raise t.error(key, f"must be an integer port, not {_kind(v)}{_shown_suffix(v)}")
     if not 1 <= v <= 65535:
@@ -486,36 +457,7 @@ def _port(t: _Table, key: str, default=_MISSING) -> int:
     return v
 
 
-def _string(t: _Table, key: str, allow_empty: bool = False) -> str:
-    v = _raw(t, key)
-    if not isinstance(v, str):
-        raise t.error(key, f"must be a string, not {_kind(v)}{_shown_suffix(v)}")
-    try:
-        v.encode("utf-8")
-    except UnicodeEncodeError:
-        raise t.error(key, "is not valid text (a lone surrogate)") from None
-    if not v and not allow_empty:
-        raise t.error(key, "must not be empty")
-    return v
-
-
-def _vector(t: _Table, key: str, n: int) -> np.ndarray:
-    v = _raw(t, key)
-    if not isinstance(v, (list, tuple)) or len(v) != n:
-        got = _entries(len(v)) if isinstance(v, (list, tuple)) else _kind(v)
-        raise t.error(key, f"must be an array of {n} numbers, not {got}")
-    return np.array([_number_value(t, f"{key}[{i}]", x) for i, x in enumerate(v)])
-
-
-def _positive_vector(t: _Table, key: str, n: int) -> np.ndarray:
-    x = _vector(t, key, n)
-    for i, xi in enumerate(x):
-        if not xi > 0:
-            raise t.error(f"{key}[{i}]", f"= {_show(xi)} must be > 0")
-    return x
-
-
-def _rigid(t: _Table, key: str) -> np.ndarray:
+def _rigid(t: Fields, key: str) -> np.ndarray:
     """A 4x4 homogeneous rigid transform: finite, last row 0 0 0 1, R orthonormal with det +1."""
     v = _raw(t, key)
     if not (isinstance(v, (list, tuple)) and len(v) == 4
@@ -542,7 +484,7 @@ _TCP = re.compile(rf"tcp://(?P<host>{_HOST}):(?P<port>[0-9]+)")
 _LABEL = re.compile(r"(?!-)[A-Za-z0-9-]{1,63}(?<!-)")
 
 
-def _check_url(t: _Table, key: str, url: str) -> None:
+def _check_url(t: Fields, key: str, url: str) -> None:
     m = _URL.fullmatch(url)
     if m is None:
         raise t.error(key, f"= {_show(url)} is not http(s)://host[:port] (no path)")
@@ -551,7 +493,7 @@ def _check_url(t: _Table, key: str, url: str) -> None:
         _check_port_text(t, key, url, m["port"])
 
 
-def _check_host(t: _Table, key: str, value: str, host: str) -> None:
+def _check_host(t: Fields, key: str, value: str, host: str) -> None:
     """An IPv4/IPv6 address (bracketed in URLs) or an RFC 1123 host name."""
     bare = host[1:-1] if host.startswith("[") and host.endswith("]") else host
     try:
@@ -566,74 +508,9 @@ def _check_host(t: _Table, key: str, value: str, host: str) -> None:
         raise t.error(key, f"= {_show(value)}{what} is not an IP address or host name")
 
 
-def _check_port_text(t: _Table, key: str, value: str, port: str) -> None:
+def _check_port_text(t: Fields, key: str, value: str, port: str) -> None:
     if len(port) > 5 or not 1 <= int(port) <= 65535:
         raise t.error(key, f"= {_show(value)}: port {port[:12]} is outside the ports 1-65535")
-
-
-# ---------------------------------------------------------------------------------------------
-# Message helpers: one line, short, never failing on odd values
-
-
-def _path_name(path) -> str:
-    try:
-        return os.fspath(path) if not isinstance(path, bytes) else os.fsdecode(path)
-    except Exception:
-        return repr(path)[:80]
-
-
-def _one_line(e: BaseException) -> str:
-    return " ".join(str(e).split())[:300]
-
-
-def _kind(v) -> str:
-    if isinstance(v, bool):
-        return "a boolean"
-    if isinstance(v, int):
-        return "an integer"
-    if isinstance(v, float):
-        return "a float"
-    if isinstance(v, str):
-        return "a string"
-    if isinstance(v, (list, tuple)):
-        return "an array"
-    if isinstance(v, dict):
-        return "a table"
-    if isinstance(v, (datetime.date, datetime.time)):
-        return "a date/time"
-    if v is None:
-        return "nothing (None)"
-    return f"a {type(v).__name__}"
-
-
-def _show(v) -> str:
-    """A value as the messages print it: numbers %g, strings quoted and cut short."""
-    if isinstance(v, bool):
-        return str(v).lower()
-    if isinstance(v, int):
-        return str(v) if abs(v) < 10**18 else ("a huge integer" if v > 0 else "a huge negative integer")
-    if isinstance(v, float):
-        return f"{v:g}"
-    if isinstance(v, str):
-        r = repr(v)
-        return r if len(r) <= 60 else r[:57] + "...'"
-    return _kind(v)
-
-
-def _entries(n: int) -> str:
-    return "1 entry" if n == 1 else f"{n} entries"
-
-
-def _shown_suffix(v) -> str:
-    if isinstance(v, float):
-        return f" ({v!r})"  # 6510.0, where %g would hide the float
-    return f" ({_show(v)})" if isinstance(v, (str, int)) else ""
-
-
-def _key_text(k) -> str:
-    if isinstance(k, str) and re.fullmatch(r"[A-Za-z0-9_-]{1,40}", k):
-        return k
-    return _show(k) if isinstance(k, (str, int, float)) else repr(type(k).__name__)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -70,5 +70,5 @@ def test_the_session_writes_what_it_measured_and_refuses_what_the_reader_would()
     one_pivot = meta_json(object_meta(tool, 9.81, rest, 0.002, (0.05, 0.0), "box", None))
     assert one_pivot["x_c"] == {"mean": 0.05, "sd": 0.0} and "ground_truth" not in one_pivot
     tilted = SimpleNamespace(**{**vars(rest), "pivot_axis": np.array([0.0, 0.9, 0.44])})
-    with pytest.raises(TrialFormatError, match="meta.json: pivot.axis: not horizontal"):
+    with pytest.raises(TrialFormatError, match="meta.json: pivot.axis is not horizontal"):
         object_meta(tool, 9.81, tilted, 0.002, None, "box", None)

@@ -187,7 +187,7 @@ def test_a_skid_range_needs_the_fingertip_radius(tmp_path):
     with open(os.path.join(d, "meta.json"), "w") as f:
         json.dump(meta, f)
     p = run_cli("-m", "fgtip.estimate", d)
-    assert p.returncode == 2 and "fingertip_radius: missing (tool.skid_frac needs it)" in p.stderr
+    assert p.returncode == 2 and "meta.json: missing fingertip_radius (tool.skid_frac needs it)" in p.stderr
 
 
 def test_exact_trials_are_seldom_widened_and_realistic_ones_say_why():

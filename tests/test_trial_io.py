@@ -58,11 +58,11 @@ BAD_CASES = {
                       "state: unknown id 9"),
     "axis_not_horizontal": (lambda d: edit_json(os.path.join(d, "trial_01_meta.json"),
                                                 lambda m: m["pivot"].update(axis=[0, -0.9, 0.44])),
-                            "pivot.axis: not horizontal"),
+                            "pivot.axis is not horizontal"),
     "x_c_not_positive": (lambda d: edit_json(os.path.join(d, "meta.json"), lambda m: m["x_c"].update(mean=-0.01)),
-                         "meta.json: x_c.mean: must be > 0"),
+                         "meta.json: x_c.mean = -0.01 must be > 0"),
     "bad_json": (lambda d: open(os.path.join(d, "meta.json"), "w").write("{"), "meta.json: not valid JSON"),
-    "no_schema": (lambda d: edit_json(os.path.join(d, "meta.json"), lambda m: m.pop("schema")), "schema: expected"),
+    "no_schema": (lambda d: edit_json(os.path.join(d, "meta.json"), lambda m: m.pop("schema")), "meta.json: schema must be 'fgtip.trial/1', not nothing"),
 }
 
 
@@ -133,10 +133,10 @@ def test_missing_directory_and_bad_options(tmp_path, clean_dir):
 
 
 @pytest.mark.parametrize("override,expected", [
-    ({"press_attempts": [{"press_N": "x", "outcome": "tipped"}]}, "press_attempts[0].press_N: expected a finite number"),
-    ({"press_attempts": [{"press_N": 5.0, "outcome": "banana"}]}, "press_attempts[0].outcome: expected one of"),
-    ({"x_c": {"mean": 0.05, "sd": 0.001}}, "x_c: not a per-trial key"),
-    ({"edge": "left"}, "edge: expected 'near' or 'far'"),
+    ({"press_attempts": [{"press_N": "x", "outcome": "tipped"}]}, "press_attempts[0].press_N must be a number, not a string ('x')"),
+    ({"press_attempts": [{"press_N": 5.0, "outcome": "banana"}]}, "press_attempts[0].outcome must be one of 'tipped'"),
+    ({"x_c": {"mean": 0.05, "sd": 0.001}}, "x_c is not a per-trial key"),
+    ({"edge": "left"}, "edge must be one of 'near', 'far', not 'left'"),
 ])
 def test_bad_trial_meta(tmp_path, clean_dir, override, expected):
     from tests.helpers import edit_json

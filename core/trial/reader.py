@@ -27,6 +27,7 @@ from core.trial.records import (
     Trial,
     TrialSet,
 )
+from core.validate import Fields, key_text, kind, one_line, show
 
 MAX_NONFINITE_FRACTION = 0.05
 # A pivot axis may tilt this much from horizontal (vision noise); beyond it the frame is wrong.
@@ -126,66 +127,46 @@ def read_pose(path: str, allowed_states: frozenset[int]) -> tuple[PoseStream, li
 
 
 # ---- meta.json ---------------------------------------------------------------------------
+# The JSON files are checked by core.validate, as the cell file is: "FILE: FIELD must be ..., not ...".
 
-def _num(src: str, field: str, value, positive=False, nonneg=False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise TrialFormatError(f"{src}: {field}: expected a finite number, got {value!r}")
-    if positive and value <= 0:
-        raise TrialFormatError(f"{src}: {field}: must be > 0, got {value!r}")
-    if nonneg and value < 0:
-        raise TrialFormatError(f"{src}: {field}: must be >= 0, got {value!r}")
-    return float(value)
+def _fields(path: str, d: dict, prefix: str = "") -> Fields:
+    return Fields(path, prefix, d, TrialFormatError, "an object")
 
 
-def _vec(src: str, field: str, value, n: int) -> np.ndarray:
-    if not isinstance(value, (list, tuple)) or len(value) != n:
-        raise TrialFormatError(f"{src}: {field}: expected a list of {n} numbers, got {value!r}")
-    return np.array([_num(src, f"{field}[{i}]", v) for i, v in enumerate(value)])
+def _unit_quaternion(f: Fields, key: str) -> np.ndarray:
+    q = f.vector(key, 4)
+    if abs(np.linalg.norm(q) - 1.0) > 1e-3:
+        raise f.error(key, f"is not a unit quaternion (norm {np.linalg.norm(q):.4g})")
+    return q / np.linalg.norm(q)
 
 
-def _obj(src: str, field: str, value) -> dict:
-    if not isinstance(value, dict):
-        raise TrialFormatError(f"{src}: {field}: expected an object, got {value!r}")
-    return value
-
-
-def _require(src: str, field: str, d: dict, key: str):
-    if key not in d:
-        raise TrialFormatError(f"{src}: {field + '.' if field else ''}{key}: missing")
-    return d[key]
-
-
-def parse_pivot(src: str, value) -> Pivot:
-    d = _obj(src, "pivot", value)
-    point = _vec(src, "pivot.point", _require(src, "pivot", d, "point"), 3)
-    axis = _vec(src, "pivot.axis", _require(src, "pivot", d, "axis"), 3)
+def parse_pivot(f: Fields, key: str = "pivot") -> Pivot:
+    p = f.table(key)
+    point = p.vector("point", 3)
+    axis = p.vector("axis", 3)
     n = np.linalg.norm(axis)
     if n < 1e-9:
-        raise TrialFormatError(f"{src}: pivot.axis: zero vector")
+        raise p.error("axis", "is a zero vector")
     axis = axis / n
     tilt = math.asin(min(1.0, abs(axis[2])))
     if tilt > MAX_AXIS_TILT_RAD:
-        raise TrialFormatError(f"{src}: pivot.axis: not horizontal ({math.degrees(tilt):.1f} deg "
-                               f"from the table plane; at most {math.degrees(MAX_AXIS_TILT_RAD):.0f})")
-    sd = _num(src, "pivot.sd_m", _require(src, "pivot", d, "sd_m"), positive=True)
-    sd_z = _num(src, "pivot.sd_z_m", d["sd_z_m"], positive=True) if d.get("sd_z_m") is not None else None
-    return Pivot(point=point, axis=axis, sd_m=sd, sd_z_m=sd_z)
+        raise p.error("axis", f"is not horizontal ({math.degrees(tilt):.1f} deg from the table plane; "
+                              f"at most {math.degrees(MAX_AXIS_TILT_RAD):.0f})")
+    return Pivot(point=point, axis=axis, sd_m=p.positive("sd_m"), sd_z_m=p.positive("sd_z_m", None))
 
 
-def parse_gaussian(src: str, field: str, value, positive_mean=True) -> Gaussian1:
-    d = _obj(src, field, value)
-    mean = _num(src, f"{field}.mean", _require(src, field, d, "mean"), positive=positive_mean)
-    sd = _num(src, f"{field}.sd", d.get("sd", 0.0), nonneg=True)
-    return Gaussian1(mean, sd)
+def parse_gaussian(f: Fields, key: str, positive_mean: bool = True) -> Gaussian1 | None:
+    """{mean, sd} under key, or None when it is absent or null."""
+    g = f.table(key, default=None)
+    if g is None:
+        return None
+    mean = g.positive("mean") if positive_mean else g.number("mean")
+    return Gaussian1(mean, g.nonnegative("sd", 0.0))
 
 
-def parse_tip_t_sensor(src: str, value) -> tuple[np.ndarray, np.ndarray]:
-    d = _obj(src, "tip_T_sensor", value)
-    xyz = _vec(src, "tip_T_sensor.xyz", _require(src, "tip_T_sensor", d, "xyz"), 3)
-    q = _vec(src, "tip_T_sensor.qxyzw", _require(src, "tip_T_sensor", d, "qxyzw"), 4)
-    if abs(np.linalg.norm(q) - 1.0) > 1e-3:
-        raise TrialFormatError(f"{src}: tip_T_sensor.qxyzw: not a unit quaternion")
-    return xyz, q / np.linalg.norm(q)
+def parse_tip_t_sensor(f: Fields) -> tuple[np.ndarray, np.ndarray]:
+    t = f.table("tip_T_sensor")
+    return t.vector("xyz", 3), _unit_quaternion(t, "qxyzw")
 
 
 def load_json(path: str) -> dict:
@@ -194,104 +175,77 @@ def load_json(path: str) -> dict:
             d = json.load(f)
     except FileNotFoundError:
         raise TrialFormatError(f"{path}: missing") from None
-    except (OSError, json.JSONDecodeError) as e:
-        raise TrialFormatError(f"{path}: not valid JSON ({e})") from None
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
+        raise TrialFormatError(f"{path}: not valid JSON ({one_line(e)})") from None
     if not isinstance(d, dict):
-        raise TrialFormatError(f"{path}: expected a JSON object")
+        raise TrialFormatError(f"{path}: must be a JSON object, not {kind(d).replace('a table', 'an object')}")
     return d
 
 
 def parse_meta(path: str, d: dict) -> ObjectMeta:
+    f = _fields(path, d)
     if d.get("schema") != SCHEMA:
-        raise TrialFormatError(f"{path}: schema: expected {SCHEMA!r}, got {d.get('schema')!r}")
-    gravity = _num(path, "gravity", d.get("gravity", 9.81), positive=True)
-    radius = (_num(path, "fingertip_radius", d["fingertip_radius"], nonneg=True)
-              if d.get("fingertip_radius") is not None else None)
-    xyz, q = parse_tip_t_sensor(path, _require(path, "", d, "tip_T_sensor"))
-    pivot = parse_pivot(path, _require(path, "", d, "pivot"))
-    x_c = parse_gaussian(path, "x_c", d["x_c"]) if d.get("x_c") is not None else None
-    width = parse_gaussian(path, "width", d["width"]) if d.get("width") is not None else None
-    gt = d.get("ground_truth")
-    if gt is not None:
-        _obj(path, "ground_truth", gt)
+        raise f.error("schema", f"must be {SCHEMA!r}, not {show(d.get('schema'))}")
+    gravity = f.positive("gravity", 9.81)
+    radius = f.nonnegative("fingertip_radius", None)
+    xyz, q = parse_tip_t_sensor(f)
+    pivot = parse_pivot(f)
+    x_c, width = parse_gaussian(f, "x_c"), parse_gaussian(f, "width")
+    gt = f.table("ground_truth", default=None)
     name = d.get("object")
-    if name is not None and not isinstance(name, str):
-        raise TrialFormatError(f"{path}: object: expected a name (string), got {name!r}")
+    if name is not None:
+        f.string("object", allow_empty=True)
     tool_mass, tool_com, pad_compliance, skid, comp_range = 0.0, np.zeros(3), 0.0, None, None
-    if d.get("tool") is not None:  # optional: the tool's weight and its fingertip pad (extension)
-        tool = _obj(path, "tool", d["tool"])
-        if tool.get("mass") is not None:  # for trials whose orientation changes after the tare
-            tool_mass = _num(path, "tool.mass", tool["mass"], nonneg=True)
-            tool_com = _vec(path, "tool.com", _require(path, "tool", tool, "com"), 3)
-        if tool.get("pad_stiffness") is not None:  # a compliant fingertip pad [N/m]
-            pad_compliance = 1.0 / _num(path, "tool.pad_stiffness", tool["pad_stiffness"], positive=True)
-        if tool.get("pad_compliance_m_per_N") is not None:  # known within a range [m/N]
-            if tool.get("pad_stiffness") is not None:
-                raise TrialFormatError(f"{path}: tool.pad_compliance_m_per_N: give it or tool.pad_stiffness, not both")
-            lo, hi = _vec(path, "tool.pad_compliance_m_per_N", tool["pad_compliance_m_per_N"], 2)
-            if not 0 <= lo <= hi:
-                raise TrialFormatError(f"{path}: tool.pad_compliance_m_per_N: expected 0 <= lo <= hi, got {[lo, hi]}")
-            pad_compliance, comp_range = 0.5 * (lo + hi), (float(lo), float(hi))
-        if tool.get("skid_frac") is not None:  # a world-fixed finger's skid, fractions of r theta
-            lo, hi = _vec(path, "tool.skid_frac", tool["skid_frac"], 2)
-            if not 0 <= lo <= hi <= 1:
-                raise TrialFormatError(f"{path}: tool.skid_frac: expected 0 <= lo <= hi <= 1, got {[lo, hi]}")
-            if radius is None:
-                raise TrialFormatError(f"{path}: fingertip_radius: missing (tool.skid_frac needs it)")
-            skid = (float(lo), float(hi))
-    push_q = None
-    if d.get("push_base_q_tip") is not None:
-        push_q = _vec(path, "push_base_q_tip", d["push_base_q_tip"], 4)
-        if abs(np.linalg.norm(push_q) - 1.0) > 1e-3:
-            raise TrialFormatError(f"{path}: push_base_q_tip: not a unit quaternion")
-        push_q = push_q / np.linalg.norm(push_q)
+    tool = f.table("tool", default=None)
+    if tool is not None:  # optional: the tool's weight and its fingertip pad (extension)
+        if tool.raw("mass", None) is not None:  # for trials whose orientation changes after the tare
+            tool_mass, tool_com = tool.nonnegative("mass"), tool.vector("com", 3)
+        stiffness = tool.positive("pad_stiffness", None)  # a compliant fingertip pad [N/m]
+        if stiffness is not None:
+            pad_compliance = 1.0 / stiffness
+        comp_range = tool.interval("pad_compliance_m_per_N", 0.0, math.inf, None)  # known within a range [m/N]
+        if comp_range is not None:
+            if stiffness is not None:
+                raise tool.error("pad_compliance_m_per_N", "and pad_stiffness: give one, not both")
+            pad_compliance = 0.5 * (comp_range[0] + comp_range[1])
+        skid = tool.interval("skid_frac", 0.0, 1.0, None)  # a world-fixed finger's skid, fractions of r theta
+        if skid is not None and radius is None:
+            raise TrialFormatError(f"{path}: missing fingertip_radius (tool.skid_frac needs it)")
+    push_q = _unit_quaternion(f, "push_base_q_tip") if d.get("push_base_q_tip") is not None else None
     known = {"schema", "gravity", "fingertip_radius", "tip_T_sensor", "pivot", "x_c", "width",
              "ground_truth", "object", "tool", "push_base_q_tip"}
     return ObjectMeta(gravity=gravity, fingertip_radius=radius, tip_t_sensor=xyz, tip_q_sensor=q,
-                      pivot=pivot, x_c=x_c, width=width, ground_truth=gt, tool_mass=tool_mass, tool_com=tool_com,
+                      pivot=pivot, x_c=x_c, width=width, ground_truth=None if gt is None else gt.items,
+                      tool_mass=tool_mass, tool_com=tool_com,
                       pad_compliance=pad_compliance, push_base_q_tip=push_q, skid_frac=skid,
                       pad_compliance_range=comp_range,
                       object=name, extra={k: v for k, v in d.items() if k not in known})
 
 
 def apply_overrides(path: str, meta: ObjectMeta, d: dict) -> tuple[ObjectMeta, tuple[dict, ...]]:
+    f = _fields(path, d)
     unknown = set(d) - OVERRIDE_KEYS
     if unknown:
-        raise TrialFormatError(f"{path}: {sorted(unknown)[0]}: not a per-trial key "
-                               f"(allowed: {', '.join(sorted(OVERRIDE_KEYS))})")
+        raise f.error(key_text(sorted(map(str, unknown))[0]),
+                      f"is not a per-trial key (allowed: {', '.join(sorted(OVERRIDE_KEYS))})")
     kw = {}
     if "pivot" in d:
-        kw["pivot"] = parse_pivot(path, d["pivot"])
+        kw["pivot"] = parse_pivot(f)
     if "edge" in d:
-        if d["edge"] not in ("near", "far"):
-            raise TrialFormatError(f"{path}: edge: expected 'near' or 'far', got {d['edge']!r}")
-        kw["edge"] = d["edge"]
+        kw["edge"] = f.one_of("edge", ("near", "far"))
     if "group" in d:
-        if not isinstance(d["group"], int) or isinstance(d["group"], bool) or d["group"] < 1:
-            raise TrialFormatError(f"{path}: group: expected a positive integer, got {d['group']!r}")
-        kw["group"] = d["group"]
+        kw["group"] = f.integer("group", 1, 10**6, "a positive integer")
     if "fingertip_radius" in d:
-        kw["fingertip_radius"] = _num(path, "fingertip_radius", d["fingertip_radius"], nonneg=True)
+        kw["fingertip_radius"] = f.nonnegative("fingertip_radius")
     if "tip_T_sensor" in d:
-        kw["tip_t_sensor"], kw["tip_q_sensor"] = parse_tip_t_sensor(path, d["tip_T_sensor"])
-    return meta.with_overrides(**kw), parse_attempts(path, d.get("press_attempts", []))
+        kw["tip_t_sensor"], kw["tip_q_sensor"] = parse_tip_t_sensor(f)
+    return meta.with_overrides(**kw), parse_attempts(f)
 
 
-def parse_attempts(path: str, attempts) -> tuple[dict, ...]:
+def parse_attempts(f: Fields) -> tuple[dict, ...]:
     """press_attempts: [{press_N >= 0, outcome in OUTCOMES}, ...] as the recorder logged them."""
-    if not isinstance(attempts, list):
-        raise TrialFormatError(f"{path}: press_attempts: expected a list of objects")
-    out = []
-    for i, a in enumerate(attempts):
-        a = _obj(path, f"press_attempts[{i}]", a)
-        press = _num(path, f"press_attempts[{i}].press_N", _require(path, f"press_attempts[{i}]", a, "press_N"),
-                     nonneg=True)
-        outcome = _require(path, f"press_attempts[{i}]", a, "outcome")
-        if outcome not in OUTCOMES:
-            raise TrialFormatError(f"{path}: press_attempts[{i}].outcome: expected one of {', '.join(OUTCOMES)}, "
-                                   f"got {outcome!r}")
-        out.append({**a, "press_N": press, "outcome": outcome})
-    return tuple(out)
+    return tuple({**a.items, "press_N": a.nonnegative("press_N"), "outcome": a.one_of("outcome", OUTCOMES)}
+                 for a in f.tables("press_attempts", []))
 
 
 # ---- the directory -----------------------------------------------------------------------
