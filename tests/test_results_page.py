@@ -46,3 +46,27 @@ def test_the_readme_block_is_replaced_and_the_rest_kept(tmp_path):
     page = (tmp_path / "r.md").read_text()
     assert "abc1234" in page and "Not run for this page" in page
     assert "m 0.68±0.0093 (+0.59%)*" in page  # the bench's own report, rendered from the JSON
+
+
+def test_the_accuracy_and_coverage_sections_render_from_their_json_with_its_provenance():
+    """Their JSON holds a "provenance" record beside the modes and configurations."""
+    est = {"mean": 0.68, "sd": 0.007, "truth": 0.676, "rel_err": 0.0059, "paper": 0.707, "paper_rel_err": 0.046}
+    accuracy = {"two pivots": {"box": {"m": est, "z_c": est, "mu_t": est, "prior_error_sd": 0.4}},
+                "provenance": {**PROV, "bench": "accuracy"}}
+    stats = {"name": "m", "coverage": 0.95, "empirical_sd": 1e-3, "crb_sd": 1e-3, "mean_reported_sd": 1e-3,
+             "bias": 0.0, "max_rel_error": 0.01}
+    coverage = {"box_xc_sd_0.0005": {"seeds": 2, "seconds": 1.0, "params": {"m": stats}},
+                "provenance": {**PROV, "bench": "coverage"}}
+    page = results.results_page({"accuracy": accuracy, "coverage": coverage})
+    assert "two pivots: 10 fused synthetic trials" in page and "provenance:" not in page
+    assert "box_xc_sd_0.0005: 2 seeded trials" in page
+
+
+def test_a_json_the_page_cannot_show_leaves_the_old_page(tmp_path):
+    (tmp_path / "json").mkdir()
+    (tmp_path / "json" / "accuracy.json").write_text(json.dumps({"mode": "not a table", "provenance":
+                                                                 {**PROV, "bench": "accuracy"}}))
+    (tmp_path / "r.md").write_text("the old page")
+    with pytest.raises(SystemExit, match="not in its bench's layout"):
+        results.main([str(tmp_path / "json"), "--out", str(tmp_path / "r.md")])
+    assert (tmp_path / "r.md").read_text() == "the old page"

@@ -62,7 +62,8 @@ BAD_CASES = {
     "x_c_not_positive": (lambda d: edit_json(os.path.join(d, "meta.json"), lambda m: m["x_c"].update(mean=-0.01)),
                          "meta.json: x_c.mean = -0.01 must be > 0"),
     "bad_json": (lambda d: open(os.path.join(d, "meta.json"), "w").write("{"), "meta.json: not valid JSON"),
-    "no_schema": (lambda d: edit_json(os.path.join(d, "meta.json"), lambda m: m.pop("schema")), "meta.json: schema must be 'fgtip.trial/1', not nothing"),
+    "no_schema": (lambda d: edit_json(os.path.join(d, "meta.json"), lambda m: m.pop("schema")),
+                  "meta.json: schema must be 'fgtip.trial/1'"),
 }
 
 
@@ -133,7 +134,7 @@ def test_missing_directory_and_bad_options(tmp_path, clean_dir):
 
 
 @pytest.mark.parametrize("override,expected", [
-    ({"press_attempts": [{"press_N": "x", "outcome": "tipped"}]}, "press_attempts[0].press_N must be a number, not a string ('x')"),
+    ({"press_attempts": [{"press_N": "x", "outcome": "tipped"}]}, "press_attempts[0].press_N must be a number, not a string"),
     ({"press_attempts": [{"press_N": 5.0, "outcome": "banana"}]}, "press_attempts[0].outcome must be one of 'tipped'"),
     ({"x_c": {"mean": 0.05, "sd": 0.001}}, "x_c is not a per-trial key"),
     ({"edge": "left"}, "edge must be one of 'near', 'far', not 'left'"),

@@ -106,8 +106,13 @@ def main(argv: list[str] | None = None) -> int:
     if not os.path.isdir(a.dir):
         raise SystemExit(f"fgtip.bench.results: {a.dir}: not a directory")
     found = _load(a.dir)
+    try:  # before opening the page: a bench JSON it cannot show leaves the old page
+        page = results_page(found)
+    except (KeyError, TypeError, AttributeError, ValueError) as e:
+        raise SystemExit(f"fgtip.bench.results: {a.dir}: a bench JSON is not in its bench's layout "
+                         f"({type(e).__name__}: {e})") from None
     with open(a.out, "w") as f:
-        f.write(results_page(found))
+        f.write(page)
     if a.readme:
         if "session" not in found:
             raise SystemExit(f"fgtip.bench.results: {a.dir}: no session bench JSON for the README's table")
