@@ -129,14 +129,14 @@ class Fields:
             raise self.error(key, f"= [{show(float(x[0]))}, {show(float(x[1]))}] must be [a, b] with {bounds}")
         return float(x[0]), float(x[1])
 
-    def table(self, key: str, sep: str = ".", default=MISSING) -> Fields | None:
-        """The sub-table under key, named prefix+key+sep in messages."""
+    def table(self, key: str, default=MISSING) -> Fields | None:
+        """The sub-table under key, named prefix+key. in messages."""
         v = self.raw(key, default)
         if v is None and default is None:
             return None
         if not isinstance(v, dict):
             raise self.error(key, f"must be {self.table_word}, not {self.kind(v)}")
-        return Fields(self.file, f"{self.prefix}{key}{sep}", v, self.error_type, self.table_word)
+        return Fields(self.file, f"{self.prefix}{key}.", v, self.error_type, self.table_word)
 
     def tables(self, key: str, default=MISSING) -> list[Fields]:
         """The array of tables under key, each named prefix+key[i]. in messages."""

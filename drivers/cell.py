@@ -259,7 +259,7 @@ def _cell(name: str, d) -> Cell:
     return cell
 
 
-def _Table(file: str, label: str, items: dict) -> Fields:
+def _table(file: str, label: str, items: dict) -> Fields:
     """One section of the file as read, with what the messages call it ("[robot]", "[[camera]] #2")."""
     return Fields(file, f"{label} ", items, CellError)
 
@@ -269,11 +269,11 @@ def _section(name: str, d: dict, key: str, required: bool = True) -> Fields:
     if key not in d:
         if required:
             raise CellError(f"{name}: missing section {label}")
-        return _Table(name, label, {})
+        return _table(name, label, {})
     v = d[key]
     if not isinstance(v, dict):
         raise CellError(f"{name}: {label} must be a table, not {_kind(v)}")
-    t = _Table(name, label, v)
+    t = _table(name, label, v)
     t.no_unknown(_KEYS[key])
     return t
 
@@ -350,7 +350,7 @@ def _cameras(name: str, d: dict) -> tuple:
         label = f"[[camera]] #{k}"
         if not isinstance(c, dict):
             raise CellError(f"{name}: {label} must be a table, not {_kind(c)}")
-        t = _Table(name, label, c)
+        t = _table(name, label, c)
         t.no_unknown(_KEYS["camera"])
         cams.append(_camera(t))
     a, b = cams

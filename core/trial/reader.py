@@ -27,7 +27,7 @@ from core.trial.records import (
     Trial,
     TrialSet,
 )
-from core.validate import Fields, key_text, kind, one_line, show
+from core.validate import Fields, key_text, one_line, show
 
 MAX_NONFINITE_FRACTION = 0.05
 # A pivot axis may tilt this much from horizontal (vision noise); beyond it the frame is wrong.
@@ -129,8 +129,8 @@ def read_pose(path: str, allowed_states: frozenset[int]) -> tuple[PoseStream, li
 # ---- meta.json ---------------------------------------------------------------------------
 # The JSON files are checked by core.validate, as the cell file is: "FILE: FIELD must be ..., not ...".
 
-def _fields(path: str, d: dict, prefix: str = "") -> Fields:
-    return Fields(path, prefix, d, TrialFormatError, "an object")
+def _fields(path: str, d: dict) -> Fields:
+    return Fields(path, "", d, TrialFormatError, "an object")
 
 
 def _unit_quaternion(f: Fields, key: str) -> np.ndarray:
@@ -140,8 +140,8 @@ def _unit_quaternion(f: Fields, key: str) -> np.ndarray:
     return q / np.linalg.norm(q)
 
 
-def parse_pivot(f: Fields, key: str = "pivot") -> Pivot:
-    p = f.table(key)
+def parse_pivot(f: Fields) -> Pivot:
+    p = f.table("pivot")
     point = p.vector("point", 3)
     axis = p.vector("axis", 3)
     n = np.linalg.norm(axis)
@@ -178,7 +178,7 @@ def load_json(path: str) -> dict:
     except (OSError, json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
         raise TrialFormatError(f"{path}: not valid JSON ({one_line(e)})") from None
     if not isinstance(d, dict):
-        raise TrialFormatError(f"{path}: must be a JSON object, not {kind(d).replace('a table', 'an object')}")
+        raise TrialFormatError(f"{path}: must be a JSON object, not {_fields(path, {}).kind(d)}")
     return d
 
 

@@ -37,8 +37,6 @@ def run(trials: int = 10, seed: int = 0) -> dict:
 def report(r: dict) -> str:
     lines = []
     for mode, objs in r.items():
-        if mode == "provenance":  # the JSON's record of the run, not a mode
-            continue
         lines.append(f"{mode}: 10 fused synthetic trials per object; fgtip estimate ± SD (rel err) | paper Table 2 (rel err)")
         for name, row in objs.items():
             cells = []

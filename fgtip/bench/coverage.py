@@ -25,8 +25,6 @@ def run(seeds: int = 200) -> dict:
 def report(r: dict) -> str:
     lines = []
     for key, v in r.items():
-        if key == "provenance":  # the JSON's record of the run, not a configuration
-            continue
         stats = {k: monte_carlo.ParamStats(**p) for k, p in v["params"].items()}
         lines.append(f"{key}: {v['seeds']} seeded trials ({v['seconds']:.0f} s)")
         lines.append(monte_carlo.table(stats))

@@ -67,7 +67,8 @@ def results_page(found: dict[str, dict]) -> str:
         if bench not in found:
             continue
         r = found[bench]
-        text = importlib.import_module(f"fgtip.bench.{bench}").report(r)
+        # the bench's report of its own run: the provenance record is the page's, not the report's
+        text = importlib.import_module(f"fgtip.bench.{bench}").report({k: v for k, v in r.items() if k != "provenance"})
         lines += [f"## {title}", "", _origin(r["provenance"]), "", "```text", text.rstrip(), "```", ""]
     missing = [b for b in SECTIONS if b not in found]
     if missing:
