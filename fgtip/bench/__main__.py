@@ -1,4 +1,4 @@
-"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session|random|profile] [--json FILE]
+"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session|random|profile|look] [--json FILE]
 [--repeats N] [--seeds N] [--realism] [--trials N] [--poses default|random] [--objects A,B | N] [--seed S] [--out DIR]
 
 Benchmarks print figures (and write JSON); they are not timed tests."""
@@ -19,7 +19,8 @@ BENCHES = {"estimator": lambda a: {"repeats": a.repeats}, "coverage": lambda a: 
            "session": lambda a: {"trials": a.trials, "poses": a.poses, "out": a.out,
                                  **({"objects": tuple(a.objects.split(","))} if a.objects else {})},
            "random": lambda a: {"objects": _count(a.objects or "24"), "seed": a.seed, "out": a.out},
-           "profile": lambda a: {"objects": tuple((a.objects or "box").split(","))}}
+           "profile": lambda a: {"objects": tuple((a.objects or "box").split(","))},
+           "look": lambda a: {"repeats": a.repeats}}
 
 
 def _count(text: str) -> int:
@@ -37,7 +38,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m fgtip.bench")
     ap.add_argument("which", nargs="?", default="estimator", choices=list(BENCHES))
     ap.add_argument("--json", metavar="FILE")
-    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--repeats", type=int, default=7, help="estimator: timing repeats; look: looks (default 7)")
     ap.add_argument("--seeds", type=int, help="coverage: seeded trials per object (default 200); --realism: seeded "
                     "objects (default 400: at 200 a coverage of 0.95 moves by +-1.5 %% from seed to seed)")
     ap.add_argument("--trials", type=int, default=10, help="session: trials per object")
