@@ -11,3 +11,17 @@ class TrialFormatError(FgtipError):
 
 class DataQualityError(FgtipError):
     """The data are well-formed but cannot support an estimate (too many bad samples, no tilt)."""
+
+
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM reached the session (fgtip.session.interrupts): a BaseException, as
+    KeyboardInterrupt is, so that no `except Exception` takes it for a fault. The session stops
+    safely on it - the finger off the object, what was recorded kept - and exits 128 + signum."""
+
+    def __init__(self, signum: int, name: str):
+        super().__init__(f"interrupted by {name}")
+        self.signum, self.name = signum, name
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum

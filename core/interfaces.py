@@ -182,6 +182,12 @@ class Robot(abc.ABC):
         retreat on its own: the sim's arm just stops)."""
         return ""
 
+    @abc.abstractmethod
+    def retreat(self, reason: str) -> str:
+        """Get the finger off the work now, as the real cell's arm does after a fault (30 mm
+        along the contact's load, or up: drivers/retreat.py), for reason (an interrupt); returns
+        once done, saying how it went."""
+
 
 class DepthCamera(abc.ABC):
     serial: str

@@ -13,6 +13,7 @@ class Outcome(StrEnum):
     FINGER_SLIPPED = "finger_slipped"
     PULL_LIMITED = "pull_limited"  # the arm's pull limit came first: nothing gave way below it
     ABORTED = "aborted"  # a driver fault or an internal error stopped it
+    INTERRUPTED = "interrupted"  # SIGINT or SIGTERM stopped it (core.errors.Interrupted)
 
     def reported(self) -> Outcome:
         """report.json's vocabulary (fgtip.trial/1's press_attempts): a pull at its limit is aborted."""
@@ -44,9 +45,11 @@ class EdgeStatus(StrEnum):
     NOT_TIPPED = "not_tipped"  # the planner stopped, saying why
     UNREACHABLE = "unreachable"  # no arc the arm can run
     FAILED = "failed"  # a fault
+    INTERRUPTED = "interrupted"  # SIGINT or SIGTERM stopped it
 
 
 class SessionStatus(StrEnum):
     COMPLETE = "complete"
     LIMITED = "limited"  # mu_t only a bound, no tipping within the limits, or m not identified
     FAILED = "failed"  # a fault: partial data kept
+    INTERRUPTED = "interrupted"  # SIGINT or SIGTERM: stopped safely, partial data kept

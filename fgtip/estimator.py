@@ -48,6 +48,20 @@ def resolve_priors(ts: TrialSet, settings: EstimatorSettings, x_c: tuple | None 
     return Priors(x_c=xp, width=wp, x_c_given=given)
 
 
+def fall_back_to_vision(priors: Priors, vision: Gaussian1 | None, prepared, given_sd: float) -> tuple[Priors, str]:
+    """Vision's x_c prior (meta.json's vision_x_c_prior) when there is no other x_c and the trials
+    cannot give m a length themselves (no far-edge trial, or no near one, or no width): a session
+    that planned two pivots and stopped - or was stopped - before both edges were recorded.
+    (priors, why; "" when nothing changed). An SD of 0 is "given", as on the command line."""
+    edges = {p.far_edge for p in prepared}
+    if priors.x_c is not None or vision is None or (edges == {False, True} and priors.width is not None):
+        return priors, ""
+    missing = "no far-edge trial" if True not in edges else "no near-edge trial" if False not in edges else "no width"
+    return (replace(priors, x_c=Gaussian1(vision.mean, vision.sd or given_sd), x_c_given=not vision.sd),
+            f"x_c from vision's prior in meta.json (vision_x_c_prior {vision.mean:.4f} +/- {vision.sd:.4f} m): "
+            f"{missing} to give m a length, so m rests on that prior")
+
+
 def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_c=None, width=None,
              per_trial: bool = True) -> Result:
     priors = resolve_priors(ts, settings, x_c, width)
@@ -76,6 +90,9 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
         warnings.append(f"trial {idx:02d} rejected: {why}")
     if not prepared:
         return Result(None, {}, {}, slip, priors, rejected, warnings, settings=settings)
+    priors, why = fall_back_to_vision(priors, ts.meta.x_c_fallback, prepared.values(), settings.x_c_given_sd)
+    if why:
+        warnings.append(why)
     gravity = ts.meta.gravity
     prob = ObjectProblem(settings, gravity, priors, slip)
     for p in prepared.values():

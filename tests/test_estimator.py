@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from core.noise import NoiseModel
+from core.trial.records import Gaussian1
 from fgtip.estimator import estimate
 from fgtip.report import build_report
 from fgtip.settings import EstimatorSettings
@@ -238,3 +239,24 @@ def test_a_group_of_a_near_and_a_far_trial_is_estimated_together():
     plain = estimate(to_trial_set(dataclasses.replace(ds, trials=[(i, ft, p, {k: v for k, v in ov.items() if k != "group"})
                                                                    for i, ft, p, ov in ds.trials])))
     assert not plain.per_trial[2].identified
+
+
+def test_the_far_edge_missing_falls_back_to_vision_s_x_c_prior_and_says_so():
+    """A session planned two pivots (meta.json: width, no x_c) and stopped after the near edge:
+    vision's prior (meta.json's vision_x_c_prior) gives m its length - the same estimate as the
+    prior given as x_c - with a warning; with the far edge there, it is not used."""
+    ds, _ = run("box", x_c_prior_sd=None, width_sd=5e-4, prior_error=False)
+    ts = to_trial_set(ds)
+    gt = ds.meta["ground_truth"]
+    vision = Gaussian1(gt["x_c"] + 0.004, 0.029)  # a footprint's centroid: off, and wide
+    res = estimate(dataclasses.replace(ts, meta=dataclasses.replace(ts.meta, x_c_fallback=vision)))
+    assert res.fused.identified and res.fused.x_c_source == "prior"
+    assert any("vision's prior" in w and "no far-edge trial" in w for w in res.warnings), res.warnings
+    given = estimate(dataclasses.replace(ts, meta=dataclasses.replace(ts.meta, x_c=vision)))
+    for k in ("m", "z_c"):
+        assert res.fused.estimate(k).mean == pytest.approx(given.fused.estimate(k).mean, rel=1e-9)
+        assert abs(res.fused.estimate(k).mean - gt[k]) < 1.96 * res.fused.estimate(k).sd
+    ds2, _ = run("box", n_trials=2, x_c_prior_sd=None, width_sd=5e-4, edges=("near", "far"), prior_error=False)
+    ts2 = to_trial_set(ds2)
+    both = estimate(dataclasses.replace(ts2, meta=dataclasses.replace(ts2.meta, x_c_fallback=vision)))
+    assert both.fused.x_c_source == "two_pivots" and not any("vision's prior" in w for w in both.warnings)

@@ -18,7 +18,7 @@ FULL = {
     "x_c": {"mean": 0.05, "sd": 0.002}, "width": {"mean": 0.1, "sd": 0.0014},
     "push_base_q_tip": [0.0, 0.7071067811865476, 0.0, 0.7071067811865476],
     "ground_truth": {"m": 0.676, "z_c": 0.15},
-    "vision_x_c_prior": {"mean": 0.05, "sd": 0.03},  # a key the reader carries but does not read
+    "vision_x_c_prior": {"mean": 0.05, "sd": 0.03},
 }
 
 

@@ -59,9 +59,22 @@ def _read_text(path: str) -> str:
         raise TrialFormatError(f"{path}: cannot read ({e.__class__.__name__}: {e})") from None
 
 
+def _complete_row(line: str, n: int) -> bool:
+    fields = line.split(",")
+    if len(fields) != n:
+        return False
+    try:
+        [float(x) for x in fields]
+    except ValueError:
+        return False
+    return True
+
+
 def read_csv(path: str, columns: tuple[str, ...]) -> tuple[np.ndarray, list[str]]:
     """Rows of a CSV with exactly `columns` as its header. Non-finite rows are dropped with a
-    warning when they are at most 5 % of the file; more is a DataQualityError."""
+    warning when they are at most 5 % of the file; more is a DataQualityError. A last row cut
+    short (no newline after it, too few fields: a recording stopped mid-write) is dropped with a
+    warning."""
     text = _read_text(path)
     lines = text.splitlines()
     if not lines or not lines[0].strip():
@@ -74,6 +87,12 @@ def read_csv(path: str, columns: tuple[str, ...]) -> tuple[np.ndarray, list[str]
                  ("; " if missing and extra else "") + (f"unexpected {','.join(extra)}" if extra else "")
         raise TrialFormatError(f"{path}: header: expected {','.join(columns)}"
                                + (f" ({detail})" if detail else " (wrong order)"))
+    warnings = []
+    if len(lines) > 2 and not text.endswith("\n") and not _complete_row(lines[-1], len(columns)):
+        # a recording cut mid-row (core.trial.journal: power lost during a write)
+        text = text[: text.rfind("\n") + 1]
+        lines.pop()
+        warnings.append(f"{os.path.basename(path)}: dropped its last row, cut short (the file ends mid-row)")
     if len(lines) < 2:
         raise TrialFormatError(f"{path}: no data rows after the header")
     try:
@@ -82,7 +101,6 @@ def read_csv(path: str, columns: tuple[str, ...]) -> tuple[np.ndarray, list[str]
         raise TrialFormatError(f"{path}: unreadable row ({e})") from None
     if data.shape[1] != len(columns):
         raise TrialFormatError(f"{path}: rows have {data.shape[1]} fields, header has {len(columns)}")
-    warnings = []
     finite = np.isfinite(data).all(axis=1)
     n_bad = int((~finite).sum())
     if n_bad:
@@ -191,6 +209,7 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
     xyz, q = parse_tip_t_sensor(f)
     pivot = parse_pivot(f)
     x_c, width = parse_gaussian(f, "x_c"), parse_gaussian(f, "width")
+    x_c_fallback = parse_gaussian(f, "vision_x_c_prior")
     gt = f.table("ground_truth", default=None)
     name = d.get("object")
     if name is not None:
@@ -213,9 +232,9 @@ def parse_meta(path: str, d: dict) -> ObjectMeta:
             raise TrialFormatError(f"{path}: missing fingertip_radius (tool.skid_frac needs it)")
     push_q = _unit_quaternion(f, "push_base_q_tip") if d.get("push_base_q_tip") is not None else None
     known = {"schema", "gravity", "fingertip_radius", "tip_T_sensor", "pivot", "x_c", "width",
-             "ground_truth", "object", "tool", "push_base_q_tip"}
+             "vision_x_c_prior", "ground_truth", "object", "tool", "push_base_q_tip"}
     return ObjectMeta(gravity=gravity, fingertip_radius=radius, tip_t_sensor=xyz, tip_q_sensor=q,
-                      pivot=pivot, x_c=x_c, width=width, ground_truth=None if gt is None else gt.items,
+                      pivot=pivot, x_c=x_c, width=width, x_c_fallback=x_c_fallback, ground_truth=None if gt is None else gt.items,
                       tool_mass=tool_mass, tool_com=tool_com,
                       pad_compliance=pad_compliance, push_base_q_tip=push_q, skid_frac=skid,
                       pad_compliance_range=comp_range,

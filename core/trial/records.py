@@ -76,6 +76,9 @@ class ObjectMeta:
     # r theta (a world-fixed finger); None: the finger turns with the object (no skid term)
     skid_frac: tuple[float, float] | None = None
     width: Gaussian1 | None = None  # footprint width along x_O [m]
+    # vision's x_c prior (meta.json "vision_x_c_prior"), kept by a session that planned two pivots
+    # (x_c then absent): the estimate falls back to it when no far-edge trial was recorded
+    x_c_fallback: Gaussian1 | None = None
     edge: str = "near"  # "near" | "far": the edge this trial tips over
     group: int | None = None  # trials of one group (a session trial's near and far edge) are estimated together
     ground_truth: dict | None = None

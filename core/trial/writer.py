@@ -21,13 +21,17 @@ def write_csv(path: str, columns: tuple[str, ...], rows: np.ndarray, fmt: list[s
     os.replace(tmp, path)  # a reader never sees a half-written file
 
 
+FT_FMT = ["%.6f"] + ["%.7g"] * 6
+POSE_FMT = ["%.6f"] + ["%.8g"] * 3 + ["%.9g"] * 4 + ["%d"]
+
+
 def write_ft(path: str, ft: FtStream) -> None:
-    write_csv(path, FT_COLUMNS, np.column_stack([ft.t, ft.wrench]), ["%.6f"] + ["%.7g"] * 6)
+    write_csv(path, FT_COLUMNS, np.column_stack([ft.t, ft.wrench]), FT_FMT)
 
 
 def write_pose(path: str, pose: PoseStream) -> None:
     rows = np.column_stack([pose.t, pose.base_t_tip, pose.base_q_tip, pose.state])
-    write_csv(path, POSE_COLUMNS, rows, ["%.6f"] + ["%.8g"] * 3 + ["%.9g"] * 4 + ["%d"])
+    write_csv(path, POSE_COLUMNS, rows, POSE_FMT)
 
 
 def write_json(path: str, d: dict) -> None:
@@ -81,10 +85,10 @@ def meta_json(m: ObjectMeta) -> dict:
     d["pivot"] = {"point": vec(p.point), "axis": vec(p.axis), "sd_m": float(p.sd_m)}
     if p.sd_z_m is not None:
         d["pivot"]["sd_z_m"] = float(p.sd_z_m)
-    for name in ("x_c", "width"):
+    for name, key in (("x_c", "x_c"), ("width", "width"), ("x_c_fallback", "vision_x_c_prior")):
         g = getattr(m, name)
         if g is not None:
-            d[name] = {"mean": float(g.mean), "sd": float(g.sd)}
+            d[key] = {"mean": float(g.mean), "sd": float(g.sd)}
     if m.push_base_q_tip is not None:
         d["push_base_q_tip"] = vec(m.push_base_q_tip)
     if m.ground_truth is not None:

@@ -30,9 +30,8 @@ from drivers.errors import DriverError, JointLimitError, SafetyLimitError, Senso
 from drivers.irb120 import egm
 from drivers.irb120.rws import RapidControl
 from drivers.joint_move import checked_joint_move
+from drivers.retreat import RETREAT_M, RETREAT_SPEED_M_S, retreat_direction
 from drivers.servo_law import ServoLaw
-
-RETREAT_M, RETREAT_SPEED_M_S = 0.030, 0.020
 
 
 @dataclass(frozen=True)
@@ -322,17 +321,12 @@ class EgmArm(Robot):
             self._rapid_retreat.start()
 
     def _retreat_plan(self):
-        """RETREAT_M along the load the environment puts on the finger (away from a contact),
-        straight up without one (under 3 N: the tool weight's residual after the wrist turns is
-        not a contact), at RETREAT_SPEED_M_S: (start pose, direction, periods, period done)."""
+        """drivers/retreat.py's line from the commanded pose: (start pose, direction, periods,
+        period done)."""
         T = K.tool_pose(self._q_cmd, self.flange_T_tip)
-        away = np.array([0.0, 0.0, 1.0])
         batch = self.ft.latest(1)
-        if len(batch.t):
-            f_env = T[:3, :3] @ self.tip_R_sensor @ batch.wrench[-1][:3]  # the load on the tool, {B}
-            if np.linalg.norm(f_env) > 3.0:
-                away = f_env / np.linalg.norm(f_env)
-        return T, away, max(1, int(math.ceil(RETREAT_M / (RETREAT_SPEED_M_S * self.dt)))), 0
+        f_env = T[:3, :3] @ self.tip_R_sensor @ batch.wrench[-1][:3] if len(batch.t) else None  # the load on the tool, {B}
+        return T, retreat_direction(f_env), max(1, int(math.ceil(RETREAT_M / (RETREAT_SPEED_M_S * self.dt)))), 0
 
     def _retreat_by_rapid(self) -> None:
         try:
@@ -394,6 +388,17 @@ class EgmArm(Robot):
 
     def fault_retreat(self) -> str:
         return self._retreated
+
+    def retreat(self, reason: str) -> str:
+        """As a fault does (the EGM loop runs the retreat, a period at a time), for reason; returns
+        once the retreat has ended, saying how it went."""
+        self._latch(DriverError(reason), egm_alive=self._thread is not None and self._thread.is_alive())
+        t_end = time.monotonic() + RETREAT_M / RETREAT_SPEED_M_S + 2.0
+        while time.monotonic() < t_end:
+            if self._retreat is None and not (self._rapid_retreat and self._rapid_retreat.is_alive()):
+                break
+            time.sleep(self.dt)
+        return self._retreated or "no retreat: the arm held where it was"
 
     def stop(self) -> None:
         """Hold at the last target sent, at most one period ahead of the arm (a fault's

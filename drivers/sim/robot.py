@@ -13,6 +13,7 @@ from core.interfaces import ForceTorqueSensor, JointState, Pose, Robot, ServoCom
 from core.models import irb120 as K
 from drivers.errors import JointLimitError, SafetyLimitError, UnreachableError
 from drivers.joint_move import checked_joint_move
+from drivers.retreat import RETREAT_M, RETREAT_SPEED_M_S, retreat_direction
 from drivers.servo_law import ServoLaw
 from drivers.sim.world import SimWorld
 
@@ -123,15 +124,19 @@ class SimRobot(Robot):
         self._command()
         self.world.step(200)  # settle
 
-    def _tool_force_B(self) -> np.ndarray:
+    def _measured_force_B(self) -> np.ndarray:
         """The force the environment applies on the tool in {B} [N], from the last 8 ms of F/T
-        samples (the previous estimate when none arrived); refuses one over the force limit."""
+        samples (the previous estimate when none arrived)."""
         batch = self.sensor.latest(4)  # the last 8 ms at 500 Hz
         if len(batch.t):
             self._last_wrench = batch.wrench.mean(axis=0)
         q_sensor = pb.getLinkState(self.world.robot, self.world.ft_joint, computeForwardKinematics=True,
                                    physicsClientId=self.world.client)[5]
-        f_tool_B = np.array(pb.getMatrixFromQuaternion(q_sensor)).reshape(3, 3) @ self._last_wrench[:3]
+        return np.array(pb.getMatrixFromQuaternion(q_sensor)).reshape(3, 3) @ self._last_wrench[:3]
+
+    def _tool_force_B(self) -> np.ndarray:
+        """_measured_force_B, refused over the force limit."""
+        f_tool_B = self._measured_force_B()
         if np.linalg.norm(f_tool_B) > self.max_force_N:
             self.stop()
             raise SafetyLimitError(f"wrist force {np.linalg.norm(f_tool_B):.1f} N over the {self.max_force_N:.0f} N limit")
@@ -162,3 +167,16 @@ class SimRobot(Robot):
     def stop(self) -> None:
         self._q_cmd = self.joint_state().q
         self._command()
+
+    def retreat(self, reason: str) -> str:
+        """As the real cell's arm does after a fault (drivers/retreat.py): off the work along the
+        contact's load, or up, under position control."""
+        f_env = self._measured_force_B() if self.sensor is not None else None  # over the limit too
+        T = K.tool_pose(self._q_cmd, self.flange_T_tip)
+        T[:3, 3] += RETREAT_M * retreat_direction(f_env)
+        try:
+            self.move_to(matrix_to_pose(T), RETREAT_SPEED_M_S)
+        except (UnreachableError, JointLimitError) as e:
+            self.stop()
+            return f"no retreat: {e}"
+        return f"retreated {1e3 * RETREAT_M:.0f} mm"

@@ -8,7 +8,9 @@ estimate, report. Writes DIR/report.json, report.html, recording.rrd and the tri
 
 Exit status: 0 complete; 2 bad input; 3 limited (an estimate is only a bound or missing: the
 object did not slide, did not tip, or m is not identified - the report says which); 4 a trial
-failed (a fault: its partial data and a report with its status are kept)."""
+failed (a fault: its partial data and a report with its status are kept); 130 / 143 interrupted by
+SIGINT / SIGTERM (the finger retreats, the running attempt's streams go under attempts/, the
+report says "interrupted"; a second signal does not cut that short: kill -9 force-quits)."""
 from __future__ import annotations
 
 import os
@@ -16,10 +18,12 @@ import sys
 import time
 
 from core.cli import OneLineParser, UsageError, mean_sd, parse_pose, quiet_native_stderr
-from core.errors import FgtipError
+from core.errors import FgtipError, Interrupted
+from core.outcomes import SessionStatus
 from drivers.cell import CellError, load_cell
 from fgtip.report import format_table
 from fgtip.session.execute import execute
+from fgtip.session.interrupts import Interrupts
 from fgtip.session.report import EXIT_BAD_INPUT, EXIT_FAILED
 from fgtip.session.runner import SessionSettings
 from fgtip.session.trial_dir import SessionDirectory
@@ -101,7 +105,17 @@ def confirm(rig, a) -> bool:
         return False
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, own_process: bool = False) -> int:
+    with Interrupts(PROG, own_process) as interrupts:
+        try:
+            code = _main(argv, interrupts)
+        except Interrupted as e:  # before the session began (connecting, the prompt): nothing recorded
+            print(f"{PROG}: {e} before the session began; nothing was recorded", file=sys.stderr)
+            return e.exit_code
+    return interrupts.first.exit_code if interrupts.first is not None else code
+
+
+def _main(argv: list[str] | None, interrupts: Interrupts) -> int:
     t0 = time.perf_counter()
     try:
         a = parser().parse_args(argv)
@@ -145,15 +159,20 @@ def main(argv: list[str] | None = None) -> int:
     try:
         rep, _ = execute(rig, out, s, progress=say, viewer=a.viewer, quiet_native=quiet_native_stderr,
                          extra=({"object_pose": list(parse_pose(a.pose or DEFAULT_POSE.get(a.object, "0.45,0,0"))),
-                                 "noise": a.noise == "on"} if a.driver == "sim" else {"cell": os.path.abspath(a.cell)}))
+                                 "noise": a.noise == "on"} if a.driver == "sim" else {"cell": os.path.abspath(a.cell)}),
+                         interrupts=interrupts)
     except FgtipError as e:  # the object not in view at that pose, a recording that cannot be written
         print(f"{PROG}: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     finally:
         rig.close()
+    ss = rep["session"]
+    if ss["status"] == SessionStatus.INTERRUPTED:
+        print(f"{PROG}: {ss['why'][0]}; {ss['trials_complete']}/{ss['trials_requested']} trials complete; "
+              f"report {out.file('report.json')}", file=sys.stderr)
+        return ss["exit_code"]
     if not a.quiet:
         print(format_table(rep))
-        ss = rep["session"]
         print(f"  session: {ss['status']} (exit {ss['exit_code']}), {ss['trials_complete']}/{ss['trials_requested']} trials, "
               f"{ss['pivots']} pivot(s), {ss['wall_s']:.0f} s" + "".join(f"\n  {w}" for w in ss["why"]))
         if rig.robot.fault_retreat():
@@ -163,4 +182,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(own_process=True))

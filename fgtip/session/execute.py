@@ -6,8 +6,9 @@ from __future__ import annotations
 import time
 from contextlib import nullcontext
 
-from core.errors import FgtipError
+from core.errors import FgtipError, Interrupted
 from core.trial.writer import write_json
+from fgtip.session.interrupts import Interrupts
 from fgtip.session.report import session_report
 from fgtip.session.report_html import render
 from fgtip.session.rig import Rig
@@ -16,10 +17,13 @@ from fgtip.session.trial_dir import SessionDirectory
 
 
 def execute(rig: Rig, out: SessionDirectory, s: SessionSettings = SessionSettings(), progress=None,
-            record: bool = True, viewer: bool = False, quiet_native=nullcontext, extra: dict | None = None
-            ) -> tuple[dict, SessionRecord]:
+            record: bool = True, viewer: bool = False, quiet_native=nullcontext, extra: dict | None = None,
+            interrupts: Interrupts | None = None) -> tuple[dict, SessionRecord]:
     """The session, then its report (a fault ends the session early; the report says so). The
-    rig stays open: the caller closes it."""
+    rig stays open: the caller closes it. interrupts: the CLI's signal handlers - an interrupt
+    (core.errors.Interrupted, from them or any other source) ends the session the way a fault
+    does, the finger retreating first, and the report says "interrupted"; once the session's
+    part is done, a signal no longer cuts the report short."""
     t0 = time.perf_counter()
     recording = None
     if record:
@@ -42,7 +46,15 @@ def execute(rig: Rig, out: SessionDirectory, s: SessionSettings = SessionSetting
     except Exception as e:  # a bug: the report still says what was recorded, and why it stopped
         rec = session.rec
         rec.fault = f"internal error: {type(e).__name__}: {e}"
+    except Interrupted as e:
+        rec = session.rec
+        rec.interrupted = e
+        progress = progress or (lambda phase, text: None)
+        progress("stop", f"{e} during {rec.stopped_in}: retreating")
+        rec.retreat = rig.robot.retreat(str(e))  # a second signal does not cut this short (Interrupts)
     finally:
+        if interrupts is not None:
+            interrupts.hold()
         if recording:
             recording.close()
     info = {**(extra or {}), **rig.report_extras()}  # the sim's truth: for comparison only

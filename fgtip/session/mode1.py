@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.errors import DataQualityError
+from core.errors import DataQualityError, Interrupted
 from core.interfaces import ForceTorqueSensor, Robot, ServoCommand, matrix_to_pose
 from core.models.so3 import matrix_from_quat_xyzw
+from core.trial.journal import StreamJournal
 from core.trial.records import STATE_PUSH, STATE_RETRACT, ObjectMeta, Push
 from drivers.errors import DriverError
 from fgtip.preprocess.push import SlipMeasurement, prepare_push
@@ -31,20 +32,22 @@ class PushOutcome:
     push: Push | None  # what was recorded, in the trial format
     detail: str = ""
     f_down_at_peak_N: float = 0.0  # the push's downward force on the object at its peak [N]
+    interrupt: Interrupted | None = None
 
 
 def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMeta,
              settings: EstimatorSettings = EstimatorSettings(), approach_speed_m_s: float = 0.05,
              joint_speed_rad_s: float = 0.8,
-             quiet_s: float = 0.5, source: str = "session") -> PushOutcome:
+             quiet_s: float = 0.5, source: str = "session", journal: StreamJournal | None = None) -> PushOutcome:
     """A joint move above the plan's start, down onto it, tare, hold quiet_s (the bias window before contact), push along
     the plan at its speed until its end or its stop force, go back to the start (the bias window
-    after), and measure the slip force. meta: the tool (tip_T_sensor) the wrench is turned with."""
+    after), and measure the slip force. meta: the tool (tip_T_sensor) the wrench is turned with.
+    journal: the streams on disk as they arrive; closed (all of them on it) on return."""
     robot.move_joints(plan.q_above, joint_speed_rad_s)  # from the park pose, above the work
     robot.move_to(matrix_to_pose(plan.start), approach_speed_m_s)
     ft.tare()
     ft.start()
-    rec = StreamRecorder(robot, ft)
+    rec = StreamRecorder(robot, ft, journal)
     dt = 1.0 / robot.servo_rate_hz
     R_tip_sensor = matrix_from_quat_xyzw(meta.tip_q_sensor)
     start, end = plan.start[:3, 3], plan.end[:3, 3]
@@ -83,11 +86,17 @@ def run_push(robot: Robot, ft: ForceTorqueSensor, plan: PushPlan, meta: ObjectMe
         ft.stop()
         kept = Push(*rec.streams(f"{source}: push"), source) if rec.t_ft and rec.pose else None
         return PushOutcome("fault", None, peak, kept, str(e), f_down)
+    except Interrupted as e:
+        robot.stop()
+        kept = Push(*rec.streams(f"{source}: push"), source) if rec.t_ft and rec.pose else None
+        return PushOutcome("interrupted", None, peak, kept, str(e), f_down, interrupt=e)
     except BaseException:
         robot.stop()
         raise
     finally:
         ft.stop()
+        if journal is not None:
+            journal.close()
     push = Push(*rec.streams(f"{source}: push"), source)
     if result == "stop_force":
         return PushOutcome(result, None, peak, push, f"the push reached its stop force ({peak:.1f} N) without a "

@@ -13,10 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.errors import FgtipError
+from core.errors import FgtipError, Interrupted
 from core.interfaces import Pose, ServoCommand, matrix_to_pose, pose_to_matrix
 from core.models import irb120 as K
 from core.outcomes import ArcStop, Outcome, Verdict
+from core.trial.journal import StreamJournal
 from core.trial.records import STATE_HOLD, STATE_PRESS, STATE_PULL, STATE_RETRACT, STATE_RETURN, FtStream, PoseStream
 from drivers.errors import DriverError
 from fgtip.session.live_load import LiveLoad
@@ -110,14 +111,17 @@ def _mean_load(load: LiveLoad, w: np.ndarray, pose: Pose):
 
 def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float, check: SlipCheck | None = None,
                 streaming: StreamingEstimator | None = None, s: AttemptSettings = AttemptSettings(),
-                on_look=None) -> AttemptResult:
+                on_look=None, journal: StreamJournal | None = None) -> AttemptResult:
     """The attempt from the park pose (or anywhere above the work) to the retract. press_N: held
     along the approach direction (down onto a top face) by the servo's force regulation; None:
     position control only (a push on a side face). A driver fault stops the arm and the sensor
-    and comes back as outcome "aborted" with what was recorded."""
+    and comes back as outcome "aborted" with what was recorded; SIGINT or SIGTERM (Interrupted)
+    as outcome "interrupted", the exception in res.fault, for the caller to keep the streams and
+    raise it again. journal: the streams on disk as they arrive; closed (all of them on it) on
+    return."""
     robot, ft = rig.robot, rig.ft
     t_wall = time.perf_counter()
-    rec = StreamRecorder(robot, ft)
+    rec = StreamRecorder(robot, ft, journal)
     dt = 1.0 / robot.servo_rate_hz
     res = AttemptResult(Outcome.ABORTED, press_N or 0.0, 0.0, 0.0, ArcStop.FAULT, check.looks if check else [], None, None)
     d = arc.approach_dir
@@ -232,11 +236,17 @@ def run_attempt(rig: Rig, arc: ArcPlan, press_N: float | None, pull_max_N: float
         robot.stop()
         res.outcome, res.stop, res.fault = Outcome.ABORTED, ArcStop.FAULT, e
         res.detail, res.theta_reached_rad = f"internal error: {type(e).__name__}: {e}", res.theta_reached_rad or theta
-    except BaseException:  # Ctrl-C: stop the arm first
+    except Interrupted as e:  # the arm stops here; the caller retreats it once the streams are kept
+        robot.stop()
+        res.outcome, res.stop, res.fault, res.detail = Outcome.INTERRUPTED, ArcStop.FAULT, e, str(e)
+        res.theta_reached_rad = res.theta_reached_rad or theta
+    except BaseException:
         robot.stop()
         raise
     finally:
         ft.stop()
+        if journal is not None:
+            journal.close()
     if rec.t_ft and rec.pose:
         res.ft, res.pose = rec.streams("attempt")
     res.duration_s = time.perf_counter() - t_wall

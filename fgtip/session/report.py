@@ -20,8 +20,12 @@ EXIT_OK, EXIT_BAD_INPUT, EXIT_LIMITED, EXIT_FAILED = 0, 2, 3, 4
 
 def status_of(rec: SessionRecord, res: Result | None) -> tuple[str, int, list[str]]:
     """(status, exit code, why) - complete; limited (the report says which estimates are bounds
-    or missing); failed (a fault: partial data kept)."""
+    or missing); failed (a fault: partial data kept); interrupted (SIGINT or SIGTERM: partial data
+    kept, exit 128 + the signal's number)."""
     why = []
+    if rec.interrupted is not None:
+        return (SessionStatus.INTERRUPTED, rec.interrupted.exit_code,
+                [f"{rec.interrupted} during {rec.stopped_in}" + (f"; the arm {rec.retreat}" if rec.retreat else "")])
     if rec.fault:
         return SessionStatus.FAILED, EXIT_FAILED, [rec.fault]
     if rec.push is not None and rec.push.slip is None:

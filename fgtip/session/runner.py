@@ -10,7 +10,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from core.errors import FgtipError
+from core.errors import FgtipError, Interrupted
 from core.interfaces import matrix_to_pose, pose_to_matrix
 from core.outcomes import EdgeStatus, Outcome
 from core.trial.reader import parse_meta
@@ -84,6 +84,9 @@ class SessionRecord:
     # (name, wall start, wall seconds, what the rig's clocks advanced by in it: Rig.clocks)
     phases: list[tuple[str, float, float, dict[str, float]]] = field(default_factory=list)
     fault: str | None = None
+    interrupted: Interrupted | None = None  # SIGINT or SIGTERM ended it (where: `stopped_in`)
+    stopped_in: str = ""  # the phase a fault or an interrupt came in, in words
+    retreat: str = ""  # how the finger got off the work after an interrupt (Robot.retreat)
     meta: ObjectMeta | None = None
 
 
@@ -107,9 +110,7 @@ def object_meta(tool: ToolCalibration, gravity: float, rest: Perception, pivot_s
         tool_mass=tool.mass, tool_com=np.asarray(tool.com, float),
         pad_compliance=1.0 / tool.pad_stiffness if tool.pad_stiffness else 0.0,
         ground_truth=None if gt is None else {**gt, "theta_star": math.atan2(gt["x_c"], gt["z_c"])},
-        object=name,
-        extra={"vision_x_c_prior": {"mean": rest.x_c_prior[0], "sd": rest.x_c_prior[1],
-                                    "note": "uniform over the footprint: vision cannot see the density"}}), "meta.json")
+        object=name, x_c_fallback=Gaussian1(*rest.x_c_prior)), "meta.json")
 
 
 def checked(m: ObjectMeta, what: str) -> ObjectMeta:
@@ -156,6 +157,7 @@ class Session:
             self.rec.phases.append((name, t0, time.perf_counter() - t0, {k: c1[k] - c0[k] for k in c0}))
 
     def perceive(self, why: str) -> Perception:
+        self.rec.stopped_in = f"perceiving the object ({why})"
         clouds = self._phase("perceive", self.rig.capture)
         rest = self._phase("perceive", perceive, clouds)
         self.rec.rests.append(rest)
@@ -172,6 +174,7 @@ class Session:
     def park(self) -> None:
         """Up off the work, then a joint move to the park pose (out of the cameras' view)."""
         robot = self.rig.robot
+        self.rec.stopped_in = "moving to the park pose"
         up, _ = raised(pose_to_matrix(robot.tool_pose()), self.rig.tool.flange_T_tip, robot.joint_state().q,
                        self.s.attempt.clearance_m)
         self._phase("move", robot.move_to, matrix_to_pose(up), self.s.attempt.approach_speed_m_s)
@@ -194,6 +197,7 @@ class Session:
     # ---- the session -------------------------------------------------------------------------
     def run(self) -> SessionRecord:
         rig, s = self.rig, self.s
+        self.rec.stopped_in = "the first move to the park pose"
         self._phase("move", rig.robot.move_joints, rig.park_q, s.attempt.joint_speed_rad_s)
         rest = self.perceive("at rest")
         self.rec.meta = self.meta(rest)
@@ -237,14 +241,13 @@ class Session:
         return self.rec
 
     def fall_back_to_one_pivot(self) -> None:
-        """Two pivots chosen but no far edge tipped: m then needs the x_c prior after all - meta.json
-        gets vision's (or the user's) and the report says x_c_source "prior"."""
+        """Two pivots chosen but no far edge tipped: m then needs the x_c prior after all - the
+        estimate takes meta.json's vision_x_c_prior (fgtip.estimator.fall_back_to_vision, as it does
+        offline for a directory a killed session left) and the report says x_c_source "prior"."""
         if self.rec.pivots != 2 or self.rec.meta.x_c is not None or not self.rec.rests:
             return
         if any(e.edge == "far" and e.status == EdgeStatus.TIPPED for e in self.rec.edges):
             return
-        self.rec.meta = checked(replace(self.rec.meta, x_c=Gaussian1(*self.x_c_prior(self.meta_rest))), "meta.json")
-        self.out.meta(self.rec.meta)
         self.rec.pivots_reason += "; no far edge tipped: x_c from the prior"
         self.out.log("pivots", n=1, why="no far edge tipped: x_c from the prior")
 
@@ -276,17 +279,25 @@ class Session:
             return
         self.progress("mode1", f"push at {np.round(plan.contact, 3).tolist()} m, stop force {plan.stop_force_N:.1f} N")
         meta = self.rec.meta
+        self.rec.stopped_in = "Mode 1's push"
+        journal = self.out.journal("push", {"result": "running", "stop_force_N": plan.stop_force_N})
         try:
-            out = self._phase("mode1", run_push, rig.robot, rig.ft, plan, meta, s.estimator)
+            out = self._phase("mode1", run_push, rig.robot, rig.ft, plan, meta, s.estimator, journal=journal)
         except FgtipError as e:
+            journal.close()
             self.rec.fault = f"Mode 1: {e}"
             self.out.log("mode1", result="fault", detail=str(e))
             return
         self.rec.push = out
         if out.result == "slid":
             self.out.push(out.push)
+            self.out.discard(journal, "push")
         elif out.push is not None:  # kept, where the estimator does not take it for a slip
             self.out.attempt_push(out.push, {"result": out.result, "peak_N": out.peak_N, "detail": out.detail})
+            self.out.discard(journal)
+        if out.interrupt is not None:
+            self.out.log("mode1", result=out.result, peak_N=out.peak_N, detail=out.detail)
+            raise out.interrupt
         if out.result == "fault":
             self.rec.fault = f"Mode 1: {out.detail}"
         self.slip = out.slip
@@ -358,10 +369,14 @@ class Session:
             streaming = StreamingEstimator(meta, priors, self.slip, s.estimator, trial_index=index)
         check = (SlipCheck(self.rig.capture, edge_rest(rest, point, axis), self.rig.tool.flange_T_tip, s.slip)
                  if s.vision_checks else None)
+        k = len(run.results) + 1
+        stem = f"trial_{index:02d}_attempt_{k:02d}"
+        self.rec.stopped_in = f"trial {index:02d} ({edge} edge), attempt {k}"
+        journal = self.out.journal(stem, {"press_N": round(press_N or 0.0, 4), **plan_info})
         res = self._phase("mode2", run_attempt, self.rig, arc, press_N, s.planner.pull_max_N, check,
-                          streaming, s.attempt, on_look=self.recording.look if self.recording else None)
+                          streaming, s.attempt, on_look=self.recording.look if self.recording else None,
+                          journal=journal)
         run.results.append(res)
-        k = len(run.results)
         run.attempts.append({
             "press_N": round(press_N or 0.0, 4), "outcome": res.outcome.reported(), "planner_outcome": res.outcome,
             **plan_info, "peak_pull_N": res.peak_pull_N, "stop": res.stop,
@@ -383,13 +398,19 @@ class Session:
             self.out.trial(index, res.ft, res.pose, {
                 "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": s.pivot_sd_m},
                 "edge": edge, "group": run.group, "press_attempts": run.attempts})
+            self.out.discard(journal, stem)
             self.out.log("trial", index=index, edge=edge, attempts=run.attempts)
         else:
             self.out.attempt(index, k, res.ft, res.pose, run.attempts[-1])
+            self.out.discard(journal)
             if res.outcome == Outcome.ABORTED:
                 run.status, run.reason = EdgeStatus.FAILED, res.detail
                 self.rec.fault = f"trial {index:02d} ({edge} edge), attempt {k}: {res.detail}"
                 self.out.log("fault", index=index, detail=res.detail)
+            elif res.outcome == Outcome.INTERRUPTED:
+                run.status, run.reason = EdgeStatus.INTERRUPTED, res.detail
+                self.out.log("interrupted", index=index, attempt=k, detail=res.detail)
+                raise res.fault
         return res
 
     def push_over(self, run: EdgeRun, rest: Perception, belief: Belief) -> None:
@@ -433,6 +454,7 @@ class Session:
         schedule = RetrySchedule(self.planner, self.belief(rest, edge), [(h, a) for h, a, _ in cands],
                                  force_sd_N=s.attempt_force_sd_N, max_attempts=s.max_attempts)
         while True:
+            self.rec.stopped_in = f"trial {index:02d} ({edge} edge), planning attempt {len(run.results) + 1}"
             plan = schedule.next()
             if isinstance(plan, Stop):
                 run.status = EdgeStatus.TIPPED if plan.reason == Outcome.TIPPED else EdgeStatus.NOT_TIPPED

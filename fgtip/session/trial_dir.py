@@ -1,7 +1,9 @@
 """The session's output directory, written as the data arrive: meta.json once the object is seen,
 the push after Mode 1, each tipped attempt as trial_XX (the fgtip.trial/1 format, so that
 `python -m fgtip.estimate DIR` reproduces the session's estimate), the attempts that did not tip
-under attempts/ (the estimator does not read them), the depth clouds meta.json's vision estimates
+under attempts/ (the estimator does not read them), the streams of the phase in contact as they
+arrive (attempts/*_ft.csv and *_pose.csv, plain CSV: core.trial.journal; replaced by the phase's
+files when it ends, left as they are by a killed process), the depth clouds meta.json's vision estimates
 came from (perception_clouds.npz), and session.jsonl: one line per phase."""
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import time
 
 from core.errors import FgtipError
 from core.interfaces import PointCloud
+from core.trial.journal import StreamJournal
 from core.trial.records import ObjectMeta, Push
 from core.trial.writer import meta_json, write_ft, write_json, write_pose, write_push, write_trial
 from fgtip.perception.clouds_file import save_clouds
@@ -65,6 +68,25 @@ class SessionDirectory:
         write_ft(os.path.join(d, "push_ft.csv.gz"), push.ft)
         write_pose(os.path.join(d, "push_pose.csv.gz"), push.pose)
         write_json(os.path.join(d, "push.json"), json.loads(json.dumps(info, default=_plain)))
+
+    def journal(self, stem: str, info: dict) -> StreamJournal:
+        """attempts/STEM_ft.csv and _pose.csv, appended while the phase runs, and STEM.json with
+        info and outcome "running" (a killed process leaves it so)."""
+        d = self.file("attempts")
+        os.makedirs(d, exist_ok=True)
+        write_json(os.path.join(d, stem + ".json"), json.loads(json.dumps({**info, "outcome": "running"}, default=_plain)))
+        return StreamJournal(os.path.join(d, stem))
+
+    def discard(self, journal: StreamJournal, stem: str | None = None) -> None:
+        """The phase's files are written: its journal goes (and STEM.json, when the phase became
+        a trial or the push rather than an attempt)."""
+        journal.remove()
+        if stem is not None:
+            try:
+                os.remove(os.path.join(self.file("attempts"), stem + ".json"))
+                os.rmdir(self.file("attempts"))  # only when nothing else is kept there
+            except OSError:
+                pass
 
     def attempt(self, trial_index: int, k: int, ft, pose, info: dict) -> None:
         """An attempt that did not become trial_XX: its streams and what happened, kept."""
