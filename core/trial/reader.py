@@ -7,6 +7,7 @@ import json
 import math
 import os
 import re
+import zlib
 
 import numpy as np
 
@@ -30,6 +31,9 @@ from core.trial.records import (
 from core.validate import Fields, key_text, one_line, show
 
 MAX_NONFINITE_FRACTION = 0.05
+# no measurement of this format comes near it (Unix time in seconds is 1.8e9); beyond it a value
+# is a corruption, dropped as a non-finite one is (squares and sums of 1e12 stay finite)
+MAX_ABS = 1e12
 # A pivot axis may tilt this much from horizontal (vision noise); beyond it the frame is wrong.
 MAX_AXIS_TILT_RAD = math.radians(3.0)
 TRIAL_FILE = re.compile(r"^trial_(\d+)_ft\.csv(\.gz)?$")
@@ -55,8 +59,8 @@ def _read_text(path: str) -> str:
                 return f.read()
         with open(path) as f:
             return f.read()
-    except (OSError, EOFError, UnicodeDecodeError) as e:
-        raise TrialFormatError(f"{path}: cannot read ({e.__class__.__name__}: {e})") from None
+    except (OSError, EOFError, UnicodeDecodeError, zlib.error) as e:  # zlib's: a gzip damaged inside
+        raise TrialFormatError(f"{path}: cannot read ({e.__class__.__name__}: {one_line(e)})") from None
 
 
 def _complete_row(line: str, n: int) -> bool:
@@ -71,8 +75,8 @@ def _complete_row(line: str, n: int) -> bool:
 
 
 def read_csv(path: str, columns: tuple[str, ...]) -> tuple[np.ndarray, list[str]]:
-    """Rows of a CSV with exactly `columns` as its header. Non-finite rows are dropped with a
-    warning when they are at most 5 % of the file; more is a DataQualityError. A last row cut
+    """Rows of a CSV with exactly `columns` as its header. Non-finite rows (or beyond +-MAX_ABS)
+    are dropped with a warning when they are at most 5 % of the file; more is a DataQualityError. A last row cut
     short (no newline after it, too few fields: a recording stopped mid-write) is dropped with a
     warning."""
     text = _read_text(path)
@@ -101,14 +105,16 @@ def read_csv(path: str, columns: tuple[str, ...]) -> tuple[np.ndarray, list[str]
         raise TrialFormatError(f"{path}: unreadable row ({e})") from None
     if data.shape[1] != len(columns):
         raise TrialFormatError(f"{path}: rows have {data.shape[1]} fields, header has {len(columns)}")
-    finite = np.isfinite(data).all(axis=1)
+    with np.errstate(invalid="ignore"):
+        usable = np.isfinite(data) & (np.abs(data) <= MAX_ABS)
+    finite = usable.all(axis=1)
     n_bad = int((~finite).sum())
     if n_bad:
         frac = n_bad / len(data)
-        bad_cols = [columns[j] for j in range(len(columns)) if not np.isfinite(data[:, j]).all()]
+        bad_cols = [columns[j] for j in range(len(columns)) if not usable[:, j].all()]
         if frac > MAX_NONFINITE_FRACTION:
             raise DataQualityError(f"{path}: {','.join(bad_cols)}: {n_bad} of {len(data)} rows "
-                                   f"non-finite ({100 * frac:.1f} % > 5 %): trial rejected")
+                                   f"non-finite or beyond {MAX_ABS:.0e} ({100 * frac:.1f} % > 5 %): trial rejected")
         warnings.append(f"{os.path.basename(path)}: dropped {n_bad} non-finite rows "
                         f"({100 * frac:.2f} %) in {','.join(bad_cols)}")
         data = data[finite]

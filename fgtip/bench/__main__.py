@@ -1,4 +1,4 @@
-"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session|random|profile|look] [--json FILE]
+"""python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session|random|profile|look|fuzz] [--json FILE]
 [--repeats N] [--seeds N] [--realism] [--trials N] [--poses default|random] [--objects A,B | N] [--seed S] [--out DIR]
 
 Benchmarks print figures (and write JSON); they are not timed tests."""
@@ -20,7 +20,8 @@ BENCHES = {"estimator": lambda a: {"repeats": a.repeats}, "coverage": lambda a: 
                                  **({"objects": tuple(a.objects.split(","))} if a.objects else {})},
            "random": lambda a: {"objects": _count(a.objects or "24"), "seed": a.seed, "out": a.out},
            "profile": lambda a: {"objects": tuple((a.objects or "box").split(","))},
-           "look": lambda a: {"repeats": a.repeats}}
+           "look": lambda a: {"repeats": a.repeats},
+           "fuzz": lambda a: {"cases": a.cases, "seed": a.seed - 1}}
 
 
 def _count(text: str) -> int:
@@ -45,7 +46,9 @@ def main(argv=None) -> int:
     ap.add_argument("--poses", choices=("default", "random"), default="default", help="session: object poses")
     ap.add_argument("--objects", help="session: a comma-separated subset of box,heart,flashlight,monitor; "
                     "random: how many objects (default 24); profile: the object (default box)")
-    ap.add_argument("--seed", type=int, default=1, help="random: the draw's seed (default 1)")
+    ap.add_argument("--seed", type=int, default=1, help="random: the draw's seed (default 1); fuzz: the first "
+                    "parser's hypothesis seed + 1")
+    ap.add_argument("--cases", type=int, default=12000, help="fuzz: cases across all parsers (default 12000)")
     ap.add_argument("--first-seed", type=int, default=0, help="coverage --realism: the first seed (an independent set)")
     ap.add_argument("--realism", action="store_true",
                     help="coverage: on the realistic generator (model error), fgtip next to the baseline")

@@ -1,6 +1,7 @@
 """python -m fgtip.session [--driver sim] [--object box|heart|flashlight|monitor|PATH.urdf] [--pose X,Y,YAW]
 [--trials N] [--seed S] [--pivots 1|2] [--x-c MEAN[,SD]] [--noise on|off] [--out DIR] [--viewer]
 python -m fgtip.session --driver hardware --cell CELL.toml [--dry-run] [--yes] [--object NAME] [--trials N] ...
+python -m fgtip.session --resume DIR [OPTIONS]
 
 Estimate an object's mass, CoM height, CoM distance from its edge and table friction in the cell:
 perceive, push once (Mode 1), press-and-pull over the near edge and (two pivots) the far one,
@@ -20,11 +21,14 @@ import time
 from core.cli import OneLineParser, UsageError, mean_sd, parse_pose, quiet_native_stderr
 from core.errors import FgtipError, Interrupted
 from core.outcomes import SessionStatus
+from core.trial.writer import write_json
 from drivers.cell import CellError, load_cell
+from fgtip import __version__
 from fgtip.report import format_table
 from fgtip.session.execute import execute
 from fgtip.session.interrupts import Interrupts
 from fgtip.session.report import EXIT_BAD_INPUT, EXIT_FAILED
+from fgtip.session.resume import ARGS_FILE, read_recorded
 from fgtip.session.runner import SessionSettings
 from fgtip.session.trial_dir import SessionDirectory
 from scenes.objects import PAPER
@@ -55,6 +59,9 @@ def parser():
     ap.add_argument("--zc-sd-stop", type=float, metavar="SD", help="end an arc once the live SD of z_c [m] is under SD")
     ap.add_argument("--viewer", action="store_true", help="also stream the recording to a rerun viewer")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    ap.add_argument("--resume", metavar="DIR", help="continue the session that stopped in DIR (interrupted, killed or "
+                    "failed): its trials are kept, the object is checked against the recorded one, the rest is run; "
+                    "its own options, any given here over them")
     return ap
 
 
@@ -94,6 +101,27 @@ def open_hardware(a):
     return HardwareRig(cell)
 
 
+def _without(argv: list[str], option: str) -> list[str]:
+    """argv without option and its value (either form: `--out DIR`, `--out=DIR`)."""
+    out, skip = [], False
+    for x in argv:
+        if skip:
+            skip = False
+        elif x == option:
+            skip = True
+        elif not x.startswith(option + "="):
+            out.append(x)
+    return out
+
+
+def _free_name(out: SessionDirectory, stem: str, ext: str) -> str:
+    n, name = 1, stem + ext
+    while os.path.exists(out.file(name)):
+        n += 1
+        name = f"{stem}_{n}{ext}"
+    return name
+
+
 def confirm(rig, a) -> bool:
     if a.yes:
         return True
@@ -118,7 +146,13 @@ def main(argv: list[str] | None = None, own_process: bool = False) -> int:
 def _main(argv: list[str] | None, interrupts: Interrupts) -> int:
     t0 = time.perf_counter()
     try:
+        argv = sys.argv[1:] if argv is None else list(argv)
         a = parser().parse_args(argv)
+        resume = None
+        if a.resume:  # the stopped session's own options, those given now over them
+            resume = read_recorded(a.resume)
+            a = parser().parse_args(resume.argv + _without(argv, "--resume"))
+            a.out = a.resume = resume.path
         s = settings_from(a)
         a.object = a.object or ("box" if a.driver == "sim" else "object")
         name = os.path.splitext(os.path.basename(a.object))[0]
@@ -136,7 +170,11 @@ def _main(argv: list[str] | None, interrupts: Interrupts) -> int:
                     return dry_run(rig, s, print)
                 finally:
                     rig.close()
-            out = SessionDirectory(a.out or os.path.join("runs", f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"))
+            if resume is not None:
+                out = SessionDirectory.reopen(resume.path)
+            else:
+                out = SessionDirectory(a.out or os.path.join("runs", f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"))
+                write_json(out.file(ARGS_FILE), {"argv": _without(argv, "--out"), "fgtip_version": __version__})
             if a.driver == "hardware":
                 if not confirm(rig, a):
                     rig.close()
@@ -160,7 +198,8 @@ def _main(argv: list[str] | None, interrupts: Interrupts) -> int:
         rep, _ = execute(rig, out, s, progress=say, viewer=a.viewer, quiet_native=quiet_native_stderr,
                          extra=({"object_pose": list(parse_pose(a.pose or DEFAULT_POSE.get(a.object, "0.45,0,0"))),
                                  "noise": a.noise == "on"} if a.driver == "sim" else {"cell": os.path.abspath(a.cell)}),
-                         interrupts=interrupts)
+                         interrupts=interrupts, resume=resume,
+                         recording_name=_free_name(out, "recording_resumed", ".rrd") if resume else "recording.rrd")
     except FgtipError as e:  # the object not in view at that pose, a recording that cannot be written
         print(f"{PROG}: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

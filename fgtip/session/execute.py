@@ -3,6 +3,7 @@ files as they arrive, then report.json, report.html and recording.rrd. Shared by
 bench and the tests."""
 from __future__ import annotations
 
+import os
 import time
 from contextlib import nullcontext
 
@@ -11,6 +12,7 @@ from core.trial.writer import write_json
 from fgtip.session.interrupts import Interrupts
 from fgtip.session.report import session_report
 from fgtip.session.report_html import render
+from fgtip.session.resume import RecordedSession, ResumeError
 from fgtip.session.rig import Rig
 from fgtip.session.runner import Session, SessionRecord, SessionSettings
 from fgtip.session.trial_dir import SessionDirectory
@@ -18,17 +20,20 @@ from fgtip.session.trial_dir import SessionDirectory
 
 def execute(rig: Rig, out: SessionDirectory, s: SessionSettings = SessionSettings(), progress=None,
             record: bool = True, viewer: bool = False, quiet_native=nullcontext, extra: dict | None = None,
-            interrupts: Interrupts | None = None) -> tuple[dict, SessionRecord]:
+            interrupts: Interrupts | None = None, resume: RecordedSession | None = None,
+            recording_name: str = "recording.rrd") -> tuple[dict, SessionRecord]:
     """The session, then its report (a fault ends the session early; the report says so). The
     rig stays open: the caller closes it. interrupts: the CLI's signal handlers - an interrupt
     (core.errors.Interrupted, from them or any other source) ends the session the way a fault
     does, the finger retreating first, and the report says "interrupted"; once the session's
-    part is done, a signal no longer cuts the report short."""
+    part is done, a signal no longer cuts the report short. resume: a stopped session of out's
+    (fgtip.session.resume); an object that is not the recorded one raises ResumeError before
+    anything recorded is touched."""
     t0 = time.perf_counter()
     recording = None
     if record:
         from fgtip.session.recording import SessionRecording
-        recording = SessionRecording(out.file("recording.rrd"))
+        recording = SessionRecording(out.file(recording_name))
         if viewer:
             try:
                 recording.rec.spawn()
@@ -37,7 +42,13 @@ def execute(rig: Rig, out: SessionDirectory, s: SessionSettings = SessionSetting
     session = Session(rig, out, s, progress=progress, recording=recording)
     try:
         with quiet_native():
-            rec = session.run()
+            rec = session.run(resume)
+    except ResumeError:  # refused before anything recorded was touched: no trace of this run either
+        if recording:
+            recording.close()
+            recording = None
+            os.remove(out.file(recording_name))
+        raise
     except FgtipError as e:  # a fault outside an attempt (a move, a perception): keep what was recorded
         rec = session.rec
         if not rec.rests:  # the object was never seen: the pose or the scene is wrong, not the cell

@@ -24,6 +24,7 @@ from fgtip.perception.result import Perception
 from fgtip.preprocess.push import SlipMeasurement
 from fgtip.session.mode1 import PushOutcome, run_push
 from fgtip.session.mode2 import AttemptResult, AttemptSettings, raised, run_attempt
+from fgtip.session.resume import RecordedSession, RecordedTrial, ResumeError, differs, set_aside
 from fgtip.session.rig import Rig, ToolCalibration
 from fgtip.session.slip_check import SlipCheck, SlipCheckSettings, edge_rest
 from fgtip.session.trial_dir import SessionDirectory
@@ -195,28 +196,38 @@ class Session:
         return mean, sd or self.s.estimator.x_c_given_sd
 
     # ---- the session -------------------------------------------------------------------------
-    def run(self) -> SessionRecord:
+    def run(self, resume: RecordedSession | None = None) -> SessionRecord:
+        """The session; resume: a stopped one's record - its trials are kept, the rest is run."""
         rig, s = self.rig, self.s
         self.rec.stopped_in = "the first move to the park pose"
         self._phase("move", rig.robot.move_joints, rig.park_q, s.attempt.joint_speed_rad_s)
-        rest = self.perceive("at rest")
-        self.rec.meta = self.meta(rest)
-        self.out.meta(self.rec.meta, self.clouds)
-        self.mode1(rest)
-        if self.rec.fault:
-            return self.rec
-        self.park()
-        rest = self.perceive("after the push")
-        self.width = rest.width
-        self.rec.pivots, self.rec.pivots_reason = self.choose_pivots(rest)
-        self.rec.meta = self.meta(rest)
-        self.out.meta(self.rec.meta, self.clouds)
-        self.out.log("pivots", n=self.rec.pivots, why=self.rec.pivots_reason)
+        done: dict[int, RecordedTrial] = {}
+        if resume is not None and resume.mode1 is not None:
+            rest, done = self.resumed(resume)
+        else:
+            rest = self.perceive("at rest")
+            if resume is not None:  # Mode 1 had not ended: only the object's check is kept
+                self.check_resumed(resume, rest)
+            self.rec.meta = self.meta(rest)
+            self.out.meta(self.rec.meta, self.clouds)
+            self.mode1(rest)
+            if self.rec.fault:
+                return self.rec
+            self.park()
+            rest = self.perceive("after the push")
+            self.width = rest.width
+            self.rec.pivots, self.rec.pivots_reason = self.choose_pivots(rest)
+            self.rec.meta = self.meta(rest)
+            self.out.meta(self.rec.meta, self.clouds)
+            self.out.log("pivots", n=self.rec.pivots, why=self.rec.pivots_reason)
         self.progress("plan", f"{self.rec.pivots} pivot(s): {self.rec.pivots_reason}")
         for k in range(1, s.trials + 1):
             edges = ("near", "far") if self.rec.pivots == 2 else ("near",)
             for j, edge in enumerate(edges):
                 index = (k - 1) * len(edges) + j + 1
+                if index in done:  # recorded before the stop
+                    self.rec.edges.append(EdgeRun(index, k, edge, EdgeStatus.TIPPED, list(done[index].press_attempts)))
+                    continue
                 yaw0 = self.rig.object_yaw()  # the truth where the rig has it: for the report only
                 run = EdgeRun(index, k, edge)
                 self.rec.edges.append(run)  # kept whatever happens in it
@@ -239,6 +250,35 @@ class Session:
                 break
         self.fall_back_to_one_pivot()
         return self.rec
+
+    def check_resumed(self, resume: RecordedSession, rest: Perception) -> None:
+        """ResumeError when rest is not the recorded object where it was; else the stopped run's
+        attempts and report go aside (attempts/before_resume_N/), out of the way of those to come."""
+        why = differs(resume, rest)
+        if why:
+            raise ResumeError(f"--resume {resume.path}: {why}; put it back or start a new session")
+        self.out.log("resume", set_aside=set_aside(self.out.path))
+
+    def resumed(self, resume: RecordedSession) -> tuple[Perception, dict[int, RecordedTrial]]:
+        """Perceive, check the object against the recorded one, and take over what was recorded:
+        meta.json (its width, so that both edges' trials share one W), Mode 1's outcome and slip,
+        the pivots, the trials that tipped. (the perception, the recorded trials by index)"""
+        rest = self.perceive("on resuming")
+        self.check_resumed(resume, rest)
+        self.rec.meta, self.meta_rest = resume.meta, rest
+        m1 = resume.mode1
+        self.slip = resume.slip
+        self.rec.push = PushOutcome(str(m1.get("result")), resume.slip, float(m1.get("peak_N") or 0.0), resume.push,
+                                    str(m1.get("detail") or ""))
+        self.width = resume.meta.width.mean if resume.meta.width is not None else rest.width
+        self.rec.pivots, self.rec.pivots_reason = resume.pivots or self.choose_pivots(rest)
+        if resume.pivots is None:  # stopped before the pivots were chosen: meta.json as they need it
+            self.rec.meta = self.meta(rest)
+            self.out.meta(self.rec.meta, self.clouds)
+            self.out.log("pivots", n=self.rec.pivots, why=self.rec.pivots_reason)
+        self.out.log("resume", trials=sorted(resume.trials), pivots=self.rec.pivots)
+        self.progress("resume", f"{len(resume.trials)} trial(s) recorded before the stop: {sorted(resume.trials)}")
+        return rest, dict(resume.trials)
 
     def fall_back_to_one_pivot(self) -> None:
         """Two pivots chosen but no far edge tipped: m then needs the x_c prior after all - the

@@ -40,6 +40,13 @@ class SessionDirectory:
             raise FgtipError(f"--out {path}: not empty; give an empty or new directory (its files could be read as trials)")
         self._log = os.path.join(path, "session.jsonl")
 
+    @classmethod
+    def reopen(cls, path: str) -> SessionDirectory:
+        """A stopped session's directory, to go on writing into (fgtip.session.resume)."""
+        d = cls.__new__(cls)
+        d.path, d._log = path, os.path.join(path, "session.jsonl")
+        return d
+
     def file(self, name: str) -> str:
         return os.path.join(self.path, name)
 
