@@ -61,6 +61,7 @@ def test_the_session_through_the_drivers_matches_the_sim_driver(tmp_path, sim_bo
     assert _summary(log)["contact_N"] < 60.0
 
 
+@pytest.mark.slow  # the session through lossy links: a long variant of the one above (the full run)
 def test_with_one_percent_loss_and_reordering_on_both_links_the_session_completes(tmp_path):
     code, log = _session(tmp_path, ["--loss", "0.01", "--reorder", "0.01", "--seed", "3"])
     _complete_and_near_the_truth(tmp_path, code, log)
@@ -89,11 +90,13 @@ def _failed_safely(tmp_path, code, log, why: str):
     assert sm["clearance_m"] > 0.02  # the finger retreated off the object (30 mm)
 
 
+@pytest.mark.slow  # the EGM-alive retreat, as the SIGINT test on this cell takes it (the full run)
 def test_an_ft_outage_mid_arc_ends_the_motion_safely(tmp_path):
     code, log = _session(tmp_path, ["--ft-outage-at-deg", "2", "--ft-outage-ms", "100"])
     _failed_safely(tmp_path, code, log, r"F/T: no sample")
 
 
+@pytest.mark.slow  # RAPID's retreat, as the EGM outage takes it (the full run)
 def test_a_stopped_controller_ends_the_motion_safely(tmp_path):
     code, log = _session(tmp_path, ["--rapid-stop-at-deg", "2"])
     _failed_safely(tmp_path, code, log, r"controller stopped the motion")

@@ -13,7 +13,9 @@ from tests.test_interrupts import check_interrupted
 pytestmark = pytest.mark.e2e
 
 
-@pytest.mark.parametrize("sig, again", [(signal.SIGINT, True), (signal.SIGTERM, False)],
+# SIGTERM takes the SIGINT test's path on this cell with another number (both run on the sim rig):
+# the full run only
+@pytest.mark.parametrize("sig, again", [(signal.SIGINT, True), pytest.param(signal.SIGTERM, False, marks=pytest.mark.slow)],
                          ids=["SIGINT twice", "SIGTERM"])
 def test_a_signal_mid_arc_stops_the_emulated_cell_session_safely(tmp_path, sig, again):
     """A second Ctrl-C while the finger retreats does not cut the retreat short."""

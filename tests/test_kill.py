@@ -21,7 +21,9 @@ MOMENTS = [("push", _draw.randint(10, 1500)), ("trial_01_attempt_01", _draw.rand
            ("trial_02_attempt_01", _draw.randint(10, 10000))]
 
 
-@pytest.mark.parametrize("phase, rows", MOMENTS, ids=[f"{p}@{n}" for p, n in MOMENTS])
+# the near edge's moment in the full run only: the far edge's passes through one like it
+@pytest.mark.parametrize("phase, rows", [pytest.param(*m, marks=pytest.mark.slow) if m[0] == "trial_01_attempt_01" else m
+                                         for m in MOMENTS], ids=[f"{p}@{n}" for p, n in MOMENTS])
 def test_a_killed_session_loses_at_most_its_last_second(tmp_path, phase, rows):
     out = tmp_path / "out"
     proc = start(tmp_path, ["--object", "box", "--out", str(out), "--quiet"])

@@ -21,23 +21,41 @@ def _report(path):
     return json.loads((path / "report.json").read_text())
 
 
-def test_a_killed_two_trial_session_resumes_to_the_uninterrupted_estimate(tmp_path):
-    ref_out, out = tmp_path / "ref", tmp_path / "out"
-    ref = start(tmp_path, [*ARGS, "--out", str(ref_out)])
+def _killed_and_resumed(tmp_path):
+    """A two-trial session killed in its second trial's arc, then resumed: its directory."""
+    out = tmp_path / "out"
     proc = start(tmp_path, [*ARGS, "--out", str(out)])
     kill_at(proc, str(out / "attempts" / "trial_02_attempt_01_pose.csv"), 2000)
     assert proc.returncode == -9 and (out / "trial_01_ft.csv.gz").exists() and not (out / "trial_02_ft.csv.gz").exists()
+    kept = (out / "trial_01_ft.csv.gz").read_bytes()
     r = run_cli("-m", "fgtip.session", "--resume", str(out), cwd=os.path.dirname(os.path.dirname(__file__)))
     assert r.returncode == 0, r.stderr[-2000:]
+    rep = _report(out)
+    assert rep["session"]["status"] == "complete" and rep["session"]["trials_complete"] == 2
+    assert [t["index"] for t in rep["trials"]] == [1, 2] and (out / "trial_01_ft.csv.gz").read_bytes() == kept
+    # the killed attempt's journal is kept, aside
+    assert list((out / "attempts" / "before_resume_1").glob("trial_02_attempt_01_*.csv"))
+    return out, rep
+
+
+def test_a_killed_two_trial_session_resumes_keeping_its_first_trial(tmp_path):
+    _, rep = _killed_and_resumed(tmp_path)
+    gt = rep["ground_truth"]
+    for k in ("m", "z_c", "mu_t"):
+        e = rep["estimates"][k]
+        assert abs(e["mean"] - gt[k]) < 3 * e["sd"], (k, e, gt[k])
+
+
+@pytest.mark.slow  # the uninterrupted run beside it doubles the test's time: the full run
+def test_a_killed_two_trial_session_resumes_to_the_uninterrupted_estimate(tmp_path):
+    ref_out = tmp_path / "ref"
+    ref = start(tmp_path, [*ARGS, "--out", str(ref_out)])
+    _, b = _killed_and_resumed(tmp_path)
     assert ref.wait(timeout=400) == 0, ref.communicate()
-    a, b = _report(ref_out), _report(out)
-    assert b["session"]["status"] == "complete" and b["session"]["trials_complete"] == 2
-    assert [t["index"] for t in b["trials"]] == [1, 2]
+    a = _report(ref_out)
     for k in ("m", "z_c", "mu_t"):
         ea, eb = a["estimates"][k], b["estimates"][k]
         assert abs(eb["mean"] - ea["mean"]) < min(ea["sd"], eb["sd"]), (k, ea, eb)
-    # the killed attempt's journal is kept, aside
-    assert list((out / "attempts" / "before_resume_1").glob("trial_02_attempt_01_*.csv"))
 
 
 @pytest.fixture(scope="module")

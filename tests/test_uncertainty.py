@@ -11,7 +11,8 @@ pytestmark = pytest.mark.unit
 SEEDS = range(200)
 
 
-@pytest.mark.parametrize("obj,x_c_sd", [("box", 5e-4), ("heart", 5e-5)])
+# the heart (x_c known to 0.05 mm) in the full run only: the same check on a second object
+@pytest.mark.parametrize("obj,x_c_sd", [("box", 5e-4), pytest.param("heart", 5e-5, marks=pytest.mark.slow)])
 def test_coverage_and_cramer_rao(obj, x_c_sd):
     stats = monte_carlo.run(OBJECTS[obj], SEEDS, spec=FAST, x_c_prior_sd=x_c_sd)
     print("\n" + monte_carlo.table(stats))

@@ -26,6 +26,7 @@ SECTIONS = {
     "sim": "Sim cell speed",
     "profile": "Where a session trial's time goes",
     "look": "The EGM loop while a vision look runs (emulated cell)",
+    "fuzz": "Every parser against hostile input",
     "estimator": "Estimator: posterior against a scipy point fit, streaming latency",
     "accuracy": "Estimator on the exact synthetic generator (the estimator's own model)",
     "coverage": "Coverage and the Cramér–Rao bound (the estimator's own model)",
