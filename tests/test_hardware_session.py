@@ -39,19 +39,46 @@ def _session(tmp_path, emu_args=(), session_args=(), name="out"):
     return code, log
 
 
-@pytest.fixture(scope="module")
-def sim_box(tmp_path_factory):
+# The near edge alone with x_c known to 0.5 mm (the box's is 0.05 m): every driver and phase of a
+# session at half the time of both edges, with SDs tight enough for the comparison to bite
+NEAR = ["--pivots", "1", "--x-c", "0.05,0.0005"]
+
+
+def _sim_box(tmp_path_factory, args=()):
     """The same scene through the sim driver."""
     out = tmp_path_factory.mktemp("sim") / "out"
-    assert main(["--object", "box", "--out", str(out), "--quiet", "--seed", "0"]) == 0
+    assert main(["--object", "box", "--out", str(out), "--quiet", "--seed", "0", *args]) == 0
     return _report(out)
 
 
+@pytest.fixture(scope="module")
+def sim_box(tmp_path_factory):
+    return _sim_box(tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def sim_box_near(tmp_path_factory):
+    return _sim_box(tmp_path_factory, NEAR)
+
+
+def test_the_near_edge_session_through_the_drivers_matches_the_sim_driver(tmp_path, sim_box_near):
+    code, log = _session(tmp_path, session_args=NEAR)
+    assert code == 0, log[-3000:]
+    rep = _report(tmp_path / "out")
+    assert rep["driver"] == "hardware" and rep["x_c_source"] == "prior"
+    _matches(rep, sim_box_near, log)
+
+
+@pytest.mark.slow  # both edges: twice the time of the one above (the full run)
 def test_the_session_through_the_drivers_matches_the_sim_driver(tmp_path, sim_box):
     code, log = _session(tmp_path)
     assert code == 0, log[-3000:]
     rep = _report(tmp_path / "out")
     assert rep["driver"] == "hardware" and rep["x_c_source"] == "two_pivots"
+    _matches(rep, sim_box, log)
+
+
+def _matches(rep, sim_box, log):
     truth = load_spec("box").truth()
     for n in NAMES:
         hw, sim = rep["estimates"][n], sim_box["estimates"][n]

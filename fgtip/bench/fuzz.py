@@ -458,6 +458,52 @@ def _frame_ok(f) -> str:
     return "" if f.depth.shape == (f.intrinsics.height, f.intrinsics.width) else "depth shape does not match the size"
 
 
+SESSION_LOG = [
+    {"t_wall": 1.0, "phase": "perceive", "why": "at rest", "pivot": [0.4, 0.0, 0.0], "axis": [0.0, 1.0, 0.0],
+     "width": 0.1, "top_height": 0.2, "x_c_prior": [0.05, 0.029], "notes": []},
+    {"t_wall": 2.0, "phase": "mode1", "result": "slid", "peak_N": 1.2, "detail": "", "f_t": 1.03},
+    {"t_wall": 3.0, "phase": "pivots", "n": 2, "why": "the far edge is reachable"},
+    {"t_wall": 4.0, "phase": "perceive", "why": "after the push", "pivot": [0.401, 0.0, 0.0], "axis": [0.0, 1.0, 0.0],
+     "width": 0.1, "top_height": 0.2, "x_c_prior": [0.05, 0.029], "notes": []}]
+
+
+def _resume_case():
+    st = _st()
+    values = st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=5) | st.lists(st.floats(), max_size=4)
+
+    @st.composite
+    def case(draw):
+        log = [dict(x) for x in SESSION_LOG]
+        args = {"argv": ["--object", "box", "--quiet"], "fgtip_version": "0"}
+        if draw(st.booleans()):  # a logged field of any type
+            x = log[draw(st.integers(0, len(log) - 1))]
+            x[draw(st.sampled_from(sorted(x)))] = draw(values)
+        if draw(st.integers(0, 3)) == 0:
+            args["argv"] = draw(values | st.lists(values, max_size=3) | st.just(["--resume", "x"]))
+        text = "".join(json.dumps(x, allow_nan=True) + "\n" for x in log)
+        if draw(st.integers(0, 3)) == 0:
+            text = mutations(draw(st.data()), text.encode()).decode("utf-8", "replace")
+        return {"session.jsonl": text, "session_args.json": json.dumps(args, allow_nan=True)}
+    return case()
+
+
+def _read_recorded(case, workdir):
+    from types import SimpleNamespace
+
+    from fgtip.session.resume import differs, read_recorded
+    d = os.path.join(workdir, "stopped")
+    os.makedirs(d, exist_ok=True)
+    for name in os.listdir(d):
+        os.remove(os.path.join(d, name))
+    _write(d, "meta.json", valid_directory()["meta.json"])
+    for name, text in case.items():
+        _write(d, name, text)
+    rec = read_recorded(d)
+    rest = SimpleNamespace(pivot_point=np.array([0.4, 0.0, 0.0]), pivot_axis=np.array([0.0, 1.0, 0.0]), width=0.1,
+                           top_height=0.2)
+    return differs(rec, rest)
+
+
 def _bytes():
     return _st().binary(max_size=600)
 
@@ -507,6 +553,9 @@ TARGETS = [
     Target("trial directory, estimated", _directory_case, _estimate_directory,
            lambda case, workdir: re.escape(os.path.join(workdir, "dir")) + "|no Mode 1|trial", _estimate_ok, 0.25),
     Target("cell.toml", _cell_case, _load_cell, _file_named("cell.toml")),
+    Target("a stopped session's records (--resume)", _resume_case, _read_recorded,
+           lambda case, workdir: r"session\.jsonl|session_args\.json|meta\.json", lambda r: "" if isinstance(r, str) else
+           "differs() did not answer in words"),
     Target("EGM messages", _egm_case, _parse_egm, lambda case, workdir: r"EGM|EgmRobot|EgmSensor", _egm_ok),
     Target("RDT messages", _rdt_case, _parse_rdt, lambda case, workdir: r"rdt"),
     Target("Net F/T netftapi2.xml", _xml_case, _parse_xml, lambda case, workdir: r"netftapi2\.xml|netft calibration"),

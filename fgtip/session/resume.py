@@ -15,6 +15,7 @@ import numpy as np
 from core.errors import DataQualityError, FgtipError
 from core.trial.reader import load_json, parse_meta, read_trial_set
 from core.trial.records import ObjectMeta, Push
+from core.validate import Fields
 from fgtip.perception.result import Perception
 from fgtip.preprocess.push import SlipMeasurement, prepare_push, rest_orientation
 from fgtip.settings import EstimatorSettings
@@ -85,16 +86,31 @@ def read_recorded(path: str, settings: EstimatorSettings = EstimatorSettings()) 
     argv = d.get("argv")
     if not isinstance(argv, list) or not all(isinstance(a, str) for a in argv):
         raise ResumeError(f"{args_path}: argv must be a list of strings")
+    if "--resume" in argv or any(a.startswith("--resume=") for a in argv):
+        raise ResumeError(f"{args_path}: argv must not hold --resume")
     if not os.path.exists(os.path.join(path, "meta.json")):
         raise ResumeError(f"--resume {path}: no meta.json: the session stopped before it saw the object; start anew")
     meta_path = os.path.join(path, "meta.json")
     meta = parse_meta(meta_path, load_json(meta_path))
-    log = _log_lines(path)
+    log_path = os.path.join(path, "session.jsonl")
+    log = [x for x in _log_lines(path) if isinstance(x, dict)]
     seen = next((x for x in reversed(log) if x.get("phase") == "perceive"), None)
     if seen is None:
-        raise ResumeError(f"{os.path.join(path, 'session.jsonl')}: no perception logged")
+        raise ResumeError(f"{log_path}: no perception logged")
+    f = Fields(log_path, "perceive: ", seen, ResumeError)
+    seen = {"pivot": f.vector("pivot", 3), "axis": f.vector("axis", 3), "width": f.positive("width", None),
+            "top_height": f.positive("top_height")}
+    if not 0.5 < np.linalg.norm(seen["axis"]) < 2.0:
+        raise f.error("axis", "must be a direction")
     pv = next((x for x in log if x.get("phase") == "pivots"), None)
+    if pv is not None:
+        f = Fields(log_path, "pivots: ", pv, ResumeError)
+        pv = (f.integer("n", 1, 2), f.string("why", allow_empty=True))
     mode1 = next((x for x in log if x.get("phase") == "mode1"), None)
+    if mode1 is not None:
+        f = Fields(log_path, "mode1: ", mode1, ResumeError)
+        mode1 = {"result": f.string("result"), "peak_N": f.nonnegative("peak_N", None) or 0.0,
+                 "detail": f.string("detail", allow_empty=True, default="")}
     ts = read_trial_set(path) if _has_data(path) else None
     push, slip = (ts.push if ts else None), None
     if push is not None:
@@ -107,8 +123,7 @@ def read_recorded(path: str, settings: EstimatorSettings = EstimatorSettings()) 
     for tr in ts.trials if ts else ():
         trials[tr.index] = RecordedTrial(tr.index, tr.meta.edge, tr.meta.group if tr.meta.group is not None else tr.index,
                                          tuple(tr.attempts))
-    return RecordedSession(path, list(argv), meta, seen, (int(pv["n"]), str(pv["why"])) if pv else None,
-                           push, slip, mode1, trials)
+    return RecordedSession(path, list(argv), meta, seen, pv, push, slip, mode1, trials)
 
 
 def _has_data(path: str) -> bool:
@@ -118,7 +133,7 @@ def _has_data(path: str) -> bool:
 def differs(rec: RecordedSession, rest: Perception) -> str:
     """"" when rest is the recorded object where it was; else why not, in words."""
     was = rec.seen
-    p0, a0 = np.asarray(was["pivot"], float), np.asarray(was["axis"], float)
+    p0, a0 = was["pivot"], was["axis"] / np.linalg.norm(was["axis"])
     size = []
     for name, now, then in (("width", rest.width, was.get("width")), ("height", rest.top_height, was.get("top_height"))):
         if now is None or then is None:
