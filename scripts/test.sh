@@ -7,4 +7,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 .venv/bin/ruff check .
-exec .venv/bin/python -m pytest -n auto "$@"
+# worksteal: a worker that runs out takes queued tests from the other (the e2e tests are long)
+exec .venv/bin/python -m pytest -n auto --dist worksteal "$@"

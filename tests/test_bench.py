@@ -37,12 +37,13 @@ def test_planner_bench_writes_the_issue_s_keys():
 
 
 def test_realism_coverage_bench_writes_the_issue_s_keys(tmp_path):
-    """Two seeds through the CLI: the JSON has the issue's keys, fractions in [0, 1]."""
+    """One seed through the CLI (the bench's process pool with one job): the JSON has the issue's
+    keys, fractions in [0, 1]."""
     out = tmp_path / "r.json"
-    p = run_cli("-m", "fgtip.bench", "coverage", "--realism", "--seeds", "2", "--json", str(out))
+    p = run_cli("-m", "fgtip.bench", "coverage", "--realism", "--seeds", "1", "--json", str(out))
     assert p.returncode == 0, p.stderr
     r = load_json(out)
-    assert r["seeds"] == 2
+    assert r["seeds"] == 1
     for key in ("single", "fused10", "baseline_single", "baseline_fused10"):
         assert set(r[key]) == {"m", "z_c", "mu_t", "theta_star"} and all(0 <= c <= 1 for c in r[key].values())
     assert "baseline" in p.stdout

@@ -155,6 +155,17 @@ def _write(workdir: str, name: str, data: bytes | str) -> str:
     return path
 
 
+def _fresh_dir(workdir: str, name: str, files: dict) -> str:
+    """workdir/name holding exactly files (name -> text)."""
+    d = os.path.join(workdir, name)
+    os.makedirs(d, exist_ok=True)
+    for old in os.listdir(d):
+        os.remove(os.path.join(d, old))
+    for f, text in files.items():
+        _write(d, f, text)
+    return d
+
+
 def _stream_ok(result) -> str:
     stream = result[0]
     if not np.all(np.isfinite(stream.t)) or (np.diff(stream.t) <= 0).any():
@@ -293,12 +304,7 @@ def _directory_case():
 def _estimate_directory(case, workdir):
     from core.trial.reader import read_trial_set
     from fgtip.estimator import estimate
-    d = os.path.join(workdir, "dir")
-    os.makedirs(d, exist_ok=True)
-    for name in os.listdir(d):
-        os.remove(os.path.join(d, name))
-    for name, text in case.items():
-        _write(d, name, text)
+    d = _fresh_dir(workdir, "dir", case)
     return estimate(read_trial_set(d), per_trial=False)
 
 
@@ -491,13 +497,7 @@ def _read_recorded(case, workdir):
     from types import SimpleNamespace
 
     from fgtip.session.resume import differs, read_recorded
-    d = os.path.join(workdir, "stopped")
-    os.makedirs(d, exist_ok=True)
-    for name in os.listdir(d):
-        os.remove(os.path.join(d, name))
-    _write(d, "meta.json", valid_directory()["meta.json"])
-    for name, text in case.items():
-        _write(d, name, text)
+    d = _fresh_dir(workdir, "stopped", {"meta.json": valid_directory()["meta.json"], **case})
     rec = read_recorded(d)
     rest = SimpleNamespace(pivot_point=np.array([0.4, 0.0, 0.0]), pivot_axis=np.array([0.0, 1.0, 0.0]), width=0.1,
                            top_height=0.2)

@@ -60,6 +60,11 @@ class RecordedSession:
     mode1: dict | None
     trials: dict[int, RecordedTrial] = field(default_factory=dict)
 
+    @property
+    def mode1_ended(self) -> bool:
+        """Mode 1 ran to an outcome the session goes on from (not a fault, an interrupt or no reach)."""
+        return self.mode1 is not None and self.mode1["result"] in ("slid", "stop_force", "no_slip")
+
 
 def _log_lines(path: str) -> list[dict]:
     lines = []

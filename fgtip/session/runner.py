@@ -202,11 +202,11 @@ class Session:
         self.rec.stopped_in = "the first move to the park pose"
         self._phase("move", rig.robot.move_joints, rig.park_q, s.attempt.joint_speed_rad_s)
         done: dict[int, RecordedTrial] = {}
-        if resume is not None and resume.mode1 is not None:
+        if resume is not None and resume.mode1_ended:
             rest, done = self.resumed(resume)
         else:
             rest = self.perceive("at rest")
-            if resume is not None:  # Mode 1 had not ended: only the object's check is kept
+            if resume is not None:  # Mode 1 had not ended (or faulted): only the object's check is kept
                 self.check_resumed(resume, rest)
             self.rec.meta = self.meta(rest)
             self.out.meta(self.rec.meta, self.clouds)
