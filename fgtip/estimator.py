@@ -48,6 +48,13 @@ def resolve_priors(ts: TrialSet, settings: EstimatorSettings, x_c: tuple | None 
     return Priors(x_c=xp, width=wp, x_c_given=given)
 
 
+def push_slip(ts: TrialSet, settings: EstimatorSettings) -> SlipMeasurement:
+    """Mode 1's slip force from ts's push, the sensor's orientation from the first trial's rest
+    pose where the push has no pose stream; DataQualityError when the push shows no slip."""
+    rest_q = next((q for tr in ts.trials if (q := rest_orientation(tr.pose)) is not None), None)
+    return prepare_push(ts.push, ts.meta, settings, base_q_tip=rest_q)
+
+
 def fall_back_to_vision(priors: Priors, vision: Gaussian1 | None, prepared, given_sd: float) -> tuple[Priors, str]:
     """Vision's x_c prior (meta.json's vision_x_c_prior) when there is no other x_c and the trials
     cannot give m a length themselves (no far-edge trial, or no near one, or no width): a session
@@ -70,8 +77,7 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
     slip = None
     if ts.push is not None:
         try:
-            rest_q = next((q for tr in ts.trials if (q := rest_orientation(tr.pose)) is not None), None)
-            slip = prepare_push(ts.push, ts.meta, settings, base_q_tip=rest_q)
+            slip = push_slip(ts, settings)
             warnings += list(slip.warnings)
         except DataQualityError as e:
             warnings.append(f"mu_t not estimated: {e}")

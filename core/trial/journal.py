@@ -81,14 +81,9 @@ class StreamJournal:
         write_json(self.mark_path, {"ft_rows": self.rows_on_disk[0], "pose_rows": self.rows_on_disk[1],
                                     "flushed_unix_s": round(time.time(), 3), "every_s": self.every_s})
 
-    @property
-    def error(self) -> OSError | None:
-        """The disk's refusal, if one came."""
-        return self._error
-
     def close(self) -> None:
-        """Everything the source recorded is on disk when this returns (unless the disk refused:
-        error). The source is not read after."""
+        """Everything the source recorded is on disk when this returns (unless the disk refused
+        once: then the final files, written from memory, hold it). The source is not read after."""
         if self._thread is not None and self._thread.is_alive():
             self._stop.set()
             self._thread.join()

@@ -76,9 +76,9 @@ def _complete_row(line: str, n: int) -> bool:
 
 def read_csv(path: str, columns: tuple[str, ...]) -> tuple[np.ndarray, list[str]]:
     """Rows of a CSV with exactly `columns` as its header. Non-finite rows (or beyond +-MAX_ABS)
-    are dropped with a warning when they are at most 5 % of the file; more is a DataQualityError. A last row cut
-    short (no newline after it, too few fields: a recording stopped mid-write) is dropped with a
-    warning."""
+    are dropped with a warning when they are at most 5 % of the file; more is a DataQualityError.
+    A last row cut short (no newline after it, too few fields: a recording stopped mid-write) is
+    dropped with a warning."""
     text = _read_text(path)
     lines = text.splitlines()
     if not lines or not lines[0].strip():

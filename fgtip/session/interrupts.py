@@ -51,8 +51,5 @@ class Interrupts:
     def _remember(self, signum, frame) -> None:
         if self.first is None:
             self.first = Interrupted(signum, signal.Signals(signum).name)
-        self._handle_again(signum)
-
-    def _handle_again(self, signum) -> None:
         print(f"{self.prog}: {signal.Signals(signum).name}: finishing the report first; to force-quit: "
               f"kill -9 {os.getpid()}", file=sys.stderr, flush=True)

@@ -16,8 +16,9 @@ from core.errors import DataQualityError, FgtipError
 from core.trial.reader import load_json, parse_meta, read_trial_set
 from core.trial.records import ObjectMeta, Push
 from core.validate import Fields
+from fgtip.estimator import push_slip
 from fgtip.perception.result import Perception
-from fgtip.preprocess.push import SlipMeasurement, prepare_push, rest_orientation
+from fgtip.preprocess.push import SlipMeasurement
 from fgtip.settings import EstimatorSettings
 
 ARGS_FILE = "session_args.json"
@@ -119,9 +120,8 @@ def read_recorded(path: str, settings: EstimatorSettings = EstimatorSettings()) 
     ts = read_trial_set(path) if _has_data(path) else None
     push, slip = (ts.push if ts else None), None
     if push is not None:
-        rest_q = next((q for tr in ts.trials if (q := rest_orientation(tr.pose)) is not None), None)
         try:
-            slip = prepare_push(push, meta, settings, base_q_tip=rest_q)
+            slip = push_slip(ts, settings)
         except DataQualityError:
             slip = None
     trials = {}
