@@ -248,10 +248,11 @@ class EgmArm(Robot):
         except DriverError:
             q = None
         if q is None or k + 1 >= n:
-            self._retreat = None
+            # the account first: retreat() takes the plan's end for the retreat's
             self._retreated = (f"retreated {1e3 * RETREAT_M * (k + 1) / n:.0f} mm over EGM" if q is not None
                               else f"retreated {1e3 * RETREAT_M * k / n:.0f} mm over EGM (stopped at the "
                                    + ("workspace's border)" if not inside else "arm's reach)"))
+            self._retreat = None
             return self._q_cmd if q is None else q
         self._retreat = (T0, away, n, k + 1)
         return q
