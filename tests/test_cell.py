@@ -507,6 +507,8 @@ def test_fuzz_mutated_valid_dict(data):
             parent = d
             for k in path[:-1]:
                 parent = parent[k]
+            if not isinstance(parent, (dict, list)):
+                raise TypeError  # a string an earlier mutation put there: indexable, not a table
             old = parent[path[-1]]
         except (KeyError, IndexError, TypeError):
             continue  # an earlier mutation removed or replaced it
