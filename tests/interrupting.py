@@ -42,15 +42,20 @@ def wait_for_arc(proc: subprocess.Popen, journal_pose: str, rows: int = 50, time
         time.sleep(0.05)
 
 
-def interrupt_mid_arc(proc: subprocess.Popen, out, sig: int, again_after_s: float | None = None,
+def interrupt_mid_arc(proc: subprocess.Popen, out, sig: int, again: bool = False,
                       timeout_s: float = 300.0) -> tuple[int, str, str]:
-    """Signal once trial 01's first attempt is on its arc (and again after again_after_s);
-    (exit code, stdout, stderr)."""
+    """Signal once trial 01's first attempt is on its arc; again: and on, every 0.25 s, while it
+    stops. (exit code, stdout, stderr)"""
     wait_for_arc(proc, str(out / "attempts" / "trial_01_attempt_01_pose.csv"))
     proc.send_signal(sig)
-    if again_after_s is not None:
-        time.sleep(again_after_s)
-        proc.send_signal(sig)
+    if again:  # every 0.25 s until it ends: signals that arrive together reach it as one
+        t_end = time.monotonic() + 60.0
+        while proc.poll() is None and time.monotonic() < t_end:
+            time.sleep(0.25)
+            try:
+                proc.send_signal(sig)
+            except ProcessLookupError:
+                break
     try:
         o, e = proc.communicate(timeout=timeout_s)
     except subprocess.TimeoutExpired:

@@ -14,12 +14,12 @@ from tests.interrupting import interrupt_mid_arc, start
 pytestmark = pytest.mark.e2e
 
 
-def check_interrupted(out, code: int, err: str, sig: int, signals: int = 1) -> dict:
-    """What every interrupted session must leave; its report. signals: how many were sent (each
-    after the first says the session is still stopping safely, and how to force-quit)."""
+def check_interrupted(out, code: int, err: str, sig: int, again: bool = False) -> dict:
+    """What every interrupted session must leave; its report. again: more signals were sent (each
+    that reached it after the first says the session is still stopping, and how to force-quit)."""
     assert code == 128 + sig, err
     lines = err.strip().splitlines()
-    assert "Traceback" not in err and len(lines) == signals, err
+    assert "Traceback" not in err and (len(lines) >= 2 if again else len(lines) == 1), err
     assert all("kill -9" in line for line in lines[:-1]), lines
     err = lines[-1]
     name = signal.Signals(sig).name

@@ -24,9 +24,9 @@ def test_a_signal_mid_arc_stops_the_emulated_cell_session_safely(tmp_path, sig, 
     with EmulatorProcess(cell) as emu:
         proc = start(tmp_path, ["--driver", "hardware", "--cell", cell, "--yes", "--object", "box",
                                 "--out", str(out), "--quiet"])
-        code, _, err = interrupt_mid_arc(proc, out, sig, again_after_s=0.3 if again else None)
+        code, _, err = interrupt_mid_arc(proc, out, sig, again=again)
         log = emu.stop()
-    rep = check_interrupted(out, code, err, sig, signals=2 if again else 1)
+    rep = check_interrupted(out, code, err, sig, again=again)
     assert "over EGM" in rep["session"]["why"][0], rep["session"]["why"]
     assert not again or "SIGINT again: still stopping safely" in err, err  # it came during the retreat
     sm = _summary(log)
