@@ -171,7 +171,11 @@ class SimRobot(Robot):
     def retreat(self, reason: str) -> str:
         """As the real cell's arm does after a fault (drivers/retreat.py): off the work along the
         contact's load, or up, under position control."""
-        f_env = self._measured_force_B() if self.sensor is not None else None  # over the limit too
+        # the last servo period's wrench, not a new read: an interrupt may have torn the sim
+        # sensor's pending samples mid-append
+        q_sensor = pb.getLinkState(self.world.robot, self.world.ft_joint, computeForwardKinematics=True,
+                                   physicsClientId=self.world.client)[5]
+        f_env = np.array(pb.getMatrixFromQuaternion(q_sensor)).reshape(3, 3) @ self._last_wrench[:3]
         T = K.tool_pose(self._q_cmd, self.flange_T_tip)
         T[:3, 3] += RETREAT_M * retreat_direction(f_env)
         try:
