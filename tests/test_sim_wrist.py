@@ -106,6 +106,19 @@ def test_readings_in_blocks_are_the_sample_by_sample_readings():
     np.testing.assert_array_equal(newest.wrench, b[-3:])
 
 
+def test_a_sample_cut_between_its_time_and_its_load_is_dropped_not_raised(cell):
+    """An interrupt (SIGINT) can land in the physics callback between the sample's time and its
+    load; the next reading drops that half sample instead of failing on mismatched lengths."""
+    w, ft, _ = cell
+    ft.start()
+    w.step(10)
+    ft._pending_t.append(w.time)  # the callback's first append, and no second one
+    batch = ft.read()
+    assert batch.wrench.shape == (len(batch.t), 6) and len(batch.t) == 5
+    w.step(10)
+    assert len(ft.read().t) == 5  # the stream goes on
+
+
 def test_unreachable_move_is_refused_before_moving(cell):
     w, ft, rob = cell
     q0 = rob.joint_state().q

@@ -60,8 +60,9 @@ class SimForceTorque(ForceTorqueSensor):
     def _flush(self) -> None:
         if not self._pending_t:
             return
-        t = np.array(self._pending_t)
-        w = self._model(np.array(self._pending_load), t) - self._bias
+        n = min(len(self._pending_t), len(self._pending_load))  # an interrupt may land between the appends
+        t = np.array(self._pending_t[:n])
+        w = self._model(np.array(self._pending_load[:n]), t) - self._bias
         self._pending_t, self._pending_load = [], []
         self._buf_t.append(t)
         self._buf_w.append(w)
