@@ -2,7 +2,7 @@
 # The test command: set-up, ruff, then pytest in parallel (pytest-xdist, one worker per core);
 # tests/test_layers.py runs the layer contracts (lint-imports) and the package-cycle check.
 # Arguments go to pytest (`-m unit`, `-m "sim or e2e"`, a path). FGTIP_FULL=1 also runs the long
-# (slow-marked) tests.
+# (slow-marked) tests; FGTIP_BENCH=1 the session bench's whole bar (bench-marked, ~20 min a pose set).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh

@@ -66,3 +66,8 @@ def test_random_bench_writes_the_issue_s_keys(tmp_path):
     assert r["objects"] == 1 and len(r["cases"]) == 1 and r["cases"][0]["status"] == "complete"
     assert r["complete"] == 1 and 0 <= r["coverage_95"] <= 1 and r["within_3pct"] in (0, 1)
     assert "all three within 3 %" in p.stdout
+
+
+def test_check_is_refused_for_a_bench_without_a_bar():
+    p = run_cli("-m", "fgtip.bench", "planner", "--check")
+    assert p.returncode == 2 and "--check" in p.stderr and "Traceback" not in p.stderr

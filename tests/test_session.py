@@ -259,21 +259,17 @@ def test_user_urdf_objects_that_meet_the_admissibility_table(tmp_path, name, m, 
     _check_accuracy(_load(tmp_path / "out" / "report.json"))
 
 
-@pytest.mark.slow
+@pytest.mark.bench
 @pytest.mark.parametrize("poses", ["default", "random"])
 def test_the_issue_bar_four_objects_ten_trials_each(tmp_path, poses):
-    """Issue 6's bar (python -m fgtip.bench session): 40/40 trials complete, the fused estimate
-    within 3 % for m, z_c, mu_t, the truth inside the 95 % interval for >= 90 % of (object,
-    parameter, trial), the flashlight's yaw drift under 2 deg in every press-and-pull."""
-    from fgtip.bench.session import report, run
+    """Issue 6's bar, as `python -m fgtip.bench session --check` judges it (fgtip.bench.session.misses):
+    40/40 trials complete, the fused estimate within 3 % for m, z_c, mu_t, the truth inside the
+    95 % interval for >= 90 % of (object, parameter, trial), the flashlight's yaw drift under 2 deg
+    in every press-and-pull. About 20 minutes on two cores each: FGTIP_BENCH=1."""
+    from fgtip.bench.session import misses, report, run
     r = run(trials=10, poses=poses, out=str(tmp_path))
     print(report(r))  # the bench's table: pytest -rP shows it
-    for name, row in r["objects"].items():
-        assert row["status"] == "complete" and row["trials_complete"] == 10, name
-        for k in PARAMS:
-            assert abs(row["fused"][k]["rel_err"]) < 0.03, (name, k, row["fused"][k])
-    assert r["coverage_95"] >= 0.90
-    assert r["objects"]["flashlight"]["max_trial_yaw_drift_deg"] < 2.0
+    assert misses(r) == []
 
 
 def test_the_live_posterior_updates_while_tipping_and_can_end_the_arc_early(box_cell):

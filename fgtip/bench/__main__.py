@@ -1,7 +1,9 @@
 """python -m fgtip.bench [estimator|coverage|accuracy|sim|perception|planner|session|random|profile|look|fuzz] [--json FILE]
 [--repeats N] [--seeds N] [--realism] [--trials N] [--poses default|random] [--objects A,B | N] [--seed S] [--out DIR]
+[--check]
 
-Benchmarks print figures (and write JSON); they are not timed tests."""
+Benchmarks print figures (and write JSON); they are not timed tests. --check (the session bench)
+also judges the run against its issue's bar and exits 1, naming each miss, when it falls short."""
 from __future__ import annotations
 
 import argparse
@@ -54,12 +56,16 @@ def main(argv=None) -> int:
                     help="coverage: on the realistic generator (model error), fgtip next to the baseline")
     ap.add_argument("--out", metavar="DIR", help="session, random: where the session directories go (default a "
                     "temporary one)")
+    ap.add_argument("--check", action="store_true", help="session: exit 1 when the run misses the bar (m, z_c, "
+                    "mu_t within 3 %%, 95 %% coverage >= 90 %%, every trial complete)")
     a = ap.parse_args(argv)
     if a.realism:
         if a.which != "coverage":
             ap.error("--realism goes with the coverage bench")
         a.which = "realism"
     bench = importlib.import_module(f"fgtip.bench.{a.which}")
+    if a.check and not hasattr(bench, "misses"):
+        ap.error(f"--check: the {a.which} bench has no bar to check")
     origin = provenance(list(sys.argv[1:] if argv is None else argv), 0.0)  # the tree as the run starts
     t0 = time.perf_counter()
     r = bench.run(**BENCHES[a.which](a))
@@ -68,6 +74,11 @@ def main(argv=None) -> int:
     if a.json:
         with open(a.json, "w") as f:
             json.dump(r, f, indent=2)
+    if a.check:
+        short = bench.misses(r)
+        for line in short:
+            print(f"fgtip.bench {a.which}: below the bar: {line}", file=sys.stderr)
+        return 1 if short else 0
     return 0
 
 

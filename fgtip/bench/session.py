@@ -105,6 +105,31 @@ def run(trials: int = 10, seed: int = 0, poses: str = "default", objects=OBJECTS
             "poses": poses, "out": out}
 
 
+# issue 6's bar for this bench (`--check`): every trial complete, the fused estimate within 3 % of
+# the truth, the truth inside the per-trial 95 % interval for >= 90 % of (object, parameter, trial),
+# the flashlight's yaw under 2 deg in every press-and-pull
+BAR_REL_ERR, BAR_COVERAGE, BAR_YAW_DEG = 0.03, 0.90, 2.0
+
+
+def misses(r: dict) -> list[str]:
+    """Where a run falls short of the bar, one line each; empty when it holds."""
+    out = []
+    for name, row in r["objects"].items():
+        if row["status"] != "complete" or row["trials_complete"] != row["trials"]:
+            out.append(f"{name}: {row['trials_complete']}/{row['trials']} trials, status {row['status']}")
+        for k in PARAMS:
+            f = row["fused"][k]
+            if f is None or not abs(f["rel_err"]) < BAR_REL_ERR:
+                out.append(f"{name}: {k} " + ("not identified" if f is None else
+                                               f"{100 * f['rel_err']:+.2f} % off, over {100 * BAR_REL_ERR:.0f} %"))
+        yaw = row.get("max_trial_yaw_drift_deg")
+        if name == "flashlight" and not (yaw is not None and yaw < BAR_YAW_DEG):
+            out.append(f"flashlight: yaw drift {yaw} deg in one press-and-pull, {BAR_YAW_DEG} allowed")
+    if r["coverage_95"] is None or not r["coverage_95"] >= BAR_COVERAGE:
+        out.append(f"coverage of the per-trial 95 % intervals {r['coverage_95']}, {BAR_COVERAGE} required")
+    return out
+
+
 def report(r: dict) -> str:
     lines = [f"One session trial (perceive, Mode 1, near + far press-and-pull, estimate) on the box: "
              f"{r['trial_wall_s']:.1f} s wall, sim at {r['sim_realtime_factor']:.1f}x real time, its physics alone "
