@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.stats import norm
+from scipy.special import ndtri
 
 from core.errors import FgtipError
 from planner import press_model as pm
@@ -305,4 +305,4 @@ def paper_rule_forces(start_N: float = 5.0, factor: float = 1.25):
 
 
 def kappa_for(epsilon: float) -> float:
-    return float(norm.ppf(1 - epsilon / 3)) if 0 < epsilon < 1 else math.nan
+    return float(ndtri(1 - epsilon / 3)) if 0 < epsilon < 1 else math.nan

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import median_filter
 
 
 def median_savgol(x: np.ndarray, median_window: int = 5, sg_window: int = 51, sg_order: int = 3) -> np.ndarray:
@@ -11,6 +10,8 @@ def median_savgol(x: np.ndarray, median_window: int = 5, sg_window: int = 51, sg
     n = x.shape[0]
     mw = min(median_window, n if n % 2 else n - 1)
     if mw > 1:
+        from scipy.ndimage import median_filter  # here too: scipy.ndimage takes 0.3 s to import
+
         size = (mw,) + (1,) * (x.ndim - 1)
         x = median_filter(x, size=size, mode="nearest")
     sw = min(sg_window, n if n % 2 else n - 1)

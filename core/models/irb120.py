@@ -9,7 +9,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from core.errors import FgtipError
 from core.models.so3 import rotvec_from_matrix
@@ -159,6 +158,7 @@ def inverse(target: np.ndarray, flange_T_tip: np.ndarray, seed: np.ndarray,
         return pose_error(tool_pose(q, flange_T_tip), target) * np.r_[1, 1, 1, 0.1, 0.1, 0.1]
 
     def solve(q0, bounds):
+        from scipy.optimize import least_squares  # lazy (0.4 s): Newton above answers nearly every call
         sol = least_squares(residual, q0, bounds=bounds, jac=lambda q: -jacobian(q, flange_T_tip) *
                             np.r_[1, 1, 1, 0.1, 0.1, 0.1][:, None], xtol=1e-12, ftol=1e-12, gtol=1e-12)
         e = pose_error(tool_pose(sol.x, flange_T_tip), target)

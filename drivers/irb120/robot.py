@@ -76,6 +76,7 @@ class EgmArm(Robot):
         self._cycle = 0
         self._fb: egm.RobotFeedback | None = None
         self._view: egm.RobotFeedback | None = None  # what joint_state() / tool_pose() report
+        self._pose_of: tuple[egm.RobotFeedback, Pose] | None = None  # tool_pose() of one message
         self._done: egm.RobotFeedback | None = None
         self._host_t = 0.0  # host time of the newest message
         self._q_cmd: np.ndarray | None = None
@@ -373,7 +374,13 @@ class EgmArm(Robot):
         return JointState(t=fb.tm_ms / 1000.0, q=fb.q.copy(), qd=np.zeros(6))
 
     def tool_pose(self) -> Pose:
-        return matrix_to_pose(K.tool_pose((self._view or self._fb).q, self.flange_T_tip))
+        fb = self._view or self._fb
+        # A period's message is asked for its pose 2-3 times (servo's answer, the recorder, mode 2);
+        # forward kinematics once per message keeps the client inside its 4 ms period.
+        if self._pose_of is None or self._pose_of[0] is not fb:
+            self._pose_of = (fb, matrix_to_pose(K.tool_pose(fb.q, self.flange_T_tip)))
+        p = self._pose_of[1]
+        return Pose(t=p.t.copy(), q_xyzw=p.q_xyzw.copy())
 
     def servo(self, command: ServoCommand) -> Pose:
         self._require_ft()

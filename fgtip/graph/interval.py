@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import optimize, special, stats
+from scipy import special
 
 Z95 = 1.959963984540054
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(32)  # over u in [-1, 1] of the other uniforms
@@ -53,9 +53,10 @@ def coverage(h: float, sd: float, half_widths) -> float:
 
 def half_width(sd: float, half_widths=(), level: float = 0.95) -> float:
     """h with P(|e| <= h) = level; +-z sd when there is no uniform term."""
-    z = float(stats.norm.ppf(0.5 + 0.5 * level))
+    z = float(special.ndtri(0.5 + 0.5 * level))
     a = [abs(float(v)) for v in half_widths if abs(float(v)) > 0.0]
     if not a or sd <= 0.0:
         return z * sd
+    from scipy import optimize  # lazy: scipy.optimize takes 0.4 s to import, and few intervals need it
     hi = z * sd + sum(a)  # the Gaussian's quantile plus every bound: at least level
     return float(optimize.brentq(lambda h: coverage(h, sd, a) - level, 0.0, hi, xtol=1e-12 * hi))

@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import stats
+from scipy import special
 
 from fgtip.graph.discrepancy import Discrepancy
 from fgtip.graph.interval import Z95
@@ -76,7 +76,7 @@ def pool(trials: list[TrialSummary]) -> Pooled:
     mean = cov @ np.einsum("kij,kj->i", W, phi)
     d = phi - mean
     q = float(np.einsum("ki,kij,kj->", d, W, d)) / (2 * (k - 1))
-    t_factor = (stats.t.ppf(0.975, 2 * (k - 1)) / Z95) ** 2  # q has 2 (k - 1) degrees of freedom
+    t_factor = (special.stdtrit(2 * (k - 1), 0.975) / Z95) ** 2  # q has 2 (k - 1) degrees of freedom
     scale = max(1.0, q * t_factor)  # the scatter's variance with its t interval, or the model's if larger
     sys_cov, u_sys = _systematic(trials, W, cov)
     return Pooled(trials[0].far_edge, mean, cov * scale + sys_cov, T, k, q, scale, u_sys)

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import numpy as np
-import open3d as o3d
 
 from core.interfaces import PointCloud, project_pinhole
 from fgtip.perception.errors import EmptyCloudError, PartlyOutOfViewError
@@ -37,6 +36,7 @@ def overhead_camera(clouds: list[PointCloud]) -> int:
 
 def voxel_grid(points: np.ndarray, voxel_m: float) -> np.ndarray:
     """One point per occupied voxel (the mean of its points). shape=(M, 3)."""
+    import open3d as o3d  # lazy: 0.7 s to import, and a refused command needs none of it
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     return np.asarray(pc.voxel_down_sample(voxel_m).points)
 

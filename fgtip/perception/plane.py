@@ -4,7 +4,6 @@ than the noise and truncates it unevenly, which leans the plane (1.5 deg on the 
 from __future__ import annotations
 
 import numpy as np
-import open3d as o3d
 
 
 def segment_plane(points: np.ndarray, distance_m: float, iterations: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -13,6 +12,7 @@ def segment_plane(points: np.ndarray, distance_m: float, iterations: int, seed: 
     On one thread: open3d's multithreaded segment_plane is not reproducible even when seeded
     (isl-org/Open3D#7270) - with the machine loaded, one cloud gave two top heights 2 um apart
     and two runs of one seeded sim session planned different presses."""
+    import open3d as o3d  # lazy: 0.7 s to import, and a refused command needs none of it
     threads = o3d.utility.get_max_threads()
     o3d.utility.set_max_threads(1)
     try:

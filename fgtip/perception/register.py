@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import open3d as o3d
 
 from fgtip.perception.cloud import voxel_grid
 
@@ -22,6 +21,7 @@ def registered(rest_B: np.ndarray, now_B: np.ndarray, guess: np.ndarray, voxel_m
     """now_T_rest of the rest cloud (shape=(N, 3)) onto the current one (shape=(M, 3)), both in
     {B}, from the guess (shape=(4, 4)). Tukey's loss (loss_m) keeps what one view sees and the
     other does not (a face turning into or out of view, a finger on the top) from pulling."""
+    import open3d as o3d  # lazy: 0.7 s to import, and a refused command needs none of it
     src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(voxel_grid(rest_B, voxel_m)))
     tgt = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(voxel_grid(now_B, voxel_m)))
     tgt.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=3 * voxel_m, max_nn=20))

@@ -3,7 +3,6 @@ nearest the robot base, then every full-resolution point of it."""
 from __future__ import annotations
 
 import numpy as np
-import open3d as o3d
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
@@ -22,6 +21,7 @@ def object_points(points: np.ndarray, plane: np.ndarray, s: PerceptionSettings, 
     3), where the object should be now: its rest cloud moved by a guess of its motion), every
     cluster that lies there (an arm in front splits a tipping object's view). check_view:
     refuse an object that reaches the workspace's side (PartlyOutOfViewError)."""
+    import open3d as o3d  # lazy: 0.7 s to import, and a refused command needs none of it
     h_all = heights(points, plane)
     above = h_all > s.above_table_m
     grid = voxel_grid(points[above], s.voxel_m)
