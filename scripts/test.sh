@@ -7,4 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 .venv/bin/ruff check .
+# Byte-code kept between the suite's Python processes (CLI tests, emulators, workers) in one
+# folder outside the sources: a machine with PYTHONDONTWRITEBYTECODE set compiles the repo afresh in each.
+export PYTHONDONTWRITEBYTECODE= PYTHONPYCACHEPREFIX="$PWD/.cache/pycache"
 exec .venv/bin/python -m pytest -n auto "$@"

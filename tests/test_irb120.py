@@ -106,13 +106,14 @@ def test_unreachable_and_joint_limit_refusals():
         K.inverse(behind, tool, seed=q)
 
 
-def test_the_servo_loops_fast_kinematics_match_joint_frames_and_jacobian():
+def test_the_plain_float_kinematics_match_joint_frames_and_jacobian():
     rng = np.random.default_rng(4)
     flange_T_tip = np.eye(4)
     flange_T_tip[:3, 3] = (0.1333, 0.0, 0.0)
     for q in [np.zeros(6), *rng.uniform(K.LOWER, K.UPPER, size=(20, 6))]:
         T, J = K.tool_pose_and_jacobian(q, flange_T_tip)
-        np.testing.assert_allclose(T, K.tool_pose(q, flange_T_tip), atol=1e-12)
+        np.testing.assert_allclose(T, K.joint_frames(q)[-1] @ flange_T_tip, atol=1e-12)
+        np.testing.assert_allclose(K.tool_pose_floats(q, flange_T_tip), K.joint_frames(q)[-1] @ flange_T_tip, atol=1e-12)
         np.testing.assert_allclose(J, K.jacobian(q, flange_T_tip), atol=1e-12)
 
 

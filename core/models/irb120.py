@@ -120,6 +120,13 @@ def tool_pose(q: np.ndarray, flange_T_tip: np.ndarray) -> np.ndarray:
     return flange_pose(q) @ flange_T_tip
 
 
+def tool_pose_floats(q: np.ndarray, flange_T_tip: np.ndarray) -> np.ndarray:
+    """tool_pose in _chain's plain floats: 4x faster, equal to 1e-16 but not to the last bit. For
+    the EGM arm's 250 Hz loop; the sim keeps tool_pose, so that its seeded sessions repeat to the
+    last bit (docs/decisions/sim-speed.md: a 1e-16 change moves a session's estimates)."""
+    return _chain(q)[0] @ flange_T_tip
+
+
 def jacobian(q: np.ndarray, flange_T_tip: np.ndarray) -> np.ndarray:
     """Geometric Jacobian of the tool point: rows (v, omega) in {B}, shape=(6, 6)."""
     return _jacobian_from_frames(joint_frames(q), flange_T_tip)
@@ -182,11 +189,11 @@ def inverse(target: np.ndarray, flange_T_tip: np.ndarray, seed: np.ndarray,
                      f"(orientation not achievable there)")
 
 
-def tool_pose_and_jacobian(q: np.ndarray, flange_T_tip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(base_T_tool shape=(4, 4), the geometric Jacobian shape=(6, 6)) in plain float
-    arithmetic: the 250 Hz servo loops (sim and EGM) call this every period, and numpy's
-    per-call overhead on 3x3 blocks made joint_frames + jacobian ~4x slower. Same model as
-    joint_frames / jacobian (tested against them)."""
+def _chain(q) -> tuple[np.ndarray, list, list]:
+    """base_T_flange shape=(4, 4), and each joint's axis and origin in {B}, in plain float
+    arithmetic: the 250 Hz servo loops (sim and EGM) ask for this several times a period, and
+    numpy's per-call overhead on 3x3 blocks made joint_frames ~4x slower. Same model as
+    joint_frames (tested against it)."""
     cols = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]  # columns of base_R_joint
     px = py = pz = 0.0
     axes, origins = [], []
@@ -204,6 +211,13 @@ def tool_pose_and_jacobian(q: np.ndarray, flange_T_tip: np.ndarray) -> tuple[np.
         origins.append((px, py, pz))
     base_T_flange = np.array([[cols[0][0], cols[1][0], cols[2][0], px], [cols[0][1], cols[1][1], cols[2][1], py],
                               [cols[0][2], cols[1][2], cols[2][2], pz], [0.0, 0.0, 0.0, 1.0]])
+    return base_T_flange, axes, origins
+
+
+def tool_pose_and_jacobian(q: np.ndarray, flange_T_tip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(base_T_tool shape=(4, 4), the geometric Jacobian shape=(6, 6)), from _chain's plain floats;
+    the same as tool_pose / jacobian (tested against joint_frames and jacobian)."""
+    base_T_flange, axes, origins = _chain(q)
     T = base_T_flange @ flange_T_tip
     tx, ty, tz = T[0, 3], T[1, 3], T[2, 3]
     J = []

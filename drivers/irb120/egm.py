@@ -6,6 +6,7 @@ datagram's DecodeError out, and the control loop needs the parse as a pure funct
 error. Joint angles on the wire are degrees; here radians."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,12 +43,12 @@ class SensorTarget:
 
 
 def _joints(rep, what: str) -> np.ndarray:
-    q = np.radians(np.array(list(rep), float))
-    if q.shape != (N_JOINTS,):
-        raise EgmParseError(f"EGM {what}: {len(q)} joints, the IRB120 has {N_JOINTS}")
-    if not np.all(np.isfinite(q)):
+    deg = list(rep)  # plain floats: both ends parse one message every 4 ms
+    if len(deg) != N_JOINTS:
+        raise EgmParseError(f"EGM {what}: {len(deg)} joints, the IRB120 has {N_JOINTS}")
+    if not all(math.isfinite(v) for v in deg):
         raise EgmParseError(f"EGM {what}: a joint angle is not finite")
-    return q
+    return np.radians(np.array(deg, float))
 
 
 def _parse(cls, buf: bytes, what: str):

@@ -77,6 +77,7 @@ class EgmArm(Robot):
         self._fb: egm.RobotFeedback | None = None
         self._view: egm.RobotFeedback | None = None  # what joint_state() / tool_pose() report
         self._pose_of: tuple[egm.RobotFeedback, Pose] | None = None  # tool_pose() of one message
+        self._checked: tuple[np.ndarray | None, np.ndarray | None] = (None, None)  # _check_target's last (q, tip)
         self._done: egm.RobotFeedback | None = None
         self._host_t = 0.0  # host time of the newest message
         self._q_cmd: np.ndarray | None = None
@@ -273,7 +274,7 @@ class EgmArm(Robot):
         batch = self.ft.latest(4)
         if not len(batch.t):
             return 0.0
-        base_R_sensor = K.tool_pose(self._fb.q, self.flange_T_tip)[:3, :3] @ self.tip_R_sensor
+        base_R_sensor = K.tool_pose_floats(self._fb.q, self.flange_T_tip)[:3, :3] @ self.tip_R_sensor
         return float(-(base_R_sensor @ batch.wrench.mean(axis=0)[:3]) @ direction)
 
     def _check_wrench(self, fb: egm.RobotFeedback) -> None:
@@ -301,11 +302,16 @@ class EgmArm(Robot):
                 raise SafetyLimitError(f"wrist torque {tq:.2f} N m over the {self.limits.torque_Nm:.1f} N m limit")
 
     def _check_target(self, q: np.ndarray) -> None:
-        p = K.tool_pose(q, self.flange_T_tip)[:3, 3]
+        p = K.tool_pose_floats(q, self.flange_T_tip)[:3, 3]
         if np.any(p < self.limits.workspace_min) or np.any(p > self.limits.workspace_max):
             raise SafetyLimitError(f"target {np.round(p, 3).tolist()} m outside the workspace "
                                    f"{self.limits.workspace_min.tolist()}..{self.limits.workspace_max.tolist()}")
-        v = float(np.linalg.norm(p - K.tool_pose(self._q_cmd, self.flange_T_tip)[:3, 3])) / self.dt
+        # the last period's target was checked then: its tip position is kept, not recomputed
+        q_was, p_was = self._checked
+        if q_was is not self._q_cmd:
+            p_was = K.tool_pose_floats(self._q_cmd, self.flange_T_tip)[:3, 3]
+        self._checked = (q, p)
+        v = float(np.linalg.norm(p - p_was)) / self.dt
         if v > 1.05 * self.limits.speed_m_s:
             raise SafetyLimitError(f"tool speed {v:.3f} m/s over the {self.limits.speed_m_s:.2f} m/s limit")
 
@@ -378,7 +384,7 @@ class EgmArm(Robot):
         # A period's message is asked for its pose 2-3 times (servo's answer, the recorder, mode 2);
         # forward kinematics once per message keeps the client inside its 4 ms period.
         if self._pose_of is None or self._pose_of[0] is not fb:
-            self._pose_of = (fb, matrix_to_pose(K.tool_pose(fb.q, self.flange_T_tip)))
+            self._pose_of = (fb, matrix_to_pose(K.tool_pose_floats(fb.q, self.flange_T_tip)))
         p = self._pose_of[1]
         return Pose(t=p.t.copy(), q_xyzw=p.q_xyzw.copy())
 
@@ -387,7 +393,7 @@ class EgmArm(Robot):
         vals = [command.target.t, command.target.q_xyzw, [command.force_N, command.yield_stiffness_N_per_m]]
         if command.force_direction is not None:
             vals.append(command.force_direction)
-        if not all(np.all(np.isfinite(np.asarray(v, float))) for v in vals):
+        if not np.all(np.isfinite(np.concatenate([np.asarray(v, float).ravel() for v in vals]))):
             raise ValueError("servo command with a non-finite value")
         with self._cv:
             self._path, self._cmd = [], command
