@@ -10,4 +10,9 @@ bash scripts/setup.sh
 # Byte-code kept between the suite's Python processes (CLI tests, emulators, workers) in one
 # folder outside the sources: a machine with PYTHONDONTWRITEBYTECODE set compiles the repo afresh in each.
 export PYTHONDONTWRITEBYTECODE= PYTHONPYCACHEPREFIX="$PWD/.cache/pycache"
+.venv/bin/python -m compileall -q -j 0 core fgtip planner drivers scenes >/dev/null  # part of the set-up
+# One thread per worker for OpenMP (open3d's plane fits and clustering): xdist already runs a worker
+# per core, and two workers' OpenMP teams spinning on two cores cost the perception tests a quarter
+# of their time (docs/decisions/test-tiers.md).
+export OMP_NUM_THREADS=1
 exec .venv/bin/python -m pytest -n auto "$@"
