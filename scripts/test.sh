@@ -11,8 +11,9 @@ bash scripts/setup.sh
 # folder outside the sources: a machine with PYTHONDONTWRITEBYTECODE set compiles the repo afresh in each.
 export PYTHONDONTWRITEBYTECODE= PYTHONPYCACHEPREFIX="$PWD/.cache/pycache"
 .venv/bin/python -m compileall -q -j 0 core fgtip planner drivers scenes >/dev/null  # part of the set-up
-# One thread per worker for OpenMP (open3d's plane fits and clustering): xdist already runs a worker
-# per core, and two workers' OpenMP teams spinning on two cores cost the perception tests a quarter
-# of their time (docs/decisions/test-tiers.md).
+# One OpenMP thread per worker (read by open3d's clustering, normals and registration, and by
+# OpenBLAS; the plane fit is single-threaded already): xdist runs a worker per core, and two
+# workers' thread teams on two cores cost the perception tests a quarter of their time
+# (docs/decisions/test-tiers.md).
 export OMP_NUM_THREADS=1
 exec .venv/bin/python -m pytest -n auto "$@"
