@@ -9,6 +9,7 @@ from core.errors import DataQualityError
 from core.trial.records import Gaussian1, TrialSet
 from fgtip.graph.object_stage import between_trial_sd, object_posterior, summarize_trial
 from fgtip.graph.posterior import Posterior
+from fgtip.graph.predictive import PredictiveParams, TrialPredictive, check_trial, failure_warning
 from fgtip.graph.problem import ObjectProblem, Priors
 from fgtip.graph.random_effects import outliers
 from fgtip.preprocess.push import SlipMeasurement, prepare_push, rest_orientation
@@ -28,6 +29,7 @@ class Result:
     summaries: dict = field(default_factory=dict)  # trial index -> TrialSummary (random-effects fusion)
     between_trial_sd: dict = field(default_factory=dict)  # parameter -> SD of the trials' scatter
     settings: EstimatorSettings = field(default_factory=EstimatorSettings)  # what produced this result
+    predictive: dict[int, TrialPredictive] = field(default_factory=dict)  # trial index -> its predictive check
 
 
 def resolve_priors(ts: TrialSet, settings: EstimatorSettings, x_c: tuple | None = None,
@@ -134,7 +136,32 @@ def estimate(ts: TrialSet, settings: EstimatorSettings = EstimatorSettings(), x_
                          f"(finger or table slip, wrong pivot)" for idx, name, z in outliers(group, settings.consistency_sd)]
     else:
         warnings += consistency_warnings(fused, singles, settings.consistency_sd)
-    return Result(fused, singles, prepared, slip, priors, rejected, warnings, summaries, between, settings)
+    checks = predictive_checks(ts, prepared, settings, priors, slip, fused, summaries)
+    warnings += [failure_warning(c, PredictiveParams().inside_bar) for c in checks.values() if not c.passed]
+    return Result(fused, singles, prepared, slip, priors, rejected, warnings, summaries, between, settings, checks)
+
+
+def predictive_checks(ts: TrialSet, prepared: dict[int, PreparedTrial], settings: EstimatorSettings, priors: Priors,
+                      slip: SlipMeasurement | None, fused: Posterior, summaries: dict,
+                      params: PredictiveParams = PredictiveParams()) -> dict[int, TrialPredictive]:
+    """Each trial's posterior predictive check (fgtip.graph.predictive): leave-one-out where
+    another trial over its edge remains (the object stage over the others' summaries; the
+    random-effects fusion only), else in-sample."""
+    out = {}
+    for idx, p in sorted(prepared.items()):
+        if idx not in fused.nuisance or idx not in fused.noise:
+            continue
+        post, basis = fused, "in_sample"
+        others = [s for i, s in summaries.items() if i != idx]
+        if idx in summaries and any(s.far_edge == p.far_edge for s in others):
+            prob = ObjectProblem(settings, ts.meta.gravity, priors, slip)
+            for i, q in prepared.items():
+                if i != idx:
+                    prob.add_trial(q)
+            post, basis = object_posterior(prob, others, {})[0], "leave_one_out"
+        out[idx] = check_trial(idx, p.block, fused.nuisance[idx], fused.noise[idx]["sigma_tau_Nm"], post, basis,
+                               slip, params)
+    return out
 
 
 def _groups(ts: TrialSet, prepared: dict[int, PreparedTrial]) -> list[list[int]]:

@@ -64,6 +64,9 @@ def trial_entry(res: Result, idx: int) -> dict:
     if post is not None and idx in post.nuisance:
         d["nuisance"] = post.nuisance[idx]
         d["noise"] = post.noise[idx]
+    c = res.predictive.get(idx)
+    if c is not None:  # the posterior predictive check (fgtip.graph.predictive)
+        d["predictive"] = c.as_dict()
     s = res.summaries.get(idx)
     if s is not None:  # extension: what the trial showed of the model being wrong
         A, B = s.phi

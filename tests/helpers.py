@@ -95,3 +95,26 @@ def independent_fit(directory: str) -> dict:
     m = (A_near + A_far) / (g * W)
     slip = prepare_push(ts.push, ts.meta, st, ts.trials[0].pose.base_q_tip[0])
     return {"m": m, "z_c": 0.5 * (B_near + B_far) / (m * g), "mu_t": slip.f_t / (m * g + slip.f_down)}
+
+
+def offset_contact_moment(ts, index: int, delta_Nm: float, quiet_N: float = 0.3, after_s: float | None = None):
+    """ts with trial `index`'s F/T made inconsistent: delta_Nm [N m] added to the applied moment
+    about the pivot axis y_O (a sensor torque along y_O as the sensor held it) on every sample in
+    contact (|f| > quiet_N), from after_s [s] on if given - as if the sensor's offset jumped when
+    the finger touched, and the tare before and after saw nothing."""
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+    trials = []
+    for tr in ts.trials:
+        if tr.index == index:
+            w = tr.ft.wrench.copy()
+            k = np.clip(np.searchsorted(tr.pose.t, tr.ft.t), 0, len(tr.pose.t) - 1)
+            base_R_sensor = Rotation.from_quat(tr.pose.base_q_tip[k]) * Rotation.from_quat(tr.meta.tip_q_sensor)
+            y_S = base_R_sensor.inv().apply(np.tile(np.asarray(tr.meta.pivot.axis, float), (len(k), 1)))
+            on = np.linalg.norm(w[:, :3], axis=1) > quiet_N
+            if after_s is not None:
+                on &= tr.ft.t >= after_s
+            w[on, 3:] -= delta_Nm * y_S[on]  # the load on the object is the sensor's reaction
+            tr = dataclasses.replace(tr, ft=dataclasses.replace(tr.ft, wrench=w))
+        trials.append(tr)
+    return dataclasses.replace(ts, trials=tuple(trials))

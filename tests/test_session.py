@@ -70,7 +70,12 @@ def test_the_box_session_estimates_within_3_percent_and_the_directory_reproduces
                  "trial_02_meta.json"):
         assert (out / name).stat().st_size > 0, name
     html = (out / "report.html").read_text()
-    assert html.count("<svg") >= 5 and "paper Table 2" in html and "not identified" not in html
+    assert html.count("<svg") >= 7 and "paper Table 2" in html and "not identified" not in html
+    # the posterior predictive check: each trial alone over its edge, so in-sample
+    for t in rep["trials"]:
+        assert t["predictive"]["basis"] == "in_sample" and t["predictive"]["passed"], t["predictive"]
+        assert t["predictive"]["inside_95"] >= 0.9
+    assert "Posterior predictive check" in html and "FAILS" not in html
     # the trial directory alone: an independent fit of its samples (per edge the linear moment
     # fit A cos - B sin about the arc's pivot, m from the width, mu_t from the slip) agrees
     fit = independent_fit(str(out))

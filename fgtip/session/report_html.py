@@ -53,16 +53,18 @@ def estimate_table(rep: dict) -> str:
 
 def trials_table(rep: dict) -> str:
     rows = ["<tr><th>trial</th><th>edge</th><th>group</th><th class=l>status</th><th>m [kg]</th><th>z_c [cm]</th>"
-            "<th>mu_t</th><th>max tilt [deg]</th><th>attempts</th></tr>"]
+            "<th>mu_t</th><th>max tilt [deg]</th><th>attempts</th><th>predictive: inside 95 %</th></tr>"]
     for t in rep["trials"]:
         est = t.get("estimates") or {}
         cell = lambda k, f, est=est: (f"{_fmt(est[k]['mean'], f, 4)} ± {_fmt(est[k]['sd'], f, 2)}"  # noqa: E731
                              if est.get(k) and est[k].get("mean") is not None else "–")
         tilt = t.get("max_tilt_rad")
+        pc = t.get("predictive")
+        pred = f"{100 * pc['inside_95']:.0f} % {'ok' if pc['passed'] else 'FAILS'}" if pc else "–"
         rows.append(f"<tr><td>{t['index']:02d}</td><td>{t.get('edge', '')}</td><td>{t.get('group', '')}</td>"
                     f"<td class=l>{html.escape(t['status'] + (': ' + t['reason'] if t.get('reason') else ''))}</td>"
                     f"<td>{cell('m', 1)}</td><td>{cell('z_c', 100)}</td><td>{cell('mu_t', 1)}</td>"
-                    f"<td>{_fmt(tilt, 180 / math.pi, 3)}</td><td>{len(t.get('press_attempts', []))}</td></tr>")
+                    f"<td>{_fmt(tilt, 180 / math.pi, 3)}</td><td>{len(t.get('press_attempts', []))}</td><td>{pred}</td></tr>")
     return "<table>" + "".join(rows) + "</table>"
 
 
@@ -107,6 +109,24 @@ def moment_plot(res: Result) -> str:
         p.line(np.degrees(grid), fit + b, "#000", "", width=1)
         p.line(np.degrees(grid), fit - b, "#000", "", dash="3 3", width=1)
     return p.svg()
+
+
+def predictive_plots(res: Result) -> str:
+    """Per trial, the recorded moment against the tilt and the posterior predictive 95 % band
+    (fgtip.graph.predictive), titled with the check's figures."""
+    figs = []
+    for i, (idx, c) in enumerate(sorted(res.predictive.items())):
+        verdict = "passes" if c.passed else "FAILS"
+        p = Plot(f"trial {idx:02d}: {100 * c.inside_95:.0f} % inside the 95 % band, max {c.max_z:.1f} SD "
+                 f"({c.basis.replace('_', '-')}): {verdict}", "tilt theta [deg]", "tau_O,y [N m]", w=420, h=280)
+        deg = np.degrees(c.theta)
+        order = np.argsort(deg, kind="stable")
+        p.points(deg, c.recorded, COLOURS[i % len(COLOURS)], "recorded")
+        p.line(deg[order], c.band[order, 1], "#000", "predicted mean", width=1)
+        p.line(deg[order], c.band[order, 0], "#000", "95 % band", dash="3 3", width=1)
+        p.line(deg[order], c.band[order, 2], "#000", "", dash="3 3", width=1)
+        figs.append(p.svg())
+    return "<div class=figs>" + "".join(figs) + "</div>"
 
 
 def push_plot(res: Result) -> str:
@@ -196,6 +216,11 @@ def render(rep: dict, res: Result | None, tracks: dict[int, list] | None = None)
         parts += ["<h2>Data and fits</h2>", "<div class=figs>" + "".join(figs) + "</div>"]
         if res.fused is not None:
             parts += ["<h2>Posterior</h2>", ellipse_plots(rep, res)]
+        if res.predictive:
+            parts += ["<h2>Posterior predictive check</h2>",
+                      "<p>Each trial's recorded moment against the band the posterior predicts at its tilts "
+                      "(the others' posterior where another trial over the same edge remains, else all trials'); "
+                      "a trial passes with 90 % of its curve inside.</p>", predictive_plots(res)]
     if rep.get("warnings"):
         parts += ["<h2>Warnings</h2><ul>" + "".join(f"<li>{html.escape(w)}</li>" for w in rep["warnings"]) + "</ul>"]
     return (f"<!doctype html><html><head><meta charset=utf-8><title>fgtip {html.escape(str(rep.get('object')))}</title>"
