@@ -17,7 +17,8 @@ from fgtip.export.asset import body, geometry_from_clouds
 from fgtip.export.behaviour import check_body, check_files
 from fgtip.perception.clouds_file import save_clouds
 from fgtip.report import build_report
-from fgtip.synth.dataset import synthesize, to_trial_set
+from core.trial.reader import read_trial_set
+from fgtip.synth.dataset import synthesize, write_dataset
 from fgtip.synth.objects import OBJECTS
 from scenes.objects import load_spec
 from scenes.show import capture_scene
@@ -32,8 +33,9 @@ def run(tmp_path_factory):
     and a report from synthetic trials over both edges (the estimate is not the point here)."""
     d = tmp_path_factory.mktemp("run")
     save_clouds(str(d / "perception_clouds.npz"), [c for _, _, c in capture_scene(load_spec("box"), (0.45, 0, 0), 0, True)])
-    ts = to_trial_set(synthesize(OBJECTS["box"], n_trials=2, seed=0, spec=FAST, edges=("near", "far"),
-                                 x_c_prior_sd=None, width_sd=5e-4))
+    ds = synthesize(OBJECTS["box"], n_trials=2, seed=0, spec=FAST, edges=("near", "far"), x_c_prior_sd=None, width_sd=5e-4)
+    write_dataset(ds, str(d))
+    ts = read_trial_set(str(d))
     with open(d / "report.json", "w") as f:
         json.dump(build_report(estimate(ts), ts), f)
     return d
@@ -168,3 +170,16 @@ def test_bad_input_is_one_line_and_exit_2(run, tmp_path, capsys, drop, edit, arg
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("fgtip.export: ") and expected in err[0], err
     assert not (tmp_path / "out" / "manifest.json").exists()
+
+
+def test_the_replay_of_the_recorded_trials_tips_the_asset_as_recorded_in_both_simulators(run, exported):
+    """Both synthetic trials (near, far) replayed on the exported box: each simulator's moment curve
+    within the stated tolerance of the other's and of the recorded one, theta* within 0.5 deg."""
+    from fgtip.export.replay import TOLERANCE_REL, compare, replay_run
+    out, man, _ = exported
+    summary = compare(replay_run(str(run), str(out), man), man)
+    assert sorted(summary) == [1, 2] and [s["edge"] for s in summary.values()] == ["near", "far"]
+    for s in summary.values():
+        assert not s["unstable"]
+        assert all(v <= TOLERANCE_REL for v in s["rms_rel"].values()), s
+        assert all(abs(v - s["theta_star_deg"]["recorded"]) <= 0.5 for v in s["theta_star_deg"].values()), s

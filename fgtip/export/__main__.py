@@ -8,6 +8,7 @@ values. RUN_DIR: a session's output directory (report.json and perception_clouds
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import time
@@ -16,7 +17,7 @@ import numpy as np
 
 from core.cli import OneLineParser, quiet_native_stderr
 from core.errors import FgtipError
-from fgtip.export.asset import ExportError, body, geometry_from_clouds, posterior_of, read_report
+from fgtip.export.asset import ExportError, body, geometry_from_clouds, posterior_of, pybullet_collision_mesh, read_report
 from fgtip.export.samples import posterior_draws
 
 PROG = "fgtip.export"
@@ -34,6 +35,10 @@ def parser() -> OneLineParser:
     ap.add_argument("--inertia", metavar="IXX,IYY,IZZ[,IXY,IXZ,IYZ]",
                     help="a known inertia about the CoM in {P} [kg m^2] instead of the uniform-density one")
     ap.add_argument("--mu-t", type=float, metavar="MU", help="a friction coefficient where the run measured none")
+    ap.add_argument("--replay", action="store_true",
+                    help="replay every trial's recorded press-and-pull on the asset in pybullet and MuJoCo "
+                         "(DIR/replay.json, replay.png)")
+    ap.add_argument("--render", metavar="FILE.png", help="a picture of the asset in pybullet, standing and tipped to theta*")
     ap.add_argument("--check", action="store_true",
                     help="load the written URDF in pybullet and MJCF in MuJoCo and tip and push each (fgtip.export.behaviour)")
     return ap
@@ -60,8 +65,10 @@ def parse_inertia(text: str | None) -> np.ndarray | None:
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
-def write_body(b, geometry, out_dir: str, stem: str, formats: list[str], mesh_rel: str, mesh_bytes: bytes) -> dict:
-    """The body's files in out_dir, by format: their paths relative to out_dir's parent's export root."""
+def write_body(b, geometry, out_dir: str, stem: str, formats: list[str], mesh_rel: str, mesh_bytes: bytes,
+               collision_rel: str) -> dict:
+    """The body's files in out_dir, by format -> path. mesh_rel, collision_rel: the mesh and
+    pybullet's collision mesh relative to out_dir; mesh_bytes the mesh's content."""
     from fgtip.export.mjcf import mjcf_text
     from fgtip.export.urdf import urdf_text
     from fgtip.export.usd import write_usd
@@ -70,7 +77,7 @@ def write_body(b, geometry, out_dir: str, stem: str, formats: list[str], mesh_re
         path = os.path.join(out_dir, stem + FORMATS[f])
         if f == "urdf":
             with open(path, "w") as fh:
-                fh.write(urdf_text(b, mesh_rel))
+                fh.write(urdf_text(b, mesh_rel, collision_rel))
         elif f == "mjcf":
             with open(path, "w") as fh:
                 fh.write(mjcf_text(b, mesh_rel, mesh_bytes))
@@ -99,19 +106,22 @@ def export(run: str, out: str, formats: list[str], samples: int = 0, seed: int =
         mesh_bytes = geometry.mesh.export(file_type="obj").encode()
         with open(os.path.join(out, "meshes", "object.obj"), "wb") as fh:
             fh.write(mesh_bytes)
-        files = write_body(b, geometry, out, "object", formats, "meshes/object.obj", mesh_bytes)
+        if "urdf" in formats:
+            pybullet_collision_mesh(geometry).export(os.path.join(out, "meshes", "object_pybullet_collision.obj"))
+        files = write_body(b, geometry, out, "object", formats, "meshes/object.obj", mesh_bytes,
+                           "meshes/object_pybullet_collision.obj")
         records = []
         if draws:
             os.makedirs(os.path.join(out, "samples"), exist_ok=True)
         for i, d in enumerate(draws):
             f = write_body(d, geometry, os.path.join(out, "samples"), f"draw_{i:03d}", formats, "../meshes/object.obj",
-                           mesh_bytes)
+                           mesh_bytes, "../meshes/object_pybullet_collision.obj")
             records.append({"index": i, **body_record(d), "files": {k: os.path.relpath(v, out) for k, v in f.items()}})
         manifest = {
             "schema": SCHEMA, "object": name, "source": os.path.abspath(report_path),
             "frame": ("{P}: origin on the table at the footprint outline's centroid, z up, x horizontal towards "
                       "the near edge (the first tipped, facing the robot), y = z x x; metres"),
-            "near_edge_x": geometry.e_near, "top_height": geometry.top_height,
+            "near_edge_x": geometry.e_near, "top_height": geometry.top_height, "width": geometry.width,
             "base_T_object_at_perception": geometry.base_T_object.tolist(),
             "mean": {**body_record(b), "files": {k: os.path.relpath(v, out) for k, v in files.items()}},
             "mesh": "meshes/object.obj", "note": b.note,
@@ -138,7 +148,14 @@ def main(argv: list[str] | None = None) -> int:
             raise ExportError(f"{a.run}: not a directory")
         out = a.out or os.path.join(a.run, "export")
         man = export(a.run, out, formats, a.samples, a.seed, parse_inertia(a.inertia), a.mu_t)
-        check = None
+        check = replayed = None
+        if a.render:
+            from fgtip.export.figures import render_pybullet
+            with quiet_native_stderr():
+                render_pybullet(os.path.join(out, man["mean"]["files"]["urdf"]), a.render,
+                                (0.0, math.degrees(math.atan2(man["mean"]["x_c"], man["mean"]["z_c"]))), man["near_edge_x"])
+        if a.replay:
+            replayed = replay(a.run, out, man)
         if a.check:
             from fgtip.export.behaviour import check_files
             with quiet_native_stderr():  # pybullet's build-time line
@@ -150,12 +167,43 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{man['object']}: m {m['m']:.4f} kg, CoM ({m['com'][0]:.4f}, {m['com'][1]:.4f}, {m['com'][2]:.4f}) m in {{P}}, "
           f"mu_t {m['mu_t']:.4f}; {', '.join(formats)}; {man['samples']['n']} draws -> {out} "
           f"({time.perf_counter() - t0:.1f} s)")
+    if replayed is not None:
+        for line in replayed["lines"]:
+            print("  " + line)
     if check is not None:
         for line in check["lines"]:
             print("  " + line)
-        if not check["ok"]:
-            return 1
+    if (check is not None and not check["ok"]) or (replayed is not None and not replayed["ok"]):
+        return 1
     return 0
+
+
+def replay(run: str, out: str, man: dict) -> dict:
+    """fgtip.export.replay on every trial, its summary in out/replay.json, its figure in out/replay.png."""
+    from fgtip.export.figures import replay_figure
+    from fgtip.export.replay import TOLERANCE_REL, compare, replay_run
+    with quiet_native_stderr():
+        rows = replay_run(run, out, man)
+    summary = compare(rows, man)
+    lines, ok = [], True
+    for idx, s in summary.items():
+        ts, rms = s["theta_star_deg"], s["rms_rel"]
+        good = all(v is not None and v <= TOLERANCE_REL for v in rms.values()) and not s["unstable"] and \
+            all(abs(v - ts["recorded"]) <= 0.5 for v in ts.values())
+        s["within_tolerance"] = good
+        ok &= good
+        lines.append(f"replay trial {idx:02d} ({s['edge']}): theta* " + ", ".join(f"{k} {v:.2f}" for k, v in ts.items())
+                     + " deg; binned RMS " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in rms.items() if v is not None)
+                     + f" of m g x_arm (bar {100 * TOLERANCE_REL:.0f} %, theta* 0.5 deg)"
+                     + (f"; {', '.join(s['unstable'])} went unstable" if s["unstable"] else "")
+                     + f": {'ok' if good else 'OUTSIDE'}")
+    try:
+        with open(os.path.join(out, "replay.json"), "w") as fh:
+            json.dump({"tolerance_rel": TOLERANCE_REL, "trials": {str(k): v for k, v in summary.items()}}, fh, indent=1)
+        replay_figure(rows, os.path.join(out, "replay.png"), summary)
+    except OSError as e:
+        raise ExportError(f"--out: cannot write {e.filename or out} ({e.strerror})") from None
+    return {"ok": ok, "lines": lines, "summary": summary}
 
 
 if __name__ == "__main__":

@@ -32,6 +32,8 @@ class Geometry:
     mesh: object  # trimesh.Trimesh, watertight, in {P} [m]
     e_near: float  # the near edge's x_P [m]
     top_height: float  # [m]
+    width: float  # [m] along x_P: the near edge to the far one (perception's, else the outline's)
+    outline: np.ndarray  # shape=(K, 2) the footprint in {P} [m], convex, counter-clockwise
     base_T_object: np.ndarray  # shape=(4, 4) where {P} was in {B} when the clouds were taken
 
 
@@ -91,27 +93,45 @@ def geometry_from_clouds(path: str):
         raise ExportError(f"{path}: {e}") from None
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = R, origin
-    return Geometry(mesh, e_near, float(p.top_height), T)
+    width = float(p.width) if p.width else float(e_near - outline[:, 0].min())
+    return Geometry(mesh, e_near, float(p.top_height), width, outline, T)
 
 
-EDGE_MARGIN_M = 3e-3  # the hull is stretched this far past each measured edge, then cut there
+PYBULLET_MARGIN_M = 1e-3  # pybullet pads every URDF mesh's collision shape by this (its URDF importer)
+
+
+def pybullet_collision_mesh(g: Geometry):
+    """The collision mesh for pybullet: the prism with its top 2 margins lower. Resting on its padded
+    base the body stands one margin up, so its padded top is at the measured height (where a
+    recorded fingertip pressed), while each edge's rounding is centred on the measured edge, about
+    which it still tips at atan2(x_c, z_c)."""
+    return prism(g.outline, g.top_height - 2 * PYBULLET_MARGIN_M)
+
+
+EDGE_MARGIN_M = 3e-3  # the hull is stretched this far past each measured edge
+SHOULDER_M = 5e-3  # and cut this far inside it, the cut moved out onto the edge
 
 
 def fit_to_edges(outline_xy: np.ndarray, e_near: float, width: float | None) -> np.ndarray:
-    """The outline with its near and far sides on the edges the estimate was measured about (the
-    pivot line x = e_near and, with a width, x = e_near - width), which a simulator tips it
-    about. The perceived hull's own x extent carries the depth noise of its wall points (4 mm past
-    the pivot line on the box) and its sides are ragged, so it is stretched EDGE_MARGIN_M past
-    each edge and cut straight there. A round footprint gets a flat EDGE_MARGIN_M deep at each
-    edge: tipped about one point of a polygonal rim the body rolls sideways onto a chord inside
-    it (the flashlight tipped at 12 deg for a theta* of 16.5). Without a width only the near side
-    is moved."""
+    """The outline with its near and far sides straight on the edges the estimate was measured
+    about (the pivot line x = e_near and, with a width, x = e_near - width), which a simulator
+    tips it about. The perceived hull's own x extent carries the depth noise of its wall points
+    (4 mm past the pivot line on the box) and its corners are rounded by it, so it is stretched
+    EDGE_MARGIN_M past each edge, cut SHOULDER_M inside it, and the cut moved out onto the edge.
+    A straight edge matters to both simulators: tipped about one vertex of a rounded polygon a body
+    rolls sideways onto a chord inside it (the flashlight tipped at 12 deg for a theta* of 16.5 in
+    pybullet), and MuJoCo's plane-mesh contact, given a rounded corner beside an edge's end, took
+    the corner for the end and the body stood on one point. Without a width only the near side is
+    moved."""
     o = _ordered(np.asarray(outline_xy, float))
     lo, hi = o[:, 0].min(), o[:, 0].max()
     d = EDGE_MARGIN_M
-    new_lo = (e_near - width if width else lo + (e_near - hi)) - d
-    o[:, 0] = new_lo + (o[:, 0] - lo) * (e_near + d - new_lo) / (hi - lo)
-    return _clip_x(o, new_lo + d, e_near)
+    far = e_near - width if width else lo + (e_near - hi)
+    o[:, 0] = far - d + (o[:, 0] - lo) * (e_near - far + 2 * d) / (hi - lo)
+    o = _clip_x(o, far + SHOULDER_M, e_near - SHOULDER_M)
+    o[np.isclose(o[:, 0], e_near - SHOULDER_M, atol=1e-12), 0] = e_near
+    o[np.isclose(o[:, 0], far + SHOULDER_M, atol=1e-12), 0] = far
+    return _ordered(o)
 
 
 def _ordered(xy: np.ndarray) -> np.ndarray:

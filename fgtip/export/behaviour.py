@@ -101,6 +101,9 @@ class _Bullet(_Sim):
     def close(self) -> None:
         self.pb.disconnect(self.cid)
 
+    def unstable(self) -> bool:
+        return False
+
 
 class _Mujoco(_Sim):
     def __init__(self, xml: str, table_friction: float, table_priority: int):
@@ -110,6 +113,8 @@ class _Mujoco(_Sim):
         spec.option.timestep = DT
         spec.option.gravity = [0, 0, -GRAVITY]
         table = spec.worldbody.add_geom()
+        # a plane: MuJoCo's box-mesh contact gave an edge standing on a box the mesh face's normal,
+        # tilted with the body, and the tilted normal forces slid it (docs/export.md)
         table.type, table.size = mujoco.mjtGeom.mjGEOM_PLANE, [2, 2, 0.1]
         table.friction, table.priority = [table_friction, 0.005, 0.0001], table_priority
         self.m = spec.compile()
@@ -123,6 +128,10 @@ class _Mujoco(_Sim):
 
     def pose(self):
         return self.d.xmat[self.body].reshape(3, 3).copy(), self.d.xpos[self.body].copy()
+
+    def unstable(self) -> bool:
+        """MuJoCo reset the state after a NaN or huge acceleration (it also logs MUJOCO_LOG.TXT)."""
+        return self.d.warning[self.mj.mjtWarning.mjWARN_BADQACC].number > 0
 
     def force(self, f, point) -> None:
         com = self.d.xipos[self.body]

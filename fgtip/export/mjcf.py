@@ -12,6 +12,11 @@ from fgtip.export.asset import Body
 
 PRIORITY = 1
 IMPRATIO = 10.0
+# A convex mesh on a plane gets a contact at each vertex within the geom's margin; with none a body
+# standing on an edge touched at one vertex and turned about it (a 15 s replay drifted 17 cm
+# sideways). margin = gap: detected within 1 mm, active only once they touch.
+CONTACT_MARGIN_M = 1e-3
+NOSLIP_ITERATIONS = 10
 FRICTION_NOTE = (" Friction: the geom's priority 1 makes its friction (mu_t) the contact's against any geom of "
                  "priority 0 (MuJoCo takes the larger of two equal-priority frictions). The option's elliptic cone "
                  "and impratio 10 hold static friction: with MuJoCo's defaults (pyramidal, 1) this object crept "
@@ -27,6 +32,7 @@ def mjcf_text(b: Body, mesh_file: str, mesh_bytes: bytes) -> str:
     spec.assets = {mesh_file: mesh_bytes}
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = IMPRATIO
+    spec.option.noslip_iterations = NOSLIP_ITERATIONS
     spec.modelname = b.name
     spec.comment = b.note + FRICTION_NOTE
     mesh = spec.add_mesh()
@@ -45,5 +51,7 @@ def mjcf_text(b: Body, mesh_file: str, mesh_bytes: bytes) -> str:
     geom.meshname = b.name
     geom.friction = [b.values.mu_t, 0.005, 0.0001]
     geom.priority = PRIORITY
+    geom.margin = geom.gap = CONTACT_MARGIN_M  # found within 1 mm, pushing only on contact
+    geom.condim = 4  # with torsional friction: an edge resists turning about one contact
     geom.rgba = [0.85, 0.55, 0.2, 1.0]
     return spec.to_xml()

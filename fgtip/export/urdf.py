@@ -9,11 +9,14 @@ import xml.etree.ElementTree as ET
 
 from fgtip.export.asset import Body
 
-FRICTION_NOTE = " Friction: pybullet multiplies the two bodies' lateral frictions; on a table of 1 the contact's is mu_t."
+FRICTION_NOTE = (" Friction: pybullet multiplies the two bodies' lateral frictions; on a table of 1 the contact's is mu_t."
+                 " Collision: pybullet pads a mesh by 1 mm, so the collision mesh's top is 2 mm lower than the visual's: "
+                 "resting 1 mm up on its padded base, its padded top is at the measured height.")
 
 
-def urdf_text(b: Body, mesh_file: str) -> str:
-    """mesh_file: the mesh's path relative to the URDF."""
+def urdf_text(b: Body, mesh_file: str, collision_file: str | None = None) -> str:
+    """mesh_file: the (visual) mesh's path relative to the URDF; collision_file the collision
+    mesh's (fgtip.export.asset.pybullet_collision_mesh), else the visual one."""
     robot = ET.Element("robot", name=b.name)
     link = ET.SubElement(robot, "link", name=b.name)
     contact = ET.SubElement(link, "contact")
@@ -27,7 +30,8 @@ def urdf_text(b: Body, mesh_file: str) -> str:
     for kind in ("visual", "collision"):
         el = ET.SubElement(link, kind)
         ET.SubElement(el, "origin", xyz="0 0 0", rpy="0 0 0")
-        ET.SubElement(ET.SubElement(el, "geometry"), "mesh", filename=mesh_file)
+        name = mesh_file if kind == "visual" else collision_file or mesh_file
+        ET.SubElement(ET.SubElement(el, "geometry"), "mesh", filename=name)
         if kind == "visual":
             ET.SubElement(ET.SubElement(el, "material", name="measured"), "color", rgba="0.85 0.55 0.2 1")
     robot.insert(0, ET.Comment(" " + (b.note + FRICTION_NOTE).replace("--", "-") + " "))

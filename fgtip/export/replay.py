@@ -1,0 +1,172 @@
+"""The exported asset taken again through each trial's recorded press-and-pull, in pybullet (the
+URDF) and in MuJoCo (the MJCF): the replayed moment-tilt curve beside the recorded one.
+
+What is replayed: the recorded force on the object (the F/T's, in the trial's pivot frame {O}) at
+the recorded contact (the fingertip centre at rest less its radius, fixed in the object), over
+the lifted samples in their recorded time, plus the smallest horizontal correction - a stiff PD on
+the tilt - that keeps the asset on the recorded tilt, and across the arc a PD that holds the
+contact where it was, as the finger's friction did (without it a heart tipped over its pointed far
+end rolled off sideways). The finger is in that sense kinematic: the
+object goes where the recorded fingertip took it. Why not the fingertip path itself: the recorded
+path is a force-controlled arc pressed into a pad of 10 kN/m, so replaying positions turns
+0.1 mm of geometry or contact softness into 1 N of press, and the replay then slid off instead of
+tipping (both simulators; docs/export.md). The replayed moment is the moment of the whole applied
+force about the pivot: where the asset is the recorded object it equals the recorded one, and
+the correction is what the asset disagrees by.
+
+Each curve is reduced as the estimator reduces a trial: tau = A cos(theta) - B sin(theta) fitted
+by least squares (its theta* = atan2(A, B)), and the median moment per TILT_BIN_DEG of tilt.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from fgtip.export.behaviour import DT, _Bullet, _Mujoco
+
+TILT_BIN_DEG = 0.5
+SERVO_STIFFNESS = 20.0  # x the gravity's negative stiffness m g |CoM - edge| [N m/rad], as the tip check's
+TOLERANCE_REL = 0.02  # a replay's binned moment within 2 % of m g x_arm of the other's (docs/export.md)
+
+
+@dataclass(frozen=True)
+class Curve:
+    theta: np.ndarray  # shape=(n,) [rad] about the trial's pivot axis
+    tau: np.ndarray  # shape=(n,) applied moment about the pivot [N m]
+    unstable: bool = False  # the simulator diverged on the way (MuJoCo's bad-acceleration warning)
+
+    def amplitudes(self) -> tuple[float, float]:
+        """(A, B) of tau = A cos - B sin by least squares [N m]."""
+        X = np.column_stack([np.cos(self.theta), -np.sin(self.theta)])
+        (A, B), *_ = np.linalg.lstsq(X, self.tau, rcond=None)
+        return float(A), float(B)
+
+    def theta_star(self) -> float:
+        A, B = self.amplitudes()
+        return math.atan2(A, B)
+
+    def binned(self, edges: np.ndarray) -> np.ndarray:
+        """Median tau per tilt bin (NaN where a bin is empty)."""
+        i = np.digitize(self.theta, edges) - 1
+        return np.array([np.median(self.tau[i == k]) if np.any(i == k) else np.nan for k in range(len(edges) - 1)])
+
+
+@dataclass(frozen=True)
+class Recorded:
+    """One trial's lifted samples as the estimator prepared them, in its true pivot frame {O}."""
+    t: np.ndarray  # shape=(n,) [s] since the tare
+    theta: np.ndarray  # shape=(n,) [rad]
+    tau: np.ndarray  # shape=(n,) the applied moment about the pivot, bias removed [N m]
+    force_xz: np.ndarray  # shape=(n, 2) the force on the object along x_O, z_O [N]
+    contact_xz: np.ndarray  # shape=(2,) the contact at rest, {O} [m]
+    far_edge: bool
+
+
+def recorded(prepared, nuisance: dict, radius: float) -> Recorded:
+    from fgtip.graph.predictive import recorded_moment
+    blk = prepared.block
+    theta, tau = recorded_moment(blk, nuisance)
+    delta = np.asarray(nuisance["delta"]["mean"], float)
+    contact = blk.tip_q_rest - delta - np.array([0.0, radius])
+    return Recorded(blk.dt_tare, theta, tau, blk.force_xz, contact, blk.far_edge)
+
+
+def replay(sim, rec: Recorded, manifest: dict) -> Curve:
+    """rec replayed on the asset in sim (a behaviour._Bullet or _Mujoco world, the object at rest)."""
+    mean = manifest["mean"]
+    e_near, width = manifest["near_edge_x"], manifest["width"]
+    sign = -1.0 if rec.far_edge else 1.0  # x_O along x_P (near) or against it (far)
+    O_P = np.array([e_near - width if rec.far_edge else e_near, 0.0, 0.0])
+    com = np.asarray(mean["com"], float)
+    arm = math.hypot(com[0] - O_P[0], com[2])
+    k = SERVO_STIFFNESS * mean["m"] * 9.81 * arm
+    inertia = mean["m"] * arm * arm + float(np.array(mean["inertia"])[1, 1])
+    kd = 2 * math.sqrt(k * inertia)
+    for _ in range(int(0.3 / DT)):  # settle
+        sim.step()
+    R0, p0 = sim.pose()
+    x_O, z = sign * R0[:, 0], np.array([0.0, 0.0, 1.0])
+    y_O = np.cross(z, x_O)
+    O_w = p0 + R0 @ O_P
+    c_P = O_P + np.array([sign * rec.contact_xz[0], 0.0, rec.contact_xz[1]])  # the contact, fixed in the object
+    t = rec.t - rec.t[0]
+    times = np.arange(0.0, t[-1], DT)
+    th_ref = np.interp(times, t, rec.theta)
+    om_ref = np.gradient(th_ref, DT)
+    fx_rec, fz_rec = (np.interp(times, t, rec.force_xz[:, j]) for j in range(2))
+    ramp = np.clip(times / 0.2, 0, 1)  # the recorded force on over 0.2 s, from rest
+    k_y = SERVO_STIFFNESS * mean["m"] * 9.81 / arm  # [N/m]: the tilt servo's stiffness at the arm's length
+    d_y = 2 * math.sqrt(k_y * mean["m"])
+    c0 = p0 + R0 @ c_P
+    theta, tau = [], []
+    prev = prev_point = None
+    for i in range(len(times)):
+        R, p = sim.pose()
+        zb = R @ R0.T @ z
+        th = math.atan2(float(zb @ x_O), float(zb[2]))
+        om = 0.0 if prev is None else (th - prev) / DT
+        prev = th
+        point = p + R @ c_P
+        v_y = 0.0 if prev_point is None else float((point - prev_point) @ y_O) / DT
+        prev_point = point
+        lever = float((point - O_w) @ z)
+        fx = ramp[i] * fx_rec[i] + (k * (th_ref[i] - th) + kd * (om_ref[i] - om)) / max(lever, 1e-3)
+        fy = k_y * float((c0 - point) @ y_O) - d_y * v_y  # the finger's grip across the arc
+        f = fx * x_O + fy * y_O + ramp[i] * fz_rec[i] * z
+        sim.force(f, point)
+        sim.step()
+        theta.append(th)
+        tau.append(float(np.cross(point - O_w, f) @ y_O))
+    th, ta = np.array(theta), np.array(tau)
+    keep = times > 0.3  # past the ramp and the servo's first error
+    return Curve(th[keep], ta[keep], sim.unstable())
+
+
+def replay_run(run: str, out: str, manifest: dict) -> dict:
+    """Every trial of run replayed on the exported mean asset in pybullet and MuJoCo. Returns
+    {trial index: {"edge", "recorded", "pybullet", "mujoco"}} (Curves)."""
+    from core.trial.reader import read_trial_set
+    from fgtip.estimator import estimate
+    ts = read_trial_set(run)
+    res = estimate(ts)
+    mean = manifest["mean"]
+    radius = ts.meta.fingertip_radius or 0.0
+    rows = {}
+    for idx, prep in sorted(res.prepared.items()):
+        if idx not in res.fused.nuisance:
+            continue
+        rec = recorded(prep, res.fused.nuisance[idx], radius)
+        curves = {"recorded": Curve(rec.theta, rec.tau)}
+        if "urdf" in mean["files"]:
+            sim = _Bullet(os.path.join(out, mean["files"]["urdf"]), 1.0)
+            curves["pybullet"] = replay(sim, rec, manifest)
+            sim.close()
+        if "mjcf" in mean["files"]:
+            curves["mujoco"] = replay(_Mujoco(os.path.join(out, mean["files"]["mjcf"]), 1.0, 0), rec, manifest)
+        rows[idx] = {"edge": "far" if rec.far_edge else "near", **curves}
+    return rows
+
+
+def compare(rows: dict, manifest: dict) -> dict:
+    """Per trial: each curve's theta* (fit) and binned RMS difference from the recorded one and
+    between the simulators, relative to m g x_arm (A)."""
+    out = {}
+    for idx, r in rows.items():
+        rec = r["recorded"]
+        A = abs(rec.amplitudes()[0])
+        edges = np.radians(np.arange(1.0, math.degrees(rec.theta.max()), TILT_BIN_DEG))
+        b = {k: r[k].binned(edges) for k in ("recorded", "pybullet", "mujoco") if k in r}
+
+        def rms(a, c, b=b, A=A):
+            d = b[a] - b[c]
+            return float(np.sqrt(np.nanmean(d * d)) / A) if np.any(np.isfinite(d)) else None
+        e = {"edge": r["edge"], "theta_star_deg": {k: math.degrees(r[k].theta_star()) for k in b},
+             "max_tilt_deg": {k: math.degrees(float(np.max(r[k].theta))) for k in b},
+             "unstable": [k for k in b if r[k].unstable]}
+        e["rms_rel"] = {f"{a}-{c}": rms(a, c) for a, c in (("pybullet", "recorded"), ("mujoco", "recorded"),
+                                                           ("mujoco", "pybullet")) if a in b and c in b}
+        out[idx] = e
+    return out
