@@ -11,13 +11,13 @@ import shutil
 import numpy as np
 import pytest
 
+from core.trial.reader import read_trial_set
 from fgtip.estimator import estimate
 from fgtip.export.__main__ import main
 from fgtip.export.asset import body, geometry_from_clouds
 from fgtip.export.behaviour import check_body, check_files
 from fgtip.perception.clouds_file import save_clouds
 from fgtip.report import build_report
-from core.trial.reader import read_trial_set
 from fgtip.synth.dataset import synthesize, write_dataset
 from fgtip.synth.objects import OBJECTS
 from scenes.objects import load_spec
