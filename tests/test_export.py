@@ -183,3 +183,4 @@ def test_the_replay_of_the_recorded_trials_tips_the_asset_as_recorded_in_both_si
         assert not s["unstable"]
         assert all(v <= TOLERANCE_REL for v in s["rms_rel"].values()), s
         assert all(abs(v - s["theta_star_deg"]["recorded"]) <= 0.5 for v in s["theta_star_deg"].values()), s
+

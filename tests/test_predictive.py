@@ -84,3 +84,4 @@ def test_draws_follow_the_posterior(six):
     assert np.allclose(x.mean(axis=0), res.fused.mean, atol=4 * np.sqrt(np.diag(res.fused.cov) / 4000))
     sd = np.sqrt(np.diag(res.fused.cov))
     assert np.allclose(x.std(axis=0), sd, rtol=0.06)
+

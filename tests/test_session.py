@@ -242,6 +242,8 @@ def test_the_paper_objects_and_yawed_poses(tmp_path, name, pose):
     assert main(["--object", name, "--pose", pose, "--out", str(tmp_path / "out"), "--quiet", "--seed", "1"]) == 0
     rep = _load(tmp_path / "out" / "report.json")
     _check_accuracy(rep)
+    for t in rep["trials"]:  # issue 15: the model explains every trial it was fitted to
+        assert t["predictive"]["passed"] and t["predictive"]["inside_95"] >= 0.9, (t["index"], t["predictive"])
     if name == "flashlight":
         assert abs(rep["session"]["yaw_drift_deg"]) < 2.0
 

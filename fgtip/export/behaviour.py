@@ -58,15 +58,15 @@ class Behaviour:
                 f"{100 * self.slide_error:+.2f} %; bar 3 %): {'ok' if self.ok else 'FAILS'}")
 
 
-class _Sim:
-    """One simulator world with the object on a table: the few calls the two tests need."""
+class TableWorld:
+    """One simulator world with the object on a table: the few calls the checks and the replay need."""
 
     def step(self) -> None: ...
     def pose(self) -> tuple[np.ndarray, np.ndarray]: ...  # world_R_P, world_p_P
-    def force(self, world_f: np.ndarray, world_point: np.ndarray) -> None: ...  # for the next step
+    def force(self, world_f: np.ndarray, world_point: np.ndarray, torque=None) -> None: ...  # for the next step
 
 
-class _Bullet(_Sim):
+class BulletTable(TableWorld):
     def __init__(self, urdf: str, table_friction: float):
         import pybullet as pb
         self.pb, self.cid = pb, pb.connect(pb.DIRECT)
@@ -86,6 +86,9 @@ class _Bullet(_Sim):
         if self._f is not None:
             self.pb.applyExternalForce(self.body, -1, self._f[0].tolist(), self._f[1].tolist(), self.pb.WORLD_FRAME,
                                        physicsClientId=self.cid)
+            if self._f[2] is not None:
+                self.pb.applyExternalTorque(self.body, -1, list(map(float, self._f[2])), self.pb.WORLD_FRAME,
+                                            physicsClientId=self.cid)
         self.pb.stepSimulation(physicsClientId=self.cid)
         self._f = None
 
@@ -95,8 +98,8 @@ class _Bullet(_Sim):
         R = Rotation.from_quat(q).as_matrix() @ self.P_R_inertial.T
         return R, np.asarray(p) - R @ self.P_p_inertial
 
-    def force(self, f, point) -> None:
-        self._f = (np.asarray(f, float), np.asarray(point, float))
+    def force(self, f, point, torque=None) -> None:
+        self._f = (np.asarray(f, float), np.asarray(point, float), torque)
 
     def close(self) -> None:
         self.pb.disconnect(self.cid)
@@ -105,7 +108,7 @@ class _Bullet(_Sim):
         return False
 
 
-class _Mujoco(_Sim):
+class MujocoTable(TableWorld):
     def __init__(self, xml: str, table_friction: float, table_priority: int):
         import mujoco
         self.mj = mujoco
@@ -133,21 +136,21 @@ class _Mujoco(_Sim):
         """MuJoCo reset the state after a NaN or huge acceleration (it also logs MUJOCO_LOG.TXT)."""
         return self.d.warning[self.mj.mjtWarning.mjWARN_BADQACC].number > 0
 
-    def force(self, f, point) -> None:
+    def force(self, f, point, torque=None) -> None:
         com = self.d.xipos[self.body]
         self.d.xfrc_applied[self.body, :3] = f
-        self.d.xfrc_applied[self.body, 3:] = np.cross(np.asarray(point) - com, f)
+        self.d.xfrc_applied[self.body, 3:] = np.cross(np.asarray(point) - com, f) + (0 if torque is None else torque)
 
     def close(self) -> None:
         pass
 
 
-def _settle(sim: _Sim, s: float = 0.3) -> None:
+def _settle(sim: TableWorld, s: float = 0.3) -> None:
     for _ in range(int(s / DT)):
         sim.step()
 
 
-def tip_angle(sim: _Sim, values: dict, com: np.ndarray, top_height: float) -> float:
+def tip_angle(sim: TableWorld, values: dict, com: np.ndarray, top_height: float) -> float:
     """The tilt [rad] about the near edge at which the horizontal force at the top crosses zero."""
     m, x_c, z_c = values["m"], values["x_c"], values["z_c"]
     r = math.hypot(x_c, z_c)
@@ -207,11 +210,11 @@ def check_body(simulator: str, path: str, values: dict, com, top_height: float) 
     grip = 2.0  # the tipping table's friction: holds the edge
     if simulator == "pybullet":
         def make(friction=1.0):
-            return _Bullet(path, friction)
+            return BulletTable(path, friction)
         tipper = make(grip / values["mu_t"])  # pybullet multiplies: grip on the contact
     else:
         def make(friction=1.0, priority=0):
-            return _Mujoco(path, friction, priority)
+            return MujocoTable(path, friction, priority)
         tipper = make(grip, 2)  # the table's higher priority: its friction on the contact
     tip = tip_angle(tipper, values, com, top_height)
     tipper.close()

@@ -1,18 +1,16 @@
 """The exported asset taken again through each trial's recorded press-and-pull, in pybullet (the
 URDF) and in MuJoCo (the MJCF): the replayed moment-tilt curve beside the recorded one.
 
-What is replayed: the recorded force on the object (the F/T's, in the trial's pivot frame {O}) at
-the recorded contact (the fingertip centre at rest less its radius, fixed in the object), over
-the lifted samples in their recorded time, plus the smallest horizontal correction - a stiff PD on
-the tilt - that keeps the asset on the recorded tilt, and across the arc a PD that holds the
-contact where it was, as the finger's friction did (without it a heart tipped over its pointed far
-end rolled off sideways). The finger is in that sense kinematic: the
-object goes where the recorded fingertip took it. Why not the fingertip path itself: the recorded
-path is a force-controlled arc pressed into a pad of 10 kN/m, so replaying positions turns
-0.1 mm of geometry or contact softness into 1 N of press, and the replay then slid off instead of
-tipping (both simulators; docs/export.md). The replayed moment is the moment of the whole applied
-force about the pivot: where the asset is the recorded object it equals the recorded one, and
-the correction is what the asset disagrees by.
+What is replayed, over the lifted samples in their recorded time: the recorded force on the
+object (the F/T's, in the trial's pivot frame {O}) at the recorded contact (the fingertip centre
+at rest less its radius, fixed in the object), plus a stiff PD on the tilt that keeps the asset
+on the recorded tilt; across the arc a PD holds the contact where it was and a torque about the
+vertical holds the heading, as the finger's pressed pad did. Neither has a moment about the pivot
+axis. The finger is in that sense kinematic - the object goes where the recorded fingertip took
+it - without replaying the fingertip's positions, which a force-controlled arc into a 10 kN/m pad
+makes a matter of 0.1 mm (docs/decisions/sim-ready-export.md). The replayed moment is the moment
+of the whole applied force about the pivot: where the asset is the recorded object it equals the
+recorded one.
 
 Each curve is reduced as the estimator reduces a trial: tau = A cos(theta) - B sin(theta) fitted
 by least squares (its theta* = atan2(A, B)), and the median moment per TILT_BIN_DEG of tilt.
@@ -25,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fgtip.export.behaviour import DT, _Bullet, _Mujoco
+from fgtip.export.behaviour import DT, BulletTable, MujocoTable
 
 TILT_BIN_DEG = 0.5
 SERVO_STIFFNESS = 20.0  # x the gravity's negative stiffness m g |CoM - edge| [N m/rad], as the tip check's
@@ -75,7 +73,7 @@ def recorded(prepared, nuisance: dict, radius: float) -> Recorded:
 
 
 def replay(sim, rec: Recorded, manifest: dict) -> Curve:
-    """rec replayed on the asset in sim (a behaviour._Bullet or _Mujoco world, the object at rest)."""
+    """rec replayed on the asset in sim (a behaviour.BulletTable or MujocoTable world, the object at rest)."""
     mean = manifest["mean"]
     e_near, width = manifest["near_edge_x"], manifest["width"]
     sign = -1.0 if rec.far_edge else 1.0  # x_O along x_P (near) or against it (far)
@@ -101,8 +99,10 @@ def replay(sim, rec: Recorded, manifest: dict) -> Curve:
     k_y = SERVO_STIFFNESS * mean["m"] * 9.81 / arm  # [N/m]: the tilt servo's stiffness at the arm's length
     d_y = 2 * math.sqrt(k_y * mean["m"])
     c0 = p0 + R0 @ c_P
+    I_zz = float(np.array(mean["inertia"])[2, 2]) + mean["m"] * float(c_P[0] - com[0]) ** 2  # about the contact
+    k_yaw, d_yaw = k, 2 * math.sqrt(k * I_zz)
     theta, tau = [], []
-    prev = prev_point = None
+    prev = prev_point = prev_yaw = None
     for i in range(len(times)):
         R, p = sim.pose()
         zb = R @ R0.T @ z
@@ -116,7 +116,11 @@ def replay(sim, rec: Recorded, manifest: dict) -> Curve:
         fx = ramp[i] * fx_rec[i] + (k * (th_ref[i] - th) + kd * (om_ref[i] - om)) / max(lever, 1e-3)
         fy = k_y * float((c0 - point) @ y_O) - d_y * v_y  # the finger's grip across the arc
         f = fx * x_O + fy * y_O + ramp[i] * fz_rec[i] * z
-        sim.force(f, point)
+        Rr = R @ R0.T
+        yaw = math.atan2(Rr[1, 0], Rr[0, 0])
+        w_z = 0.0 if prev_yaw is None else (yaw - prev_yaw) / DT
+        prev_yaw = yaw
+        sim.force(f, point, torque=(-k_yaw * yaw - d_yaw * w_z) * z)  # the pad's grip against turning
         sim.step()
         theta.append(th)
         tau.append(float(np.cross(point - O_w, f) @ y_O))
@@ -141,11 +145,11 @@ def replay_run(run: str, out: str, manifest: dict) -> dict:
         rec = recorded(prep, res.fused.nuisance[idx], radius)
         curves = {"recorded": Curve(rec.theta, rec.tau)}
         if "urdf" in mean["files"]:
-            sim = _Bullet(os.path.join(out, mean["files"]["urdf"]), 1.0)
+            sim = BulletTable(os.path.join(out, mean["files"]["urdf"]), 1.0)
             curves["pybullet"] = replay(sim, rec, manifest)
             sim.close()
         if "mjcf" in mean["files"]:
-            curves["mujoco"] = replay(_Mujoco(os.path.join(out, mean["files"]["mjcf"]), 1.0, 0), rec, manifest)
+            curves["mujoco"] = replay(MujocoTable(os.path.join(out, mean["files"]["mjcf"]), 1.0, 0), rec, manifest)
         rows[idx] = {"edge": "far" if rec.far_edge else "near", **curves}
     return rows
 
