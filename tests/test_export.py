@@ -77,6 +77,19 @@ def test_the_urdf_round_trips_through_scenes_user_urdf_path(exported):
     assert spec.z_c == pytest.approx(m["z_c"], abs=1e-6)
     assert spec.x_c == pytest.approx(m["x_c"], abs=1e-6)  # its near edge: the collision mesh's +x extent
     assert spec.near_edge_x == pytest.approx(man["near_edge_x"], abs=1e-6)
+    # and pybullet loads it where the sim cell puts objects, holding what was written
+    import pybullet as pb
+
+    from drivers.sim.world import SimWorld
+    from scenes.cell import place
+    world = SimWorld()
+    try:
+        placed = place(world, spec, 0.45, 0.0, 0.0)
+        info = pb.getDynamicsInfo(placed.body, -1, physicsClientId=world.client)
+        assert info[0] == pytest.approx(m["m"], rel=1e-5) and info[1] == pytest.approx(m["mu_t"], rel=1e-5)
+        assert np.allclose(sorted(info[2]), np.linalg.eigvalsh(np.array(m["inertia"])), rtol=1e-4)  # its principal moments
+    finally:
+        world.close()
 
 
 def test_mujoco_compiles_the_mjcf_and_reads_back_mass_com_inertia_friction(exported):
