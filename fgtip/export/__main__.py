@@ -135,6 +135,13 @@ def export(run: str, out: str, formats: list[str], samples: int = 0, seed: int =
     return manifest
 
 
+def _quiet_mujoco() -> None:
+    """MuJoCo's default warning handler appends to MUJOCO_LOG.TXT in the working directory; the
+    checks read its warning counters instead (an unstable replay is named in the output)."""
+    import mujoco
+    mujoco.set_mju_user_warning(lambda _msg: None)
+
+
 def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
@@ -149,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
         out = a.out or os.path.join(a.run, "export")
         man = export(a.run, out, formats, a.samples, a.seed, parse_inertia(a.inertia), a.mu_t)
         check = replayed = None
+        if a.check or a.replay:
+            _quiet_mujoco()
         if a.render:
             from fgtip.export.figures import render_pybullet
             with quiet_native_stderr():
