@@ -111,6 +111,10 @@ def export(run: str, out: str, formats: list[str], samples: int = 0, seed: int =
         files = write_body(b, geometry, out, "object", formats, "meshes/object.obj", mesh_bytes,
                            "meshes/object_pybullet_collision.obj")
         records = []
+        old = os.path.join(out, "samples")
+        for f in (os.listdir(old) if os.path.isdir(old) else []):  # an earlier export's draws: not this posterior's
+            if f.startswith("draw_"):
+                os.remove(os.path.join(old, f))
         if draws:
             os.makedirs(os.path.join(out, "samples"), exist_ok=True)
         for i, d in enumerate(draws):
