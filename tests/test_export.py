@@ -168,6 +168,14 @@ def _above_top(rep):
     rep["estimates"]["z_c"]["mean"] = 0.45
 
 
+def _m_a_number(rep):
+    rep["estimates"]["m"] = 0.7
+
+
+def _nan_covariance(rep):
+    rep["covariance"]["matrix"][0][0] = float("nan")
+
+
 @pytest.mark.parametrize("drop, edit, args, expected", [
     ("report.json", None, [], "report.json: missing"),
     ("perception_clouds.npz", None, [], "perception_clouds.npz: missing"),
@@ -176,6 +184,10 @@ def _above_top(rep):
     (None, None, ["--inertia", "0.005,-0.005,0.001"], "not positive definite"),
     (None, _above_top, [], "is outside the mesh"),
     (None, None, ["--format", "sdf"], "--format: sdf: not one of"),
+    (None, _m_a_number, [], "estimates.m: expected an object with a mean"),
+    (None, _nan_covariance, ["--samples", "3"], "covariance: not a finite symmetric"),
+    (None, None, ["--format", "usd", "--check"], "writes neither"),
+    (None, None, ["--render", "picture.xyz"], "needs a .png path"),
 ])
 def test_bad_input_is_one_line_and_exit_2(run, tmp_path, capsys, drop, edit, args, expected):
     d = _bad(run, tmp_path, edit, drop)
@@ -197,3 +209,18 @@ def test_the_replay_of_the_recorded_trials_tips_the_asset_as_recorded_in_both_si
         assert all(v <= TOLERANCE_REL for v in s["rms_rel"].values()), s
         assert all(abs(v - s["theta_star_deg"]["recorded"]) <= 0.5 for v in s["theta_star_deg"].values()), s
 
+
+
+def test_a_name_that_is_no_usd_identifier_is_made_one(run, tmp_path):
+    """A user's URDF 'blue-mug.urdf' names the object blue-mug; USD prim paths cannot hold '-'."""
+    d = _bad(run, tmp_path, edit=lambda rep: rep.update(object="blue-mug"))
+    assert main([str(d), "--out", str(tmp_path / "out")]) == 0
+    from pxr import Usd
+    assert Usd.Stage.Open(str(tmp_path / "out" / "object.usda")).GetDefaultPrim().GetName() == "blue_mug"
+
+
+def test_the_mean_asset_needs_no_covariance_but_draws_do(run, tmp_path, capsys):
+    d = _bad(run, tmp_path, edit=lambda rep: rep.pop("covariance"))
+    assert main([str(d), "--out", str(tmp_path / "out")]) == 0
+    assert main([str(d), "--out", str(tmp_path / "out2"), "--samples", "2"]) == 2
+    assert "covariance: missing or malformed" in capsys.readouterr().err

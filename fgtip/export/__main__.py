@@ -1,10 +1,11 @@
 """python -m fgtip.export RUN_DIR [--format urdf,mjcf,usd] [--samples N] [--out DIR] [--seed S]
-[--inertia IXX,IYY,IZZ[,IXY,IXZ,IYZ]] [--mu-t MU] [--check]
+[--inertia IXX,IYY,IZZ[,IXY,IXZ,IYZ]] [--mu-t MU] [--check] [--replay] [--render FILE.png]
 
 Write a measured object as sim-ready assets: DIR/object.urdf (pybullet), object.xml (MuJoCo),
 object.usda (USD, UsdPhysics), the mesh they share (meshes/object.obj), with --samples N draws
 from the posterior in DIR/samples/ and DIR/manifest.json listing every file and each draw's
-values. RUN_DIR: a session's output directory (report.json and perception_clouds.npz)."""
+values; --check and --replay run it in pybullet and MuJoCo (exit 1 outside their bars).
+RUN_DIR: a session's output directory (report.json and perception_clouds.npz)."""
 from __future__ import annotations
 
 import json
@@ -96,10 +97,11 @@ def export(run: str, out: str, formats: list[str], samples: int = 0, seed: int =
     """Write the assets; returns the manifest (also written as out/manifest.json)."""
     rep = read_report(run)
     report_path = os.path.join(run, "report.json")
-    mean, cov, names = posterior_of(rep, report_path, mu_t)
+    mean, cov, names = posterior_of(rep, report_path, mu_t, need_cov=samples > 0)
     geometry = geometry_from_clouds(os.path.join(run, "perception_clouds.npz"))
     name = str(rep.get("object") or "object")
-    b = body(name, mean, geometry, inertia, source=os.path.abspath(run))
+    source = os.path.relpath(os.path.abspath(run), os.path.abspath(out))  # where the run is, from the assets
+    b = body(name, mean, geometry, inertia, source=source)
     draws, refused = posterior_draws(mean, cov, names, geometry, samples, seed, name, inertia) if samples else ([], 0)
     try:
         os.makedirs(os.path.join(out, "meshes"), exist_ok=True)
@@ -122,13 +124,15 @@ def export(run: str, out: str, formats: list[str], samples: int = 0, seed: int =
                            mesh_bytes, "../meshes/object_pybullet_collision.obj")
             records.append({"index": i, **body_record(d), "files": {k: os.path.relpath(v, out) for k, v in f.items()}})
         manifest = {
-            "schema": SCHEMA, "object": name, "source": os.path.abspath(report_path),
+            "schema": SCHEMA, "object": name, "source": os.path.join(source, "report.json"),
             "frame": ("{P}: origin on the table at the footprint outline's centroid, z up, x horizontal towards "
                       "the near edge (the first tipped, facing the robot), y = z x x; metres"),
             "near_edge_x": geometry.e_near, "top_height": geometry.top_height, "width": geometry.width,
             "base_T_object_at_perception": geometry.base_T_object.tolist(),
             "mean": {**body_record(b), "files": {k: os.path.relpath(v, out) for k, v in files.items()}},
             "mesh": "meshes/object.obj", "note": b.note,
+            "meshes": {"visual": "meshes/object.obj",
+                       **({"pybullet_collision": "meshes/object_pybullet_collision.obj"} if "urdf" in formats else {})},
             "posterior": {"names": names, "covariance": np.asarray(cov).tolist()},
             "samples": {"n": len(draws), "seed": seed, "refused": refused, "draws": records},
         }
@@ -136,6 +140,10 @@ def export(run: str, out: str, formats: list[str], samples: int = 0, seed: int =
             json.dump(manifest, fh, indent=1)
     except OSError as e:
         raise ExportError(f"--out: cannot write {e.filename or out} ({e.strerror})") from None
+    except Exception as e:  # pxr's Tf.ErrorException (a bad prim name or path) has no base of its own
+        if type(e).__module__.startswith("pxr"):
+            raise ExportError(f"--out: USD could not write {out} ({str(e).strip().splitlines()[-1]})") from None
+        raise
     return manifest
 
 
@@ -157,6 +165,10 @@ def main(argv: list[str] | None = None) -> int:
             raise ExportError(f"--mu-t: {a.mu_t}: must be > 0")
         if not os.path.isdir(a.run):
             raise ExportError(f"{a.run}: not a directory")
+        if (a.check or a.replay) and not {"urdf", "mjcf"} & set(formats):
+            raise ExportError(f"--check and --replay load the URDF and the MJCF: --format {a.format} writes neither")
+        if a.render and ("urdf" not in formats or not a.render.lower().endswith(".png")):
+            raise ExportError(f"--render {a.render}: needs a .png path and urdf in --format")
         out = a.out or os.path.join(a.run, "export")
         man = export(a.run, out, formats, a.samples, a.seed, parse_inertia(a.inertia), a.mu_t)
         check = replayed = None
@@ -164,9 +176,13 @@ def main(argv: list[str] | None = None) -> int:
             _quiet_mujoco()
         if a.render:
             from fgtip.export.figures import render_pybullet
-            with quiet_native_stderr():
-                render_pybullet(os.path.join(out, man["mean"]["files"]["urdf"]), a.render,
-                                (0.0, math.degrees(math.atan2(man["mean"]["x_c"], man["mean"]["z_c"]))), man["near_edge_x"])
+            try:
+                with quiet_native_stderr():
+                    render_pybullet(os.path.join(out, man["mean"]["files"]["urdf"]), a.render,
+                                    (0.0, math.degrees(math.atan2(man["mean"]["x_c"], man["mean"]["z_c"]))),
+                                    man["near_edge_x"])
+            except (OSError, ValueError) as e:
+                raise ExportError(f"--render {a.render}: cannot write it ({e})") from None
         if a.replay:
             replayed = replay(a.run, out, man)
         if a.check:
@@ -201,7 +217,7 @@ def replay(run: str, out: str, man: dict) -> dict:
     lines, ok = [], True
     for idx, s in summary.items():
         ts, rms = s["theta_star_deg"], s["rms_rel"]
-        good = all(v is not None and v <= TOLERANCE_REL for v in rms.values()) and not s["unstable"] and \
+        good = bool(rms) and all(v is not None and v <= TOLERANCE_REL for v in rms.values()) and not s["unstable"] and \
             all(abs(v - ts["recorded"]) <= 0.5 for v in ts.values())
         s["within_tolerance"] = good
         ok &= good

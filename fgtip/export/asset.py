@@ -187,7 +187,7 @@ def body(name: str, v: Values, g: Geometry, inertia: np.ndarray | None = None, s
 
 
 def read_report(run_dir: str) -> dict:
-    path = run_dir if run_dir.endswith(".json") else os.path.join(run_dir, "report.json")
+    path = os.path.join(run_dir, "report.json")
     if not os.path.isfile(path):
         raise ExportError(f"{path}: missing; export needs a session's (or fgtip.estimate's) report")
     try:
@@ -200,13 +200,23 @@ def read_report(run_dir: str) -> dict:
     return rep
 
 
-def posterior_of(rep: dict, path: str, mu_t: float | None = None) -> tuple[Values, np.ndarray, list[str]]:
+def posterior_of(rep: dict, path: str, mu_t: float | None = None,
+                 need_cov: bool = True) -> tuple[Values, np.ndarray, list[str]]:
     """(the posterior mean, its covariance, the covariance's names among m, x_c, z_c, mu_t) from a
-    report; ExportError when m is not identified or a value is missing."""
+    report; ExportError when m is not identified or a value is missing or malformed. Without
+    need_cov (no draws asked for) a missing covariance is an empty one."""
     est = rep["estimates"]
+
     def mean(k):
-        e = est.get(k) or {}
-        return e.get("mean")
+        e = est.get(k)
+        if e is None:
+            return None
+        if not isinstance(e, dict):
+            raise ExportError(f"{path}: estimates.{k}: expected an object with a mean, got {type(e).__name__}")
+        v = e.get("mean")
+        if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)):
+            raise ExportError(f"{path}: estimates.{k}.mean: expected a finite number, got {v!r}")
+        return v
     if mean("m") is None or (est.get("m") or {}).get("identified") is False:
         raise ExportError(f"{path}: estimates.m: not identified (one pivot and no x_c): an asset needs a mass; "
                           "give the session --x-c, or tip over both edges")
@@ -217,13 +227,18 @@ def posterior_of(rep: dict, path: str, mu_t: float | None = None) -> tuple[Value
     if mu is None:
         raise ExportError(f"{path}: estimates.mu_t: not estimated (no Mode 1 push); give --mu-t")
     v = Values(float(mean("m")), float(mean("x_c")), float(mean("z_c")), float(mu))
-    cov = rep.get("covariance") or {}
-    names = list(cov.get("names") or [])
-    want = [n for n in ("m", "x_c", "z_c", "mu_t") if n in names and not (n == "mu_t" and mu_t is not None)]
+    cov = rep.get("covariance")
+    if not need_cov and not cov:
+        return v, np.zeros((0, 0)), []
     try:
+        names = list(cov.get("names") or [])
+        want = [n for n in ("m", "x_c", "z_c", "mu_t") if n in names and not (n == "mu_t" and mu_t is not None)]
         C = np.asarray(cov["matrix"], float)
         idx = [names.index(n) for n in want]
         C = C[np.ix_(idx, idx)]
-    except (KeyError, ValueError, TypeError, IndexError):
+    except (AttributeError, KeyError, ValueError, TypeError, IndexError):
         raise ExportError(f"{path}: covariance: missing or malformed; the draws need it") from None
+    if not want or not np.all(np.isfinite(C)) or not np.allclose(C, C.T) or np.linalg.eigvalsh(C).min() < -1e-12:
+        raise ExportError(f"{path}: covariance: not a finite symmetric positive semi-definite matrix over "
+                          f"{', '.join(want) or 'm, x_c, z_c, mu_t'}; the draws need it")
     return v, C, want

@@ -192,14 +192,16 @@ def slide_force(make, values: dict, com: np.ndarray, top_height: float) -> float
     for _ in range(SLIDE_BISECTIONS):
         mid = 0.5 * (lo + hi)
         sim = make()
-        _settle(sim)
-        R0, p0 = sim.pose()
-        for _ in range(int(SLIDE_HOLD_S / DT)):
-            R, p = sim.pose()
-            sim.force(-mid * R0[:, 0], p + R @ np.array([com[0], com[1], z]))
-            sim.step()
-        moved = np.linalg.norm((sim.pose()[1] - p0)[:2])
-        sim.close()
+        try:
+            _settle(sim)
+            R0, p0 = sim.pose()
+            for _ in range(int(SLIDE_HOLD_S / DT)):
+                R, p = sim.pose()
+                sim.force(-mid * R0[:, 0], p + R @ np.array([com[0], com[1], z]))
+                sim.step()
+            moved = np.linalg.norm((sim.pose()[1] - p0)[:2])
+        finally:
+            sim.close()
         lo, hi = (lo, mid) if moved > SLIDE_MOVED_M else (mid, hi)
     return 0.5 * (lo + hi)
 
@@ -216,8 +218,10 @@ def check_body(simulator: str, path: str, values: dict, com, top_height: float) 
         def make(friction=1.0, priority=0):
             return MujocoTable(path, friction, priority)
         tipper = make(grip, 2)  # the table's higher priority: its friction on the contact
-    tip = tip_angle(tipper, values, com, top_height)
-    tipper.close()
+    try:
+        tip = tip_angle(tipper, values, com, top_height)
+    finally:
+        tipper.close()
     slide = slide_force(make, values, com, top_height)
     return Behaviour(simulator, math.degrees(tip), math.degrees(math.atan2(values["x_c"], values["z_c"])), slide,
                      values["mu_t"] * values["m"] * GRAVITY)

@@ -39,23 +39,27 @@ def render_pybullet(urdf: str, path: str, tilts_deg=(0.0,), e_near: float = 0.0,
 
 
 def replay_figure(rows: dict, path: str, summary: dict) -> None:
-    """Per trial, the recorded moment against tilt and each simulator's replay."""
+    """Per trial, the recorded moment against tilt (points) and each simulator's replay (its median
+    per tilt bin, a line each, so that one does not hide the other)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from fgtip.export.replay import TILT_BIN_DEG
     n = len(rows)
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.4), squeeze=False)
     for ax, (idx, r) in zip(axes[0], sorted(rows.items())):
-        for k in ("recorded", "pybullet", "mujoco"):
-            if k not in r:
-                continue
-            c = r[k]
-            keep = np.linspace(0, len(c.theta) - 1, min(len(c.theta), 1500)).astype(int)
-            style = dict(s=2, alpha=0.35) if k == "recorded" else dict(s=1)
-            ax.scatter(np.degrees(c.theta[keep]), c.tau[keep], color=COLOURS[k], label=k, **style)
+        rec = r["recorded"]
+        keep = np.linspace(0, len(rec.theta) - 1, min(len(rec.theta), 1500)).astype(int)
+        ax.scatter(np.degrees(rec.theta[keep]), rec.tau[keep], color=COLOURS["recorded"], s=2, alpha=0.35, label="recorded")
+        edges = np.radians(np.arange(0.0, math.degrees(rec.theta.max()) + TILT_BIN_DEG, TILT_BIN_DEG))
+        mid = np.degrees(0.5 * (edges[1:] + edges[:-1]))
+        for k, dash in (("pybullet", "-"), ("mujoco", "--")):
+            if k in r:
+                ax.plot(mid, r[k].binned(edges), dash, color=COLOURS[k], lw=1.6, label=f"{k} replay")
         s = summary[idx]
-        ax.set_title(f"trial {idx:02d} ({r['edge']}): theta* " + ", ".join(f"{v:.2f}" for v in s["theta_star_deg"].values()),
-                     fontsize=8)
+        ax.set_title(f"trial {idx:02d} ({r['edge']}): theta* " + ", ".join(f"{k} {v:.2f}" for k, v in s["theta_star_deg"].items())
+                     + " deg", fontsize=8)
         ax.set_xlabel("tilt [deg]")
         ax.set_ylabel("moment about the pivot [N m]")
         ax.legend(fontsize=7, markerscale=4)

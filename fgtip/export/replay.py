@@ -130,27 +130,43 @@ def replay(sim, rec: Recorded, manifest: dict) -> Curve:
 
 
 def replay_run(run: str, out: str, manifest: dict) -> dict:
-    """Every trial of run replayed on the exported mean asset in pybullet and MuJoCo. Returns
-    {trial index: {"edge", "recorded", "pybullet", "mujoco"}} (Curves)."""
+    """Every trial of run replayed on the exported mean asset in pybullet and MuJoCo, each prepared
+    with the report's estimator settings and recorded with the report's nuisances (the session's,
+    not a new estimate's). Returns {trial index: {"edge", "recorded", "pybullet", "mujoco"}}."""
+    import dataclasses
+    import json
+
+    from core.errors import DataQualityError
     from core.trial.reader import read_trial_set
-    from fgtip.estimator import estimate
+    from fgtip.preprocess.tip import prepare_trial
+    from fgtip.settings import EstimatorSettings
+    with open(os.path.join(run, "report.json")) as f:
+        rep = json.load(f)
+    known = {f.name for f in dataclasses.fields(EstimatorSettings)}
+    settings = EstimatorSettings(**{k: v for k, v in (rep.get("settings") or {}).items() if k in known})
+    nuisance = {t["index"]: t["nuisance"] for t in rep.get("trials", []) if t.get("nuisance")}
     ts = read_trial_set(run)
-    res = estimate(ts)
     mean = manifest["mean"]
     radius = ts.meta.fingertip_radius or 0.0
     rows = {}
-    for idx, prep in sorted(res.prepared.items()):
-        if idx not in res.fused.nuisance:
+    for tr in ts.trials:
+        if tr.index not in nuisance:
             continue
-        rec = recorded(prep, res.fused.nuisance[idx], radius)
+        try:
+            prep = prepare_trial(tr, settings)
+        except DataQualityError:
+            continue
+        rec = recorded(prep, nuisance[tr.index], radius)
         curves = {"recorded": Curve(rec.theta, rec.tau)}
-        if "urdf" in mean["files"]:
-            sim = BulletTable(os.path.join(out, mean["files"]["urdf"]), 1.0)
-            curves["pybullet"] = replay(sim, rec, manifest)
-            sim.close()
-        if "mjcf" in mean["files"]:
-            curves["mujoco"] = replay(MujocoTable(os.path.join(out, mean["files"]["mjcf"]), 1.0, 0), rec, manifest)
-        rows[idx] = {"edge": "far" if rec.far_edge else "near", **curves}
+        for fmt, key, make in (("urdf", "pybullet", lambda p: BulletTable(p, 1.0)),
+                               ("mjcf", "mujoco", lambda p: MujocoTable(p, 1.0, 0))):
+            if fmt in mean["files"]:
+                sim = make(os.path.join(out, mean["files"][fmt]))
+                try:
+                    curves[key] = replay(sim, rec, manifest)
+                finally:
+                    sim.close()
+        rows[tr.index] = {"edge": "far" if rec.far_edge else "near", **curves}
     return rows
 
 
