@@ -1,0 +1,172 @@
+"""Running a sweep's cases: each a whole sim session (perceive, push, press-and-pull, estimate) on
+its object, on local processes or as Ray tasks, with the same case function either way; each
+result appended to results.jsonl as it arrives, the cases already there skipped (resumable).
+
+The local backend is the standard library's ProcessPoolExecutor and the Ray one is Ray's own task
+scheduling (`ray.init()` locally, `address=` for a cluster): no scheduler of fgtip's. A case that
+raises, or whose worker dies, is recorded as outcome "fault" with the error, and the sweep goes on."""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+import traceback
+
+from fgtip.sweep.spec import Case
+
+RESULTS = "results.jsonl"
+PARAMS = ("m", "z_c", "x_c", "mu_t")
+
+
+def outcome(rep: dict) -> str:
+    """A session's report in one word: complete | unreachable | no_slide | finger_slip | table_slide |
+    no_tip | roll | failed."""
+    s = rep.get("session", {})
+    if s.get("status") == "complete":
+        return "complete"
+    why = " ".join(s.get("why", [])).lower()
+    m1 = (s.get("mode1") or {}).get("result", "")
+    attempts = [a.get("outcome") for t in rep.get("trials", []) for a in t.get("press_attempts", [])]
+    if m1 == "unreachable" or "reach" in why:
+        return "unreachable"
+    if "yaw" in why or "roll" in why or "swirl" in why:
+        return "roll"
+    if attempts and attempts[-1] == "finger_slipped":
+        return "finger_slip"
+    if attempts and attempts[-1] == "table_slid":
+        return "table_slide"
+    if "no press-and-pull tipped" in why:
+        return "no_tip"
+    if "mode 1 did not slide" in why:
+        return "no_slide"
+    return "failed"
+
+
+def run_case(case: Case, out: str) -> dict:
+    """One case, its session under out/<id>; never raises (a fault is a result)."""
+    from fgtip.sweep.objects import write_urdf
+    t0 = time.perf_counter()
+    row = {"id": case.id, "params": case.params.as_dict(), "seed": case.seed, "trials": case.trials,
+           "truth": case.params.truth()}
+    d = os.path.join(out, "cases", case.id)
+    try:
+        urdf = write_urdf(case.params, d)
+        rep = _session(urdf, case, os.path.join(d, "session"))
+        row["outcome"] = outcome(rep)
+        row["why"] = rep.get("session", {}).get("why", [])
+        est, gt = rep.get("estimates", {}), rep.get("ground_truth") or {}
+        row["errors"] = {k: ((est[k]["mean"] - gt[k]) / gt[k] if est.get(k, {}).get("mean") is not None and gt.get(k)
+                             else None) for k in PARAMS}
+        row["covered"] = {k: (est[k]["ci95"][0] <= gt[k] <= est[k]["ci95"][1] if est.get(k, {}).get("ci95") and k in gt
+                              else None) for k in PARAMS}
+        att = [a for t in rep.get("trials", []) for a in t.get("press_attempts", [])]
+        row["attempts"] = len(att)
+        row["press_N"] = max((a.get("press_N", 0.0) for a in att), default=None)
+    except Exception as e:  # noqa: BLE001 - a sweep records any failure of a case and goes on
+        row.update(outcome="fault", error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc(limit=4))
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def _session(urdf: str, case: Case, out: str) -> dict:
+    from core.cli import quiet_native_stderr
+    from fgtip.session.execute import execute
+    from fgtip.session.runner import SessionSettings
+    from fgtip.session.sim_rig import SimRig
+    from fgtip.session.trial_dir import SessionDirectory
+    with quiet_native_stderr():
+        rig = SimRig(urdf, case.params.pose(), seed=case.seed)
+        try:
+            rep, _ = execute(rig, SessionDirectory(out), SessionSettings(trials=case.trials, seed=case.seed), record=False)
+        finally:
+            rig.close()
+    return rep
+
+
+def done_ids(out: str) -> set[str]:
+    """The cases results.jsonl already holds (a line cut short by a kill is not one)."""
+    path = os.path.join(out, RESULTS)
+    ids = set()
+    if os.path.exists(path):
+        with open(path) as f:
+            for line in f:
+                try:
+                    ids.add(json.loads(line)["id"])
+                except (ValueError, KeyError, TypeError):
+                    continue
+    return ids
+
+
+def append(out: str, row: dict) -> None:
+    with open(os.path.join(out, RESULTS), "a") as f:
+        f.write(json.dumps(row) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _progress(done: int, total: int, t0: float, stream=sys.stderr) -> None:
+    el = time.perf_counter() - t0
+    left = el / done * (total - done) if done else float("nan")
+    bar = "#" * int(30 * done / max(total, 1))
+    stream.write(f"\r[{bar:<30}] {done}/{total} cases, {el / 60:.1f} min, ~{left / 60:.1f} min left ")
+    stream.flush()
+
+
+def sweep(cases: list[Case], out: str, backend: str = "local", workers: int | None = None, address: str | None = None,
+          case_fn=run_case, progress: bool = True) -> list[dict]:
+    """Run the cases results.jsonl in out does not hold yet; returns the new rows (in the order
+    they finished). case_fn(case, out) -> row: run_case, or a stand-in in tests."""
+    os.makedirs(out, exist_ok=True)
+    have = done_ids(out)
+    todo = [c for c in cases if c.id not in have]
+    rows, t0 = [], time.perf_counter()
+
+    def got(row):
+        append(out, row)
+        rows.append(row)
+        if progress:
+            _progress(len(rows), len(todo), t0)
+    if backend == "local":
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        from core.cli import quiet_native_stderr
+        with quiet_native_stderr():  # pybullet's build-time line, once here rather than in every worker
+            import pybullet  # noqa: F401
+        from concurrent.futures.process import BrokenProcessPool
+        with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as ex:
+            futs = {ex.submit(case_fn, c, out): c for c in todo}
+            for f in as_completed(futs):
+                try:
+                    got(f.result())
+                except (BrokenProcessPool, Exception) as e:  # noqa: BLE001 - a dead worker is a fault
+                    got(_fault(futs[f], e))
+    elif backend == "ray":
+        import ray
+        started = not ray.is_initialized()
+        if started:
+            ray.init(address=address, num_cpus=None if address else workers, include_dashboard=False,
+                     log_to_driver=False)
+        try:
+            task = ray.remote(max_retries=0)(case_fn)
+            pending = {task.remote(c, out): c for c in todo}
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                c = pending.pop(ready[0])
+                try:
+                    got(ray.get(ready[0]))
+                except Exception as e:  # noqa: BLE001 - a worker that died is a fault
+                    got(_fault(c, e))
+        finally:
+            if started:
+                ray.shutdown()
+    else:
+        raise ValueError(f"backend {backend!r}: local or ray")
+    if progress and todo:
+        sys.stderr.write("\n")
+    return rows
+
+
+def _fault(case: Case, e: BaseException) -> dict:
+    return {"id": case.id, "params": case.params.as_dict(), "seed": case.seed, "trials": case.trials,
+            "truth": case.params.truth(), "outcome": "fault", "error": f"{type(e).__name__}: {e}", "wall_s": None}

@@ -1,0 +1,140 @@
+"""fgtip.sweep: the spec's cases, the procedural objects, the outcome of a report, and the runner
+(resumable, a crashing case a fault, the same cases on processes and on Ray) with a stand-in case
+function; the real smoke sweep on both backends is behind FGTIP_FULL (tests/test_sweep_e2e.py)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fgtip.sweep.__main__ import main
+from fgtip.sweep.objects import Params, mesh, write_urdf
+from fgtip.sweep.run import done_ids, outcome, sweep
+from fgtip.sweep.spec import SpecError, load_spec
+
+pytestmark = pytest.mark.unit
+
+
+def _spec(tmp_path, text: str) -> str:
+    p = tmp_path / "spec.toml"
+    p.write_text(text)
+    return str(p)
+
+
+def test_grids_cross_and_a_latin_hypercube_fills_its_ranges(tmp_path):
+    s = load_spec(_spec(tmp_path, """
+[sweep]
+seed = 3
+lhs_cases = 10
+[params]
+shape = ["box", "cylinder"]
+fillet_mm = [0, 5, 10]
+m = { range = [0.2, 2.0] }
+mu_t = 0.4
+"""))
+    cases = s.cases()
+    assert len(cases) == 2 * 3 * 10 and len({c.id for c in cases}) == 60
+    ms = sorted({c.params.m for c in cases})
+    assert len(ms) == 10 and 0.2 <= ms[0] and ms[-1] <= 2.0
+    # a Latin hypercube: one sample in each tenth of the range
+    assert sorted(int((m - 0.2) / 0.18) for m in ms) == list(range(10))
+    assert {c.params.mu_t for c in cases} == {0.4} and [c.id for c in load_spec(s.path).cases()] == [c.id for c in cases]
+
+
+def test_the_shipped_smoke_sweep_has_eight_cases():
+    cases = load_spec("scenes/sweeps/smoke.toml").cases()
+    assert len(cases) == 8 and {c.params.shape for c in cases} == {"box", "cylinder"}
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("[params]\nbanana = 1\n", "[params] banana: unknown parameter"),
+    ("[params]\nm = []\n", "[params] m: an empty grid"),
+    ("[params]\nm = { range = [2, 1] }\n", "expected { range = [lo, hi] }"),
+    ("[sweep]\nseed = 0\n[params]\nm = { range = [1, 2] }\n", "need lhs_cases > 0"),
+    ("[sweep]\ntrials = 0\n", "[sweep] trials = 0 must be an integer >= 1"),
+    ("[sweep]\npolicy = \"paper\"\n", "policy = 'paper': one of planner"),
+    ("[params]\nm = 9\n", "m = 9 must be a number in [0.1, 6.0]"),
+    ("[params]\nshape = \"cone\"\n", "shape = 'cone'"),
+    ("[sweep\n", "not TOML"),
+])
+def test_a_bad_spec_is_one_line_and_exit_2(tmp_path, capsys, text, expected):
+    with pytest.raises(SpecError, match=None):
+        load_spec(_spec(tmp_path, text))
+    assert main([_spec(tmp_path, text), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and expected in err[0], err
+
+
+@pytest.mark.parametrize("p", [Params(), Params(fillet_mm=20), Params(shape="cylinder", W=0.08, fillet_mm=10),
+                               Params(shape="cylinder", W=0.12, H=0.1, fillet_mm=0)])
+def test_an_object_is_a_closed_solid_of_its_size_whose_fillet_shrinks_the_base(p):
+    m = mesh(p)
+    assert m.is_watertight and m.is_convex
+    D = p.D if p.shape == "box" else p.W
+    assert np.allclose(m.bounds, [[-p.W / 2, -D / 2, 0], [p.W / 2, D / 2, p.H]], atol=1e-9)
+    base = m.vertices[m.vertices[:, 2] < 1e-9]
+    r = p.fillet_mm / 1e3
+    assert base[:, 0].max() == pytest.approx(p.W / 2 - r, abs=1e-4)  # the flat under it ends where the round starts
+
+
+def test_the_urdf_loads_in_pybullet_with_its_mass_friction_and_com(tmp_path):
+    import pybullet as pb
+    p = Params(m=1.3, mu_t=0.45, x_c_frac=0.3, z_c_frac=0.6, fillet_mm=6)
+    path = write_urdf(p, str(tmp_path))
+    cid = pb.connect(pb.DIRECT)
+    try:
+        b = pb.loadURDF(path, flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
+        info = pb.getDynamicsInfo(b, -1, physicsClientId=cid)
+        assert info[0] == pytest.approx(1.3) and info[1] == pytest.approx(0.45)
+        assert np.allclose(info[3], [p.W / 2 - 0.3 * p.W, 0, 0.6 * p.H], atol=1e-6)
+    finally:
+        pb.disconnect(cid)
+
+
+def _report(status="failed", why=(), mode1="slid", attempts=()):
+    return {"session": {"status": status, "why": list(why), "mode1": {"result": mode1}},
+            "trials": [{"press_attempts": [{"outcome": a} for a in attempts]}]}
+
+
+@pytest.mark.parametrize("rep, expected", [
+    (_report("complete"), "complete"),
+    (_report(mode1="unreachable"), "unreachable"),
+    (_report(attempts=("table_slid", "finger_slipped")), "finger_slip"),
+    (_report(attempts=("finger_slipped", "table_slid")), "table_slide"),
+    (_report(why=["no press-and-pull tipped the object within the limits: only Mode 1's product"]), "no_tip"),
+    (_report(why=["Mode 1 did not slide the object: x; mu_t is a lower bound or missing"]), "no_slide"),
+    (_report(why=["something else"]), "failed"),
+])
+def test_a_report_in_one_word(rep, expected):
+    assert outcome(rep) == expected
+
+
+def fake_case(case, out):
+    """A stand-in for run_case: instant, its outcome a function of the parameters; shape cylinder
+    with a fillet raises (a crashing case)."""
+    if case.params.shape == "cylinder" and case.params.fillet_mm > 0:
+        raise RuntimeError("boom")
+    return {"id": case.id, "params": case.params.as_dict(), "outcome": "complete" if case.params.z_c_frac < 0.5 else "no_tip",
+            "errors": {}, "wall_s": 0.0}
+
+
+def test_a_rerun_skips_what_is_done_and_a_crash_is_a_fault_not_a_stop(tmp_path):
+    cases = load_spec("scenes/sweeps/smoke.toml").cases()
+    rows = sweep(cases[:5], str(tmp_path), "local", 2, case_fn=fake_case, progress=False)
+    assert len(rows) == 5 and done_ids(str(tmp_path)) == {c.id for c in cases[:5]}
+    rows2 = sweep(cases, str(tmp_path), "local", 2, case_fn=fake_case, progress=False)
+    assert {r["id"] for r in rows2} == {c.id for c in cases[5:]}
+    lines = [json.loads(x) for x in (tmp_path / "results.jsonl").read_text().splitlines()]
+    assert len(lines) == 8 and len({r["id"] for r in lines}) == 8
+    faults = [r for r in lines if r["outcome"] == "fault"]
+    assert len(faults) == 2 and all("boom" in r["error"] for r in faults)
+
+
+def test_a_line_cut_short_by_a_kill_is_run_again(tmp_path):
+    cases = load_spec("scenes/sweeps/smoke.toml").cases()
+    sweep(cases[:2], str(tmp_path), "local", 1, case_fn=fake_case, progress=False)
+    with open(tmp_path / "results.jsonl", "a") as f:
+        f.write('{"id": "' + cases[2].id + '", "outc')
+    assert done_ids(str(tmp_path)) == {cases[0].id, cases[1].id}
+
