@@ -138,3 +138,43 @@ def test_a_line_cut_short_by_a_kill_is_run_again(tmp_path):
         f.write('{"id": "' + cases[2].id + '", "outc')
     assert done_ids(str(tmp_path)) == {cases[0].id, cases[1].id}
 
+
+
+def _rows(tmp_path):
+    """Results of a made-up sweep: good where fillet_mm <= 5, and mu_t makes no difference."""
+    rows = []
+    for i, (f, mu) in enumerate((f, mu) for f in (0, 2, 5, 10, 20) for mu in (0.2, 0.4, 0.6)):
+        err = 0.01 if f <= 5 else 0.2
+        rows.append({"id": f"c{i}", "params": {**Params(fillet_mm=f, mu_t=mu).as_dict()}, "outcome": "complete",
+                     "errors": {"m": -err, "z_c": err, "mu_t": err, "x_c": 0.0}, "wall_s": 30.0})
+    rows[-1]["outcome"] = "table_slide"
+    with open(tmp_path / "results.jsonl", "w") as f:
+        f.write("".join(json.dumps(r) + "\n" for r in rows) + '{"id": "cut sho')
+    return rows
+
+
+def test_the_admissible_region_is_read_off_the_cases(tmp_path):
+    from fgtip.sweep.report import rules, swept
+    rows = _rows(tmp_path)
+    assert swept(rows) == ["fillet_mm", "mu_t"]
+    rs = rules(rows)
+    assert [(r.param, r.op, r.bound, r.support, r.outside, r.outside_good) for r in rs] == [("fillet_mm", "<=", 5.0, 9, 6, 0)]
+    assert "fillet_mm <= 5 keeps every case complete with m, z_c and mu_t within 3 % (9 cases; outside it 0 of 6 good)" \
+        == rs[0].text(0.03)
+
+
+def test_the_report_command_writes_the_page_the_plots_and_the_rules(tmp_path, capsys):
+    _rows(tmp_path)
+    assert main(["report", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
+    assert "15 cases, 9 good" in printed and "fillet_mm <= 5" in printed
+    rep = json.loads((tmp_path / "report" / "report.json").read_text())
+    assert rep["outcomes"] == {"complete": 14, "table_slide": 1} and rep["good"] == 9
+    assert (tmp_path / "report" / "fillet_mm__mu_t.png").stat().st_size > 0
+    assert "fillet_mm &lt;= 5" in (tmp_path / "report" / "report.html").read_text()
+
+
+def test_report_without_results_is_one_line_and_exit_2(tmp_path, capsys):
+    assert main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "results.jsonl: missing" in err[0]
