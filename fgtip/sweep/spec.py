@@ -38,7 +38,7 @@ class SpecError(FgtipError):
 class Case:
     id: str  # 12 hex digits of the parameters' and the seed's hash
     params: Params
-    seed: int  # the session's --seed
+    seed: int  # the session's --seed: from the id, so a case keeps it whatever the spec's order
     trials: int
 
 
@@ -70,7 +70,7 @@ class Spec:
                 p = Params(**values)
                 key = json.dumps({"params": p.as_dict(), "seed": self.seed, "trials": self.trials}, sort_keys=True)
                 cid = hashlib.sha256(key.encode()).hexdigest()[:12]
-                out.append(Case(cid, p, self.seed + len(out), self.trials))
+                out.append(Case(cid, p, int(cid, 16) % 2 ** 31, self.trials))  # the seed goes with the id, not the order
         return out
 
 
