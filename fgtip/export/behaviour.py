@@ -145,7 +145,7 @@ class MujocoTable(TableWorld):
         pass
 
 
-def _settle(sim: TableWorld, s: float = 0.3) -> None:
+def settle(sim: TableWorld, s: float = 0.3) -> None:
     for _ in range(int(s / DT)):
         sim.step()
 
@@ -158,7 +158,7 @@ def tip_angle(sim: TableWorld, values: dict, com: np.ndarray, top_height: float)
     inertia = m * (r * r + (top_height ** 2 + x_c ** 2) / 12)  # about the edge, roughly: for the damping
     kp, kd = k_theta / top_height, 2 * math.sqrt(k_theta * inertia) / top_height  # per lever at the top
     top = np.array([com[0], com[1], top_height])
-    _settle(sim)
+    settle(sim)
     end = math.atan2(x_c, z_c) + TIP_PAST
     thetas, forces = [], []
     prev = None
@@ -193,7 +193,7 @@ def slide_force(make, values: dict, com: np.ndarray, top_height: float) -> float
         mid = 0.5 * (lo + hi)
         sim = make()
         try:
-            _settle(sim)
+            settle(sim)
             R0, p0 = sim.pose()
             for _ in range(int(SLIDE_HOLD_S / DT)):
                 R, p = sim.pose()

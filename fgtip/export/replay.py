@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fgtip.export.behaviour import DT, BulletTable, MujocoTable
+from fgtip.export.behaviour import DT, BulletTable, MujocoTable, settle
 
 TILT_BIN_DEG = 0.5
 SERVO_STIFFNESS = 20.0  # x the gravity's negative stiffness m g |CoM - edge| [N m/rad], as the tip check's
@@ -83,8 +83,7 @@ def replay(sim, rec: Recorded, manifest: dict) -> Curve:
     k = SERVO_STIFFNESS * mean["m"] * 9.81 * arm
     inertia = mean["m"] * arm * arm + float(np.array(mean["inertia"])[1, 1])
     kd = 2 * math.sqrt(k * inertia)
-    for _ in range(int(0.3 / DT)):  # settle
-        sim.step()
+    settle(sim)
     R0, p0 = sim.pose()
     x_O, z = sign * R0[:, 0], np.array([0.0, 0.0, 1.0])
     y_O = np.cross(z, x_O)

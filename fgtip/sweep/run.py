@@ -47,8 +47,7 @@ def run_case(case: Case, out: str) -> dict:
     """One case, its session under out/<id>; never raises (a fault is a result)."""
     from fgtip.sweep.objects import write_urdf
     t0 = time.perf_counter()
-    row = {"id": case.id, "params": case.params.as_dict(), "seed": case.seed, "trials": case.trials,
-           "truth": case.params.truth()}
+    row = _head(case)
     d = os.path.join(out, "cases", case.id)
     try:
         urdf = write_urdf(case.params, d)
@@ -168,5 +167,10 @@ def sweep(cases: list[Case], out: str, backend: str = "local", workers: int | No
 
 
 def _fault(case: Case, e: BaseException) -> dict:
+    return {**_head(case), "outcome": "fault", "error": f"{type(e).__name__}: {e}", "wall_s": None}
+
+
+def _head(case: Case) -> dict:
+    """What every row of a case starts with, whatever became of it."""
     return {"id": case.id, "params": case.params.as_dict(), "seed": case.seed, "trials": case.trials,
-            "truth": case.params.truth(), "outcome": "fault", "error": f"{type(e).__name__}: {e}", "wall_s": None}
+            "truth": case.params.truth()}
