@@ -9,7 +9,7 @@ import pytest
 from planner import press_model as pm
 from planner.belief import Belief, after_attempt, after_push
 from planner.press_planner import PlannerSettings, PressPlanner, paper_rule_forces
-from planner.retry import RetrySchedule, Stop
+from planner.retry import PaperRuleSchedule, RetrySchedule, Stop
 
 pytestmark = pytest.mark.unit
 
@@ -174,6 +174,44 @@ def test_retries_learn_from_a_failure_and_stop_when_tipped(planner):
 def test_the_paper_rule_is_5_N_times_1_25():
     g = paper_rule_forces()
     assert [round(next(g), 4) for _ in range(4)] == [5.0, 6.25, 7.8125, 9.7656]
+
+
+def _run(sched, obj, mu_f):
+    m, x_c, mu_t, h = obj
+    presses = []
+    while not isinstance(step := sched.next(), Stop):
+        result, peak = pm.outcome(m, x_c, mu_t, mu_f, step.h, step.a, step.press_N, psi=step.pull_angle_rad)
+        presses.append((round(step.press_N, 4), step.a, result))
+        sched.record(step, result, peak)
+    return presses, step
+
+
+def test_the_paper_rule_schedule_presses_5_N_up_by_1_25_at_the_nearest_point_until_it_tips(planner):
+    m, x_c, mu_t, h = PAPER["heart"]
+    b = after_push(mu_t * m * G, 0.01, (0.05, 0.02), (0.05, 3.0), n=2000, seed=8, mu_f_range=(0.1, 1.2))
+    presses, stop = _run(PaperRuleSchedule(planner, b, [(h, A + 0.005 * i) for i in range(6)]), PAPER["heart"], 0.15)
+    assert stop.reason == "tipped" and len(presses) >= 2  # a slippery finger: the first 5 N slips
+    assert [p for p, _, _ in presses] == [round(5 * 1.25 ** k, 4) for k in range(len(presses))]
+    assert {a for _, a, _ in presses} == {A} and presses[-1][2] == "tipped"
+    assert all(r != "tipped" for _, _, r in presses[:-1])
+
+
+def test_the_paper_rule_stops_where_its_next_press_is_beyond_f_max_and_counts_it(planner):
+    m, x_c, mu_t, h = PAPER["monitor"]
+    b = after_push(mu_t * m * G, 0.05, (0.06, 0.02), (0.5, 10.0), n=2000, seed=3, mu_f_range=(0.1, 1.2))
+    sched = PaperRuleSchedule(planner, b, [(h, A)])
+    presses, stop = _run(sched, PAPER["monitor"], 0.2)  # a finger too slippery for any press within 30 N
+    assert [p for p, _, _ in presses] == [round(5 * 1.25 ** k, 4) for k in range(9)]  # 5 ... 29.8 N, all made
+    assert max(p for p, _, _ in presses) <= planner.s.press_max_N
+    assert sched.violations == 1 and "asks for 37.3 N" in stop.reason and "F_max 30 N" in stop.reason
+
+
+def test_the_planner_s_schedule_counts_no_violations(planner):
+    m, x_c, mu_t, h = PAPER["monitor"]
+    b = after_push(mu_t * m * G, 0.05, (0.06, 0.02), (0.5, 10.0), n=2000, seed=3, mu_f_range=(0.1, 1.2))
+    sched = RetrySchedule(planner, b, [(h, A + 0.005 * i) for i in range(6)])
+    presses, _ = _run(sched, PAPER["monitor"], 0.2)
+    assert sched.violations == 0 and all(p <= planner.s.press_max_N for p, _, _ in presses)
 
 
 def test_the_problem_s_margins_are_the_onset_model_multiplied_out():

@@ -53,7 +53,8 @@ def test_the_shipped_smoke_sweep_has_eight_cases():
     ("[params]\nm = { range = [2, 1] }\n", "expected { range = [lo, hi] }"),
     ("[sweep]\nseed = 0\n[params]\nm = { range = [1, 2] }\n", "need lhs_cases > 0"),
     ("[sweep]\ntrials = 0\n", "[sweep] trials = 0 must be an integer >= 1"),
-    ("[sweep]\npolicy = \"paper\"\n", "policy = 'paper': one of planner"),
+    ("[sweep]\npolicy = \"greedy\"\n", "policy = 'greedy': one of planner, paper, or a list of them"),
+    ("[sweep]\npolicy = [\"paper\", \"paper\"]\n", "one of planner, paper, or a list of them"),
     ("[params]\nm = 9\n", "m = 9 must be a number in [0.1, 6.0]"),
     ("[params]\nshape = \"cone\"\n", "shape = 'cone'"),
     ("[sweep\n", "not TOML"),
@@ -104,6 +105,12 @@ def _report(status="failed", why=(), mode1="slid", attempts=()):
     (_report(attempts=("finger_slipped", "table_slid")), "table_slide"),
     (_report(why=["no press-and-pull tipped the object within the limits: only Mode 1's product"]), "no_tip"),
     (_report(why=["Mode 1 did not slide the object: x; mu_t is a lower bound or missing"]), "no_slide"),
+    (_report(why=["trial 01 (near edge) not_tipped: no press within the limits tips the object with a chance"]), "no_tip"),
+    (_report(why=["the paper's rule asks for 37.3 N after 9 attempts, beyond the limit 30.0 N"]), "no_tip"),
+    (_report(why=["no cluster of >= 15 voxels above the table"]), "lost"),
+    (_report(why=["perception after the attempt: the object reaches the edge of the cameras' workspace: move it into "
+                  "view"]), "lost"),  # not "unreachable": the arm reached it, and it moved away
+    (_report(why=["trial 01 (near edge): no press point within reach: joint 4"]), "unreachable"),
     (_report(why=["something else"]), "failed"),
 ])
 def test_a_report_in_one_word(rep, expected):
@@ -141,40 +148,87 @@ def test_a_line_cut_short_by_a_kill_is_run_again(tmp_path):
 
 
 def _rows(tmp_path):
-    """Results of a made-up sweep: good where fillet_mm <= 5, and mu_t makes no difference."""
+    """Results of a made-up sweep over fillet_mm (0-20 mm by 0.5) and mu_t (0.1-0.7): below mu_t
+    0.3 the table slides; else the errors are 1 % up to a 5 mm fillet and 20 % beyond, except
+    one case (fillet 2 mm, mu_t 0.5) with a 10 % z_c error: the rule must hold through it."""
     rows = []
-    for i, (f, mu) in enumerate((f, mu) for f in (0, 2, 5, 10, 20) for mu in (0.2, 0.4, 0.6)):
+    for i, (f, mu) in enumerate((f, mu) for f in np.arange(0, 20.25, 0.5) for mu in (0.1, 0.3, 0.5, 0.7)):
         err = 0.01 if f <= 5 else 0.2
-        rows.append({"id": f"c{i}", "params": {**Params(fillet_mm=f, mu_t=mu).as_dict()}, "outcome": "complete",
-                     "errors": {"m": -err, "z_c": err, "mu_t": err, "x_c": 0.0}, "wall_s": 30.0})
-    rows[-1]["outcome"] = "table_slide"
+        rows.append({"id": f"c{i}", "params": {**Params(fillet_mm=float(f), mu_t=mu).as_dict()},
+                     "outcome": "complete" if mu >= 0.3 else "table_slide", "wall_s": 30.0,
+                     "errors": {"m": -err, "z_c": 0.1 if (f, mu) == (2.0, 0.5) else err, "mu_t": err, "x_c": 0.0}})
     with open(tmp_path / "results.jsonl", "w") as f:
         f.write("".join(json.dumps(r) + "\n" for r in rows) + '{"id": "cut sho')
     return rows
 
 
-def test_the_admissible_region_is_read_off_the_cases(tmp_path):
+def test_a_rule_holds_through_a_stray_bad_case_and_says_how_many_support_it(tmp_path):
     from fgtip.sweep.report import rules, swept
     rows = _rows(tmp_path)
     assert swept(rows) == ["fillet_mm", "mu_t"]
-    rs = rules(rows)
-    assert [(r.param, r.op, r.bound, r.support, r.outside, r.outside_good) for r in rs] == [("fillet_mm", "<=", 5.0, 9, 6, 0)]
-    assert "fillet_mm <= 5 keeps every case complete with m, z_c and mu_t within 3 % (9 cases; outside it 0 of 6 good)" \
-        == rs[0].text(0.03)
+    by = {(r.criterion, r.param, r.op): r for r in rules(rows)}
+    z = by[("z_c", "fillet_mm", "<=")]  # 33 complete cases up to 5 mm, one of them bad: 97 %
+    assert (z.bound, z.inside, z.inside_ok, z.outside, z.outside_ok) == (5.0, 33, 32, 90, 0)
+    assert z.ci95[0] < 0.9 < 0.99 < z.ci95[1]
+    assert z.text(0.03) == ("fillet_mm <= 5: |z_c error| <= 3 % in 32 of 33 complete cases (95 % CI 84-100 %); "
+                            "outside it 0 of 90")
+    m = by[("m", "fillet_mm", "<=")]
+    assert (m.bound, m.inside_ok, m.inside) == (5.0, 33, 33)
+    c = by[("complete", "mu_t", ">=")]
+    assert (c.bound, c.inside_ok, c.inside, c.outside_ok) == (0.3, 123, 123, 0)
+    assert ("good", "fillet_mm", "<=") not in by  # a third of its cases slide: no one-parameter rule of good
+
+
+def test_a_parameter_that_makes_no_difference_gives_no_rule(tmp_path):
+    from fgtip.sweep.report import rules
+    rows = [r for r in _rows(tmp_path) if r["params"]["mu_t"] >= 0.3]
+    assert not [r for r in rules(rows) if r.param == "mu_t"]
+
+
+def test_the_region_is_a_box_over_both_parameters(tmp_path):
+    from fgtip.sweep.report import region
+    box = region(_rows(tmp_path))
+    assert box.sides == (("fillet_mm", "<=", 5.0), ("mu_t", ">=", 0.3))
+    assert (box.inside, box.inside_ok, box.outside_ok) == (33, 32, 0)
 
 
 def test_the_report_command_writes_the_page_the_plots_and_the_rules(tmp_path, capsys):
     _rows(tmp_path)
     assert main(["report", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
-    assert "15 cases, 9 good" in printed and "fillet_mm <= 5" in printed
+    assert "164 cases, 32 good" in printed and "fillet_mm <= 5 and mu_t >= 0.3" in printed
     rep = json.loads((tmp_path / "report" / "report.json").read_text())
-    assert rep["outcomes"] == {"complete": 14, "table_slide": 1} and rep["good"] == 9
+    assert rep["outcomes"] == {"complete": 123, "table_slide": 41} and rep["good"] == 32
     assert (tmp_path / "report" / "fillet_mm__mu_t.png").stat().st_size > 0
-    assert "fillet_mm &lt;= 5" in (tmp_path / "report" / "report.html").read_text()
+    assert "fillet_mm &lt;= 5: |z_c error|" in (tmp_path / "report" / "report.html").read_text()
 
 
 def test_report_without_results_is_one_line_and_exit_2(tmp_path, capsys):
     assert main(["report", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "results.jsonl: missing" in err[0]
+
+
+def test_each_object_runs_under_each_policy_with_one_seed_and_a_planner_id_as_before(tmp_path):
+    one = load_spec(_spec(tmp_path, '[sweep]\nseed = 3\n[params]\nm = [0.5, 1.0]\n')).cases()
+    both = load_spec(_spec(tmp_path, '[sweep]\nseed = 3\npolicy = ["planner", "paper"]\n[params]\nm = [0.5, 1.0]\n')).cases()
+    assert [c.id for c in both if c.policy == "planner"] == [c.id for c in one]
+    assert [c.id for c in both if c.policy == "paper"] == [c.id + "-paper" for c in one]
+    pairs = {}
+    for c in both:
+        pairs.setdefault(c.object, []).append(c)
+    assert len(pairs) == 2 and all(a.seed == b.seed and a.params == b.params for a, b in pairs.values())
+
+
+def test_relabel_gives_old_rows_this_version_s_outcome_and_keeps_the_old_file(tmp_path, capsys):
+    rep = _report(why=["trial 01 (near edge) not_tipped: no press within the limits tips the object with a chance of "
+                       "at least 5% (best 0%) after 2 attempts"])
+    rows = [{"id": "a", "params": {}, "outcome": "failed"}, {"id": "b", "params": {}, "outcome": "fault"}]
+    (tmp_path / "cases" / "a" / "session").mkdir(parents=True)
+    (tmp_path / "cases" / "a" / "session" / "report.json").write_text(json.dumps(rep))
+    (tmp_path / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert main(["relabel", str(tmp_path)]) == 0
+    assert "1 outcomes changed; failed -> no_tip: 1" in capsys.readouterr().out
+    new = [json.loads(x) for x in (tmp_path / "results.jsonl").read_text().splitlines()]
+    assert [r["outcome"] for r in new] == ["no_tip", "fault"]
+    assert (tmp_path / "results.jsonl.before-relabel").read_text().count("failed") == 1

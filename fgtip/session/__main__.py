@@ -56,6 +56,9 @@ def parser():
     ap.add_argument("--x-c", metavar="MEAN[,SD]", help="a prior on x_c [m] from the near edge, instead of vision's")
     ap.add_argument("--noise", choices=("on", "off"), default="on", help="sensor noise in the sim (default on)")
     ap.add_argument("--out", metavar="DIR", help="output directory, new or empty (default runs/OBJECT-TIME)")
+    ap.add_argument("--policy", choices=("planner", "paper"), default="planner",
+                    help="the press: planner (chance-constrained, default) or paper (5 N x1.25 after each failed "
+                    "attempt, at the press point nearest the edge, within the same force limits)")
     ap.add_argument("--zc-sd-stop", type=float, metavar="SD", help="end an arc once the live SD of z_c [m] is under SD")
     ap.add_argument("--viewer", action="store_true", help="also stream the recording to a rerun viewer")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -73,7 +76,8 @@ def settings_from(a) -> SessionSettings:
         raise UsageError(f"--seed: expected a number >= 0, got {a.seed}")
     if a.zc_sd_stop is not None and not a.zc_sd_stop > 0:
         raise UsageError(f"--zc-sd-stop: expected a positive SD in metres, got {a.zc_sd_stop}")
-    s = SessionSettings(trials=a.trials, pivots=a.pivots, x_c=mean_sd("--x-c", a.x_c), seed=a.seed)
+    s = SessionSettings(trials=a.trials, pivots=a.pivots, x_c=mean_sd("--x-c", a.x_c), seed=a.seed,
+                        policy=a.policy)
     if a.zc_sd_stop:
         s = replace(s, attempt=replace(s.attempt, zc_sd_stop_m=a.zc_sd_stop))
     return s

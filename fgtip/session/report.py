@@ -82,6 +82,7 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
                                   "max_tilt_rad": None, "duration_s": None})
         else:
             entry["group"] = e.group
+        (entry or rep["trials"][-1])["limit_violations"] = e.limit_violations
         if e.yaw_drift_deg is not None:
             (entry or rep["trials"][-1])["yaw_drift_deg"] = e.yaw_drift_deg
     rep["trials"].sort(key=lambda t: t["index"])
@@ -105,7 +106,7 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
         "mode1": None if rec.push is None else {"result": rec.push.result, "peak_N": rec.push.peak_N,
                                                 "detail": rec.push.detail},
         "unrecorded_trials": sorted({e.trial_index for e in rec.edges} - recorded),
-        "wall_s": wall_s, "phases_wall_s": phases, "seed": s.seed,
+        "wall_s": wall_s, "phases_wall_s": phases, "seed": s.seed, "policy": s.policy,
     }
     if clocks:  # the rig's own clocks per phase (the sim: sim time, physics wall time)
         rep["session"]["phases_clocks"] = clocks

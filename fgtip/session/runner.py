@@ -35,7 +35,7 @@ from planner.belief import Belief, after_push
 from planner.press_planner import PlannerSettings, PressPlanner
 from planner.push_over import plan_push_over
 from planner.push_plan import PushSettings, plan_push, push_orientation
-from planner.retry import RetrySchedule, Stop
+from planner.retry import PaperRuleSchedule, RetrySchedule, Stop
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,8 @@ class SessionSettings:
     far_min_tilt_deg: float = 4.0  # a far arc shorter than this (reach) does not count as reachable
     vision_checks: bool = True
     streaming: bool = True
-    max_attempts: int = 6  # per edge
+    max_attempts: int = 6  # per edge, under the planner
+    policy: str = "planner"  # the press policy: "planner" (planner.press_planner) or "paper" (planner.retry.PaperRuleSchedule)
     attempt_force_sd_N: float = 0.1  # how well an attempt's peak pull is known, for the belief
     attempt: AttemptSettings = AttemptSettings()
     arc: ArcSettings = ArcSettings()
@@ -70,6 +71,7 @@ class EdgeRun:
     attempts: list[dict] = field(default_factory=list)
     results: list[AttemptResult] = field(default_factory=list)
     reason: str = ""
+    limit_violations: int = 0  # presses the paper's rule asked for beyond the force limits (not made)
     yaw_drift_deg: float | None = None  # the object's true yaw change over this edge (sim): report only
 
 
@@ -491,12 +493,17 @@ class Session:
     def edge(self, run: EdgeRun, rest: Perception) -> None:
         s, index, edge = self.s, run.trial_index, run.edge
         point, axis, cands = edge_geometry(rest, edge, self.width)
-        schedule = RetrySchedule(self.planner, self.belief(rest, edge), [(h, a) for h, a, _ in cands],
-                                 force_sd_N=s.attempt_force_sd_N, max_attempts=s.max_attempts)
+        if s.policy == "paper":
+            schedule = PaperRuleSchedule(self.planner, self.belief(rest, edge), [(h, a) for h, a, _ in cands],
+                                         force_sd_N=s.attempt_force_sd_N)
+        else:
+            schedule = RetrySchedule(self.planner, self.belief(rest, edge), [(h, a) for h, a, _ in cands],
+                                     force_sd_N=s.attempt_force_sd_N, max_attempts=s.max_attempts)
         while True:
             self.rec.stopped_in = f"trial {index:02d} ({edge} edge), planning attempt {len(run.results) + 1}"
             plan = schedule.next()
             if isinstance(plan, Stop):
+                run.limit_violations = schedule.violations
                 run.status = EdgeStatus.TIPPED if plan.reason == Outcome.TIPPED else EdgeStatus.NOT_TIPPED
                 run.reason = plan.reason + ("" if not plan.reasons else ": " + "; ".join(plan.reasons))
                 break
@@ -512,11 +519,13 @@ class Session:
                     break
                 continue
             k = len(run.results) + 1
+            chance = "the paper's rule" if math.isnan(plan.p_tip) else f"P(tip) {plan.p_tip:.2f}"
             self.progress("mode2", f"trial {index:02d} {edge} edge, attempt {k}: press {plan.press_N:.1f} N at "
-                          f"{1e3 * a:.0f} mm from the edge (h {1e3 * h:.0f} mm), P(tip) {plan.p_tip:.2f}, "
+                          f"{1e3 * a:.0f} mm from the edge (h {1e3 * h:.0f} mm), {chance}, "
                           f"arc to {math.degrees(arc.thetas[-1]):.0f} deg")
             res = self.attempt(run, rest, arc, point, axis, plan.press_N,
-                               {"mode": "press", "h": h, "a": a, "p_tip": plan.p_tip, "meets_target": plan.meets_target})
+                               {"mode": "press", "h": h, "a": a, "policy": s.policy,
+                                "p_tip": None if math.isnan(plan.p_tip) else plan.p_tip, "meets_target": plan.meets_target})
             if res.outcome == Outcome.TIPPED or run.status == EdgeStatus.FAILED:
                 break
             schedule.record(plan, res.outcome, res.peak_pull_N, seed=s.seed)

@@ -12,7 +12,7 @@ import numpy as np
 from core.noise import NoiseModel
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot
-from drivers.sim.world import SimWorld
+from drivers.sim.world import SimWorld, WorldSettings
 from fgtip.session.rig import Rig, ToolCalibration
 from fgtip.session.tool_id import identify_tool
 from scenes.cameras import PARK, cell_cameras
@@ -23,11 +23,13 @@ from scenes.objects import load_spec
 class SimRig(Rig):
     driver = "sim"
 
-    def __init__(self, obj: str, pose: tuple[float, float, float], seed: int = 0, noise: bool = True):
-        """obj: a paper object's name or a URDF path; pose: {P} at (x [m], y [m], yaw [rad]).
-        ObjectError when the object cannot be loaded or the pose is off the table or out of reach."""
+    def __init__(self, obj: str, pose: tuple[float, float, float], seed: int = 0, noise: bool = True,
+                 world: WorldSettings = WorldSettings()):
+        """obj: a paper object's name or a URDF path; pose: {P} at (x [m], y [m], yaw [rad]);
+        world: the cell's settings (a sweep's finger friction). ObjectError when the object cannot
+        be loaded or the pose is off the table or out of reach."""
         spec = load_spec(obj)  # before the world: a bad URDF opens nothing
-        self.world = w = SimWorld()
+        self.world = w = SimWorld(world)
         try:
             ft = SimForceTorque(w, NoiseModel() if noise else NoiseModel.off(), seed=seed)
             robot = SimRobot(w, ft, q0=PARK)

@@ -1,11 +1,13 @@
-"""python -m fgtip.sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR]
-python -m fgtip.sweep report DIR [--bound FRAC]
+"""python -m fgtip.sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR] [--retry-faults]
+python -m fgtip.sweep report DIR [--bound FRAC] [--level FRAC]
+python -m fgtip.sweep relabel DIR
 
 Run a sweep: every case of SPEC.toml (fgtip.sweep.spec) a whole sim session on its procedural
 object, on this machine's processes or as Ray tasks; DIR/results.jsonl gets one JSON line per case
 as it finishes, and a rerun with the same DIR skips the cases already there. `report` writes
 DIR/report/ (report.html, report.json, a PNG per pair of swept parameters) with the admissible
-region read off the results as one-parameter inequalities (fgtip.sweep.report)."""
+region read off the results (fgtip.sweep.report) and, for a sweep of both policies, their table;
+`relabel` gives each case its outcome again from its report.json by this version's rules."""
 from __future__ import annotations
 
 import os
@@ -25,6 +27,8 @@ def parser() -> OneLineParser:
     ap.add_argument("--backend", choices=("local", "ray"), default="local")
     ap.add_argument("--workers", type=int, metavar="N", help="processes (local) or CPUs (a local Ray); default all cores")
     ap.add_argument("--address", metavar="ADDR", help="ray: a running cluster's address (default: start one here)")
+    ap.add_argument("--retry-faults", action="store_true", help="run again the cases whose last row is a fault "
+                    "(their new rows stand over the old)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     return ap
 
@@ -34,13 +38,16 @@ def report_main(argv: list[str]) -> int:
     ap = OneLineParser(prog=f"python -m {PROG} report", description="the admissible region and plots of a sweep")
     ap.add_argument("dir", metavar="DIR")
     ap.add_argument("--bound", type=float, default=0.03, metavar="FRAC", help="|error| of m, z_c, mu_t (default 0.03)")
+    ap.add_argument("--level", type=float, default=0.95, metavar="FRAC",
+                    help="the share of cases inside a rule that must meet it (default 0.95)")
     try:
         a = ap.parse_args(argv)
         if not os.path.isfile(os.path.join(a.dir, "results.jsonl")):
             raise FgtipError(f"{a.dir}/results.jsonl: missing; run the sweep first")
-        if not 0 < a.bound < 1:
-            raise FgtipError(f"--bound {a.bound}: a fraction in (0, 1)")
-        s = report.write(a.dir, a.bound)
+        for name, v in (("--bound", a.bound), ("--level", a.level)):
+            if not 0 < v < 1:
+                raise FgtipError(f"{name} {v}: a fraction in (0, 1)")
+        s = report.write(a.dir, a.bound, a.level)
     except FgtipError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
@@ -48,8 +55,26 @@ def report_main(argv: list[str]) -> int:
         print(f"{PROG}: {a.dir}: {e}", file=sys.stderr)
         return 2
     print(f"{s['cases']} cases, {s['good']} good -> {a.dir}/report/report.html")
+    print("  region: " + (s["region"] or f"no box with {100 * s['level']:.0f} % good cases"))
     for t in s["rules"]:
         print("  " + t)
+    return 0
+
+
+def relabel_main(argv: list[str]) -> int:
+    from fgtip.sweep.run import relabel
+    ap = OneLineParser(prog=f"python -m {PROG} relabel", description="each case's outcome again from its report.json")
+    ap.add_argument("dir", metavar="DIR")
+    try:
+        a = ap.parse_args(argv)
+        if not os.path.isfile(os.path.join(a.dir, "results.jsonl")):
+            raise FgtipError(f"{a.dir}/results.jsonl: missing; run the sweep first")
+        changed = relabel(a.dir)
+    except FgtipError as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 2
+    tally = Counter(changed.values())
+    print(f"{len(changed)} outcomes changed" + "".join(f"; {o} -> {n}: {k}" for (o, n), k in sorted(tally.items())))
     return 0
 
 
@@ -57,6 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["report"]:
         return report_main(argv[1:])
+    if argv[:1] == ["relabel"]:
+        return relabel_main(argv[1:])
     from fgtip.sweep.run import done_ids, sweep
     from fgtip.sweep.spec import load_spec
     try:
@@ -65,8 +92,9 @@ def main(argv: list[str] | None = None) -> int:
             raise FgtipError(f"--workers {a.workers}: must be >= 1")
         spec = load_spec(a.spec)
         cases = spec.cases()
-        before = len(done_ids(a.out)) if a.out else 0
-        rows = sweep(cases, a.out, a.backend, a.workers, a.address, progress=not a.quiet)
+        ids = {c.id for c in cases}
+        before = len(done_ids(a.out, a.retry_faults) & ids)
+        rows = sweep(cases, a.out, a.backend, a.workers, a.address, progress=not a.quiet, retry_faults=a.retry_faults)
     except FgtipError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2

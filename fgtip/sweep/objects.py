@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 SHAPES = ("box", "cylinder")
+MU_F_CELL = 0.9  # drivers.sim.world.WorldSettings().finger_friction: the cell's own
 ARC_SEGMENTS = 8  # per quarter circle of a fillet
 RIM_SEGMENTS = 48  # around a cylinder
 
@@ -34,13 +35,14 @@ class Params:
     x_c_frac: float = 0.5  # the CoM from the near edge, a fraction of W in (0.05, 0.95)
     z_c_frac: float = 0.45  # the CoM's height, a fraction of H in (0.05, 0.95)
     mu_t: float = 0.3  # object-table friction (the URDF's; the cell's table has 1), 0.05-1
+    mu_f: float = MU_F_CELL  # fingertip-object friction (the sim cell's finger set to it), 0.1-1.5
     x: float = 0.45  # [m] {P} in {B}
     y: float = 0.0  # [m]
     yaw: float = 0.0  # [rad]
 
     def __post_init__(self):
         lims = {"W": (0.04, 0.30), "D": (0.04, 0.30), "H": (0.08, 0.50), "m": (0.1, 6.0), "x_c_frac": (0.05, 0.95),
-                "z_c_frac": (0.05, 0.95), "mu_t": (0.05, 1.0)}
+                "z_c_frac": (0.05, 0.95), "mu_t": (0.05, 1.0), "mu_f": (0.1, 1.5)}
         if self.shape not in SHAPES:
             raise ValueError(f"shape = {self.shape!r}: one of {', '.join(SHAPES)}")
         for k, (lo, hi) in lims.items():

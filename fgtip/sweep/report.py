@@ -1,12 +1,22 @@
-"""What a sweep's results.jsonl says: the admissible region as one-parameter inequalities, the
-outcomes and errors over pairs of swept parameters (matplotlib PNGs), and an HTML page.
+"""What a sweep's results.jsonl says: the admissible region as inequalities read off the data,
+the outcomes and errors over pairs of swept parameters (matplotlib PNGs), and an HTML page.
 
 A case is **good** when its session completed and |error| of each of m, z_c and mu_t is within
-`bound` (3 % by default, issue 6's bar). For each swept numeric parameter p the rule "p <= t" (or
-"p >= t") is the widest one whose every case is good, stated with the number of cases that
-support it and how many cases lie outside it; a parameter whose good cases are not on one side
-gives no rule. The rules are read off the data, one parameter at a time: they say where the
-sweep saw the method work, not why."""
+`bound` (3 % by default, issue 6's bar). Faults (the sweep's, not the method's) are left out.
+
+- One-parameter rules, per criterion (good; complete; |m|, |z_c|, |mu_t| error within the bound
+  among the complete cases): along each swept parameter p, the widest "p <= t" (or "p >= t")
+  inside which at least `level` (95 %) of the cases meet the criterion, with at least
+  `min_support` cases; stated with the count, its Clopper-Pearson 95 % interval and the rate
+  outside. A parameter whose rule would keep every case, or whose outside does as well as its
+  inside, gives none. The tolerance is what lets a rule through the other parameters' failures
+  on Latin-hypercube data (a low-mu_t table slide beside a fine fillet).
+- The region: a box over all swept parameters at once, by peeling (Friedman & Fisher's PRIM
+  without pasting): repeatedly cut off the `peel` fraction of the remaining cases at whichever
+  side of whichever parameter leaves the highest rate of good cases; the box is the widest on
+  that path with at least `level` good and `min_support` cases, stated by the sides it cut.
+
+They say where the sweep saw the method work, not why."""
 from __future__ import annotations
 
 import html
@@ -15,40 +25,84 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import binomtest, fisher_exact
 
-from fgtip.sweep.run import RESULTS
+from fgtip.sweep.run import RESULTS, latest
 
 JUDGED = ("m", "z_c", "mu_t")
+CRITERIA = ("good", "complete") + JUDGED
 
 
 @dataclass(frozen=True)
 class Rule:
+    criterion: str  # CRITERIA: what the cases inside meet
     param: str
     op: str  # "<=" | ">="
     bound: float  # the inequality's threshold, in the parameter's unit
-    support: int  # good cases inside the rule (all of the cases inside)
-    outside: int  # cases outside the rule
-    outside_good: int  # of which good
+    inside: int  # cases inside the rule (of the criterion's population)
+    inside_ok: int  # of which meet the criterion
+    outside: int
+    outside_ok: int
+    ci95: tuple[float, float]  # Clopper-Pearson interval of inside_ok / inside
 
     def text(self, err_bound: float) -> str:
-        return (f"{self.param} {self.op} {self.bound:g} keeps every case complete with m, z_c and mu_t within "
-                f"{100 * err_bound:.0f} % ({self.support} cases; outside it {self.outside_good} of {self.outside} good)")
+        return (f"{self.param} {self.op} {self.bound:.3g}: {describe(self.criterion, err_bound)} in {self.inside_ok} of "
+                f"{self.inside} {population(self.criterion)} ({_ci(self.ci95)}); outside it {self.outside_ok} of {self.outside}")
+
+
+@dataclass(frozen=True)
+class Region:
+    sides: tuple[tuple[str, str, float], ...]  # (param, op, bound): the sides the peeling cut
+    inside: int
+    inside_ok: int  # good cases inside
+    ci95: tuple[float, float]
+    outside: int
+    outside_ok: int
+
+    def text(self, err_bound: float) -> str:
+        box = " and ".join(f"{p} {op} {b:.3g}" for p, op, b in self.sides) or "the whole sweep"
+        return (f"{box}: {describe('good', err_bound)} in {self.inside_ok} of {self.inside} cases ({_ci(self.ci95)}); "
+                f"outside it {self.outside_ok} of {self.outside}")
+
+
+def describe(criterion: str, err_bound: float) -> str:
+    b = f"{100 * err_bound:.0f} %"
+    return {"good": f"complete with m, z_c and mu_t within {b}", "complete": "complete"}.get(
+        criterion, f"|{criterion} error| <= {b}")
+
+
+def population(criterion: str) -> str:
+    return "complete cases" if criterion in JUDGED else "cases"
+
+
+def _ci(ci: tuple[float, float]) -> str:
+    return f"95 % CI {100 * ci[0]:.0f}-{100 * ci[1]:.0f} %"
+
+
+def clopper_pearson(k: int, n: int) -> tuple[float, float]:
+    c = binomtest(k, n).proportion_ci(0.95, method="exact")
+    return float(c.low), float(c.high)
 
 
 def load(out: str) -> list[dict]:
-    rows = []
-    with open(os.path.join(out, RESULTS)) as f:
-        for line in f:
-            try:
-                rows.append(json.loads(line))
-            except ValueError:
-                continue  # a line cut short by a kill
-    return rows
+    """Each case's last row (a retried fault's new row stands over the old)."""
+    return list(latest(out).values())
 
 
 def good(row: dict, bound: float) -> bool:
     e = row.get("errors") or {}
     return row.get("outcome") == "complete" and all(e.get(k) is not None and abs(e[k]) <= bound for k in JUDGED)
+
+
+def judged(rows: list[dict], criterion: str, bound: float) -> tuple[list[dict], np.ndarray]:
+    """The criterion's population (no faults; the complete cases for an error) and who meets it."""
+    rows = [r for r in rows if r.get("outcome") != "fault"]
+    if criterion == "good":
+        return rows, np.array([good(r, bound) for r in rows], bool)
+    if criterion == "complete":
+        return rows, np.array([r.get("outcome") == "complete" for r in rows], bool)
+    rows = [r for r in rows if r.get("outcome") == "complete" and (r.get("errors") or {}).get(criterion) is not None]
+    return rows, np.array([abs(r["errors"][criterion]) <= bound for r in rows], bool)
 
 
 def swept(rows: list[dict]) -> list[str]:
@@ -61,26 +115,135 @@ def swept(rows: list[dict]) -> list[str]:
     return out
 
 
-def rules(rows: list[dict], bound: float = 0.03) -> list[Rule]:
+def rules(rows: list[dict], bound: float = 0.03, level: float = 0.95, min_support: int = 5,
+          criteria: tuple[str, ...] = CRITERIA, alpha: float = 0.05) -> list[Rule]:
     out = []
-    ok = np.array([good(r, bound) for r in rows])
-    for k in swept(rows):
-        v = np.array([r["params"][k] for r in rows], float)
-        for op in ("<=", ">="):
-            order = np.unique(v) if op == "<=" else np.unique(v)[::-1]
-            best = None
-            for t in order:
-                inside = v <= t if op == "<=" else v >= t
-                if not ok[inside].all():
-                    break
-                best = t
-            if best is None:
-                continue
-            inside = v <= best if op == "<=" else v >= best
-            if inside.all():
-                continue  # the whole sweep: no boundary along this parameter
-            out.append(Rule(k, op, float(best), int(inside.sum()), int((~inside).sum()), int(ok[~inside].sum())))
-    return sorted(out, key=lambda r: -r.support)
+    names = swept(rows)
+    tests = 2 * len(names)  # Bonferroni over the parameters and sides tried for a criterion
+    for crit in criteria:
+        pop, ok = judged(rows, crit, bound)
+        if not pop:
+            continue
+        for k in names:
+            v = np.array([r["params"][k] for r in pop], float)
+            for op in ("<=", ">="):
+                best = None
+                for t in np.unique(v):
+                    inside = v <= t if op == "<=" else v >= t
+                    n = int(inside.sum())
+                    if n >= min_support and ok[inside].sum() >= level * n and (
+                            best is None or (t > best if op == "<=" else t < best)):
+                        best = t
+                if best is None:
+                    continue
+                inside = v <= best if op == "<=" else v >= best
+                n, n_ok = int(inside.sum()), int(ok[inside].sum())
+                m, m_ok = int((~inside).sum()), int(ok[~inside].sum())
+                if m == 0 or fisher_exact([[n_ok, n - n_ok], [m_ok, m - m_ok]], alternative="greater")[1] >= alpha / tests:
+                    continue  # the whole sweep, or outside not worse beyond chance: no boundary along this parameter
+                out.append(Rule(crit, k, op, float(best), n, n_ok, m, m_ok, clopper_pearson(n_ok, n)))
+    return sorted(out, key=lambda r: (CRITERIA.index(r.criterion), -r.inside))
+
+
+def region(rows: list[dict], bound: float = 0.03, level: float = 0.95, min_support: int = 5,
+           peel: float = 0.05) -> Region | None:
+    """The peeled box of good cases (see the module's docstring); None when no box on the path
+    has `level` good."""
+    pop, ok = judged(rows, "good", bound)
+    names = swept(pop)
+    if not pop or not names:
+        return None
+    X = np.array([[r["params"][k] for k in names] for r in pop], float)
+    keep = np.ones(len(pop), bool)
+    sides: dict[tuple[int, str], float] = {}
+    path = [(keep.copy(), dict(sides))]
+    while keep.sum() > min_support:
+        best = None
+        for j in range(len(names)):
+            x = X[keep, j]
+            n_cut = max(1, int(round(peel * keep.sum())))
+            for op, t in (("<=", np.sort(x)[::-1][n_cut - 1]), (">=", np.sort(x)[n_cut - 1])):
+                # "<=": cut the n_cut largest; the kept side is below them
+                k2 = keep & ((X[:, j] < t) if op == "<=" else (X[:, j] > t))
+                if k2.sum() < min_support or k2.sum() == keep.sum():
+                    continue
+                rate = ok[k2].mean()
+                if best is None or rate > best[0]:
+                    best = (rate, j, op, k2)
+        if best is None:
+            break
+        _, j, op, keep = best
+        kept = X[keep, j]
+        sides[(j, op)] = float(kept.max() if op == "<=" else kept.min())
+        path.append((keep.copy(), dict(sides)))
+    def inside(sd):
+        k2 = np.ones(len(pop), bool)
+        for (j, op), b in sd.items():
+            k2 &= (X[:, j] <= b) if op == "<=" else (X[:, j] >= b)
+        return k2
+
+    def holds(k2):
+        return k2.sum() >= min_support and ok[k2].sum() >= level * k2.sum()
+    first = next((d for k2, d in path if holds(k2)), None)  # the widest box on the path that holds (the path narrows)
+    if first is None:
+        return None
+    sd = first
+    while sd:  # then drop the sides it holds without, widest result first (peeling cuts sides that do not matter)
+        wider = [(int(inside(d).sum()), d) for d in ({q: b for q, b in sd.items() if q != side} for side in sd)]
+        wider = [(n, d) for n, d in wider if holds(inside(d))]
+        if not wider:
+            break
+        sd = max(wider, key=lambda t: t[0])[1]
+    k2 = inside(sd)
+    n, n_ok, m, m_ok = int(k2.sum()), int(ok[k2].sum()), int((~k2).sum()), int(ok[~k2].sum())
+    cut = tuple((names[j], op, b) for (j, op), b in sorted(sd.items(), key=lambda kv: (names[kv[0][0]], kv[0][1])))
+    return Region(cut, n, n_ok, clopper_pearson(n_ok, n), m, m_ok)
+
+
+def coverage(rows: list[dict]) -> dict:
+    """Per parameter, how many complete cases' 95 % intervals hold the truth, of how many."""
+    out = {}
+    for k in ("m", "z_c", "x_c", "mu_t"):
+        c = [r["covered"][k] for r in rows if r.get("outcome") == "complete" and (r.get("covered") or {}).get(k) is not None]
+        if c:
+            out[k] = {"held": int(sum(c)), "of": len(c)}
+    return out
+
+
+def policy_table(rows: list[dict], bound: float = 0.03) -> dict | None:
+    """Per policy, over the objects run under every policy of the sweep (the same objects and
+    seeds): success, attempts per edge, press forces, limit violations, errors. None with one."""
+    pols = sorted({r.get("policy", "planner") for r in rows})
+    if len(pols) < 2:
+        return None
+    by_obj: dict[str, dict[str, dict]] = {}
+    for r in rows:
+        by_obj.setdefault(r.get("object", r["id"]), {})[r.get("policy", "planner")] = r
+    paired = [o for o in by_obj.values() if set(o) == set(pols) and all(x.get("outcome") != "fault" for x in o.values())]
+    both = [o for o in paired if all(x["outcome"] == "complete" for x in o.values())]
+    table = {"objects": len(paired), "complete_under_all": len(both), "policies": {}}
+    for p in pols:
+        rs = [o[p] for o in paired]
+        edges = [max(r.get("edges") or 1, 1) for r in rs]
+        per_edge = [r.get("attempts", 0) / e for r, e in zip(rs, edges)]
+        on_both = [o[p] for o in both]
+
+        def med(k, on=on_both):
+            v = [abs(r["errors"][k]) for r in on if (r.get("errors") or {}).get(k) is not None]
+            return float(np.median(v)) if v else None
+        table["policies"][p] = {
+            "complete": sum(r["outcome"] == "complete" for r in rs),
+            "good": sum(good(r, bound) for r in rs),
+            "attempts_per_edge": float(np.mean(per_edge)),
+            "attempts_per_edge_complete_under_all": float(np.mean([r.get("attempts", 0) / max(r.get("edges") or 1, 1)
+                                                                   for r in on_both])) if on_both else None,
+            "press_total_N": float(np.mean([r.get("press_total_N") or 0.0 for r in rs])),
+            "press_max_N": float(max((r.get("press_N") or 0.0 for r in rs), default=0.0)),
+            "limit_violations": int(sum(r.get("violations") or 0 for r in rs)),
+            "median_abs_error_complete_under_all": {k: med(k) for k in JUDGED},
+            "outcomes": {k: sum(r["outcome"] == k for r in rs) for k in sorted({r["outcome"] for r in rs})},
+        }
+    return table
 
 
 def plots(rows: list[dict], out_dir: str, bound: float = 0.03) -> list[str]:
@@ -116,20 +279,23 @@ def plots(rows: list[dict], out_dir: str, bound: float = 0.03) -> list[str]:
     return files
 
 
-def write(out: str, bound: float = 0.03) -> dict:
+def write(out: str, bound: float = 0.03, level: float = 0.95) -> dict:
     """report.json, report.html and the plots in out/report/; returns the summary."""
     rows = load(out)
     if not rows:
         raise ValueError(f"{os.path.join(out, RESULTS)}: no cases")
     d = os.path.join(out, "report")
     os.makedirs(d, exist_ok=True)
-    rs = rules(rows, bound)
+    rs = rules(rows, bound, level)
+    box = region(rows, bound, level)
     counts: dict[str, int] = {}
     for r in rows:
         counts[r.get("outcome", "?")] = counts.get(r.get("outcome", "?"), 0) + 1
     walls = [r["wall_s"] for r in rows if isinstance(r.get("wall_s"), (int, float))]
     summary = {"cases": len(rows), "outcomes": counts, "good": sum(good(r, bound) for r in rows), "bound": bound,
-               "swept": swept(rows), "rules": [r.text(bound) for r in rs],
+               "level": level, "swept": swept(rows),
+               "region": None if box is None else box.text(bound), "rules": [r.text(bound) for r in rs],
+               "coverage_95": coverage(rows), "policy_table": policy_table(rows, bound),
                "case_wall_s": {"mean": float(np.mean(walls)) if walls else None, "sum": float(np.sum(walls)) if walls else None}}
     pngs = plots(rows, d, bound)
     with open(os.path.join(d, "report.json"), "w") as f:
@@ -139,14 +305,40 @@ def write(out: str, bound: float = 0.03) -> dict:
     return summary
 
 
+def _policy_html(t: dict | None) -> str:
+    if not t:
+        return ""
+    pols = list(t["policies"])
+    rows = [("complete", "complete", "{:d}"), ("good", "good", "{:d}"), ("attempts per edge", "attempts_per_edge", "{:.2f}"),
+            ("  (objects complete under all)", "attempts_per_edge_complete_under_all", "{:.2f}"),
+            ("total press per case [N]", "press_total_N", "{:.1f}"), ("largest press [N]", "press_max_N", "{:.1f}"),
+            ("presses beyond the limits", "limit_violations", "{:d}")]
+    out = [f"<h2>Policies on the same {t['objects']} objects and seeds</h2><table><tr><th></th>"
+           + "".join(f"<th>{html.escape(p)}</th>" for p in pols) + "</tr>"]
+    for label, key, fmt in rows:
+        out.append(f"<tr><td>{html.escape(label)}</td>" + "".join(
+            "<td>–</td>" if t["policies"][p][key] is None else f"<td>{fmt.format(t['policies'][p][key])}</td>"
+            for p in pols) + "</tr>")
+    for k in JUDGED:
+        out.append(f"<tr><td>median |{k} error| (complete under all: {t['complete_under_all']})</td>" + "".join(
+            "<td>–</td>" if t["policies"][p]["median_abs_error_complete_under_all"][k] is None
+            else f"<td>{100 * t['policies'][p]['median_abs_error_complete_under_all'][k]:.2f} %</td>" for p in pols) + "</tr>")
+    return "".join(out) + "</table>"
+
+
 def _html(s: dict, pngs: list[str], rows: list[dict], bound: float) -> str:
     def pct(v):
         return "–" if v is None else f"{100 * v:+.1f} %"
     tally = ", ".join(f"{html.escape(k)} {v}" for k, v in sorted(s["outcomes"].items()))
     head = (f"<h1>Sweep: {s['cases']} cases</h1><p>" + tally
             + f"; good (complete, m, z_c, mu_t within {100 * bound:.0f} %): {s['good']}</p>")
-    rule = "<h2>Admissible region, read off the data</h2><ul>" + "".join(
-        f"<li>{html.escape(t)}</li>" for t in s["rules"]) + "</ul>" if s["rules"] else "<p>No one-parameter rule.</p>"
+    rule = ("<h2>Admissible region, read off the data</h2><p>" + html.escape(s["region"] or "no box with "
+            f"{100 * s['level']:.0f} % good cases") + "</p><h3>One parameter at a time</h3><ul>" + "".join(
+        f"<li>{html.escape(t)}</li>" for t in s["rules"]) + "</ul>" if s["rules"] else "<p>No one-parameter rule.</p>")
+    cov = s.get("coverage_95") or {}
+    rule += ("<p>95 % intervals holding the truth (complete cases): " + ", ".join(
+        f"{k} {v['held']} of {v['of']}" for k, v in cov.items()) + "</p>") if cov else ""
+    rule += _policy_html(s.get("policy_table"))
     figs = "".join(f'<img src="{html.escape(p)}" alt="{html.escape(p)}">' for p in pngs)
     cols = s["swept"]
     table = ("<table><tr><th>id</th>" + "".join(f"<th>{html.escape(c)}</th>" for c in cols)

@@ -20,15 +20,15 @@ PARAMS = ("m", "z_c", "x_c", "mu_t")
 
 
 def outcome(rep: dict) -> str:
-    """A session's report in one word: complete | unreachable | no_slide | finger_slip | table_slide |
-    no_tip | roll | failed."""
+    """A session's report in one word: complete | unreachable | roll | finger_slip | table_slide |
+    no_tip | no_slide | lost | failed (in that order of precedence)."""
     s = rep.get("session", {})
     if s.get("status") == "complete":
         return "complete"
     why = " ".join(s.get("why", [])).lower()
     m1 = (s.get("mode1") or {}).get("result", "")
     attempts = [a.get("outcome") for t in rep.get("trials", []) for a in t.get("press_attempts", [])]
-    if m1 == "unreachable" or "reach" in why:
+    if m1 == "unreachable" or "cannot be reached" in why or "within reach" in why:
         return "unreachable"
     if "yaw" in why or "roll" in why or "swirl" in why:
         return "roll"
@@ -36,10 +36,12 @@ def outcome(rep: dict) -> str:
         return "finger_slip"
     if attempts and attempts[-1] == "table_slid":
         return "table_slide"
-    if "no press-and-pull tipped" in why:
+    if "no press-and-pull tipped" in why or "no press within the limits" in why or "beyond the limit" in why:
         return "no_tip"
     if "mode 1 did not slide" in why:
         return "no_slide"
+    if "perception" in why or "no cluster" in why or "into view" in why:
+        return "lost"  # vision lost the object: it fell, rolled away or left the cameras' view
     return "failed"
 
 
@@ -50,6 +52,7 @@ def run_case(case: Case, out: str) -> dict:
     row = _head(case)
     d = os.path.join(out, "cases", case.id)
     try:
+        _set_aside(os.path.join(d, "session"))
         urdf = write_urdf(case.params, d)
         rep = _session(urdf, case, os.path.join(d, "session"))
         row["outcome"] = outcome(rep)
@@ -61,7 +64,10 @@ def run_case(case: Case, out: str) -> dict:
                               else None) for k in PARAMS}
         att = [a for t in rep.get("trials", []) for a in t.get("press_attempts", [])]
         row["attempts"] = len(att)
+        row["edges"] = len(rep.get("trials", []))
         row["press_N"] = max((a.get("press_N", 0.0) for a in att), default=None)
+        row["press_total_N"] = sum(a.get("press_N", 0.0) for a in att)
+        row["violations"] = sum(t.get("limit_violations", 0) for t in rep.get("trials", []))
     except Exception as e:  # noqa: BLE001 - a sweep records any failure of a case and goes on
         row.update(outcome="fault", error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc(limit=4))
     row["wall_s"] = time.perf_counter() - t0
@@ -69,32 +75,80 @@ def run_case(case: Case, out: str) -> dict:
 
 
 def _session(urdf: str, case: Case, out: str) -> dict:
+    from dataclasses import replace
+
     from core.cli import quiet_native_stderr
+    from drivers.sim.world import WorldSettings
     from fgtip.session.execute import execute
     from fgtip.session.runner import SessionSettings
     from fgtip.session.sim_rig import SimRig
     from fgtip.session.trial_dir import SessionDirectory
     with quiet_native_stderr():
-        rig = SimRig(urdf, case.params.pose(), seed=case.seed)
+        rig = SimRig(urdf, case.params.pose(), seed=case.seed,
+                     world=replace(WorldSettings(), finger_friction=case.params.mu_f))
         try:
-            rep, _ = execute(rig, SessionDirectory(out), SessionSettings(trials=case.trials, seed=case.seed), record=False)
+            rep, _ = execute(rig, SessionDirectory(out), SessionSettings(trials=case.trials, seed=case.seed,
+                                                                  policy=case.policy), record=False)
         finally:
             rig.close()
     return rep
 
 
-def done_ids(out: str) -> set[str]:
-    """The cases results.jsonl already holds (a line cut short by a kill is not one)."""
+def relabel(out: str) -> dict[str, tuple[str, str]]:
+    """Each row's outcome again from its case's report.json by this version's `outcome` (for a
+    sweep run before the one-word outcomes changed); results.jsonl rewritten, the old one kept as
+    results.jsonl.before-relabel. Returns {id: (old, new)} of the rows that changed. Not while a
+    sweep is appending to out."""
     path = os.path.join(out, RESULTS)
-    ids = set()
+    rows = list(latest(out).values())
+    changed = {}
+    for r in rows:
+        rep_path = os.path.join(out, "cases", r["id"], "session", "report.json")
+        if r.get("outcome") == "fault" or not os.path.exists(rep_path):
+            continue
+        with open(rep_path) as f:
+            new = outcome(json.load(f))
+        if new != r["outcome"]:
+            changed[r["id"]] = (r["outcome"], new)
+            r["outcome"] = new
+    if changed:
+        os.replace(path, path + ".before-relabel")
+        with open(path + ".tmp", "w") as f:
+            f.write("".join(json.dumps(r) + "\n" for r in rows))
+        os.replace(path + ".tmp", path)
+    return changed
+
+
+def _set_aside(session: str) -> None:
+    """A session directory left by a run killed in this case (its row never written) is kept as
+    session.interrupted (the one before it replaced), so the case runs again in a new one."""
+    if os.path.exists(session):
+        import shutil
+        old = session + ".interrupted"
+        if os.path.exists(old):
+            shutil.rmtree(old)
+        os.replace(session, old)
+
+
+def done_ids(out: str, retry_faults: bool = False) -> set[str]:
+    """The cases results.jsonl already holds (a line cut short by a kill is not one); with
+    retry_faults, not those whose last row is a fault."""
+    return {i for i, r in latest(out).items() if not (retry_faults and r.get("outcome") == "fault")}
+
+
+def latest(out: str) -> dict[str, dict]:
+    """Each case's last row in results.jsonl (a retried fault's new row stands over the old)."""
+    path = os.path.join(out, RESULTS)
+    rows: dict[str, dict] = {}
     if os.path.exists(path):
         with open(path) as f:
             for line in f:
                 try:
-                    ids.add(json.loads(line)["id"])
+                    r = json.loads(line)
+                    rows[r["id"]] = r
                 except (ValueError, KeyError, TypeError):
-                    continue
-    return ids
+                    continue  # a line cut short by a kill
+    return rows
 
 
 def append(out: str, row: dict) -> None:
@@ -113,11 +167,12 @@ def _progress(done: int, total: int, t0: float, stream=sys.stderr) -> None:
 
 
 def sweep(cases: list[Case], out: str, backend: str = "local", workers: int | None = None, address: str | None = None,
-          case_fn=run_case, progress: bool = True) -> list[dict]:
-    """Run the cases results.jsonl in out does not hold yet; returns the new rows (in the order
-    they finished). case_fn(case, out) -> row: run_case, or a stand-in in tests."""
+          case_fn=run_case, progress: bool = True, retry_faults: bool = False) -> list[dict]:
+    """Run the cases results.jsonl in out does not hold yet (retry_faults: and those that were
+    faults); returns the new rows (in the order they finished). case_fn(case, out) -> row:
+    run_case, or a stand-in in tests."""
     os.makedirs(out, exist_ok=True)
-    have = done_ids(out)
+    have = done_ids(out, retry_faults)
     todo = [c for c in cases if c.id not in have]
     rows, t0 = [], time.perf_counter()
 
@@ -172,5 +227,5 @@ def _fault(case: Case, e: BaseException) -> dict:
 
 def _head(case: Case) -> dict:
     """What every row of a case starts with, whatever became of it."""
-    return {"id": case.id, "params": case.params.as_dict(), "seed": case.seed, "trials": case.trials,
-            "truth": case.params.truth()}
+    return {"id": case.id, "object": case.object or case.id, "policy": case.policy, "params": case.params.as_dict(),
+            "seed": case.seed, "trials": case.trials, "truth": case.params.truth()}

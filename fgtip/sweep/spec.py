@@ -4,7 +4,8 @@
     seed = 0            # of the Latin hypercube and of each case's session
     trials = 1          # press-and-pull trials per case
     lhs_cases = 0       # Latin-hypercube samples over the `range` parameters (0: none are ranges)
-    policy = "planner"  # the press policy (only the planner's so far)
+    policy = "planner"  # the press policy: planner, paper (the paper's 5 N x1.25 rule), or a list:
+                        # each object under each, with the same seed
 
     [params]
     shape = "box"                 # fixed
@@ -25,9 +26,9 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from core.errors import FgtipError
-from fgtip.sweep.objects import Params
+from fgtip.sweep.objects import MU_F_CELL, Params
 
-POLICIES = ("planner",)
+POLICIES = ("planner", "paper")
 
 
 class SpecError(FgtipError):
@@ -38,8 +39,10 @@ class SpecError(FgtipError):
 class Case:
     id: str  # 12 hex digits of the parameters' and the seed's hash
     params: Params
-    seed: int  # the session's --seed: from the id, so a case keeps it whatever the spec's order
+    seed: int  # the session's --seed: from the object's id, so a case keeps it whatever the spec's order
     trials: int
+    policy: str = "planner"
+    object: str = ""  # the object's id (params, seed, trials): the same for each policy, so are the seed and the sim's noise
 
 
 @dataclass(frozen=True)
@@ -47,7 +50,7 @@ class Spec:
     path: str
     seed: int
     trials: int
-    policy: str
+    policies: tuple[str, ...]  # each object is run under each
     fixed: dict
     grids: dict  # name -> list of values
     ranges: dict  # name -> (lo, hi)
@@ -68,10 +71,21 @@ class Spec:
             for d in draws:
                 values = {**self.fixed, **dict(zip(grid_names, combo)), **d}
                 p = Params(**values)
-                key = json.dumps({"params": p.as_dict(), "seed": self.seed, "trials": self.trials}, sort_keys=True)
-                cid = hashlib.sha256(key.encode()).hexdigest()[:12]
-                out.append(Case(cid, p, int(cid, 16) % 2 ** 31, self.trials))  # the seed goes with the id, not the order
+                key = json.dumps({"params": _id_params(p), "seed": self.seed, "trials": self.trials}, sort_keys=True)
+                oid = hashlib.sha256(key.encode()).hexdigest()[:12]
+                for policy in self.policies:  # the seed goes with the object, not the order or the policy
+                    cid = oid if policy == "planner" else f"{oid}-{policy}"
+                    out.append(Case(cid, p, int(oid, 16) % 2 ** 31, self.trials, policy, oid))
         return out
+
+
+def _id_params(p: Params) -> dict:
+    """The parameters a case's id hashes: all of them, except mu_f at the cell's own value (it
+    came after the first sweeps were run: their ids, and so their results, stay valid)."""
+    d = p.as_dict()
+    if d["mu_f"] == MU_F_CELL:
+        del d["mu_f"]
+    return d
 
 
 def load_spec(path: str) -> Spec:
@@ -97,8 +111,9 @@ def load_spec(path: str) -> Spec:
         return v
     seed, trials, lhs = integer("seed", 0, 0), integer("trials", 1, 1), integer("lhs_cases", 0, 0)
     policy = sweep.get("policy", "planner")
-    if policy not in POLICIES:
-        raise SpecError(f"{path}: [sweep] policy = {policy!r}: one of {', '.join(POLICIES)}")
+    policies = tuple(policy) if isinstance(policy, list) else (policy,)
+    if not policies or len(set(policies)) != len(policies) or any(p not in POLICIES for p in policies):
+        raise SpecError(f"{path}: [sweep] policy = {policy!r}: one of {', '.join(POLICIES)}, or a list of them")
     known = {f.name: f.type for f in fields(Params)}
     fixed, grids, ranges = {}, {}, {}
     for name, v in params.items():
@@ -118,7 +133,7 @@ def load_spec(path: str) -> Spec:
             fixed[name] = v
     if ranges and lhs == 0:
         raise SpecError(f"{path}: [sweep] lhs_cases: the ranges {', '.join(ranges)} need lhs_cases > 0")
-    spec = Spec(path, seed, trials, policy, fixed, grids, ranges, lhs)
+    spec = Spec(path, seed, trials, policies, fixed, grids, ranges, lhs)
     try:
         spec.cases()
     except (TypeError, ValueError) as e:

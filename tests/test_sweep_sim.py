@@ -1,0 +1,44 @@
+"""fgtip.sweep in the sim cell: a case's finger friction reaches the cell, and a case under the
+paper's rule is executed by the session within the force limits (slow: a whole session)."""
+from __future__ import annotations
+
+import pytest
+
+from fgtip.sweep.objects import Params, write_urdf
+
+pytestmark = pytest.mark.sim
+
+
+def test_the_finger_friction_of_a_case_is_the_sim_cell_s_finger_object_friction(tmp_path):
+    from dataclasses import replace
+
+    import pybullet as pb
+
+    from drivers.sim.world import WorldSettings
+    from fgtip.session.sim_rig import SimRig
+    from fgtip.sweep.objects import MU_F_CELL
+    assert WorldSettings().finger_friction == MU_F_CELL  # a case at the default is the cell as it is
+    p = Params(mu_t=0.4, mu_f=0.35)
+    rig = SimRig(write_urdf(p, str(tmp_path)), p.pose(), world=replace(WorldSettings(), finger_friction=p.mu_f))
+    try:
+        w = rig.world
+        tip = pb.getDynamicsInfo(w.robot, w.tip_link, physicsClientId=w.client)[1]
+        assert tip * 0.4 == pytest.approx(0.35)  # pybullet multiplies the pair's frictions
+    finally:
+        rig.close()
+
+
+
+@pytest.mark.slow
+def test_a_case_under_the_paper_s_rule_presses_5_n_then_1_25_times_more_within_f_max(tmp_path):
+    from fgtip.sweep.run import run_case
+    from fgtip.sweep.spec import Case
+    p = Params(m=1.0, mu_t=0.4, mu_f=0.3, H=0.2)  # a slippery finger: 5 N slips
+    row = run_case(Case("paper-slip", p, 5, 1, "paper", "paper-slip"), str(tmp_path))
+    assert row["outcome"] == "complete", row.get("why")
+    rep = __import__("json").load(open(tmp_path / "cases" / "paper-slip" / "session" / "report.json"))
+    assert rep["session"]["policy"] == "paper"
+    presses = [a["press_N"] for t in rep["trials"] for a in t["press_attempts"]]
+    edges = [[a["press_N"] for a in t["press_attempts"]] for t in rep["trials"]]
+    assert len(presses) >= 3 and all(e == [round(5 * 1.25 ** k, 4) for k in range(len(e))] for e in edges), edges
+    assert max(presses) <= 30.0 and row["violations"] == 0
