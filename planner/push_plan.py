@@ -1,5 +1,5 @@
 """The Mode 1 push plan: low on the near face, into the object along -x_O at 5 mm/s, the finger
-45 deg down; it stops at a force above which the object would rather tip away (about its far
+45 deg down (or 60, 75 deg where 45 is out of reach); it stops at a force above which the object would rather tip away (about its far
 edge) than slide - then the session reports mu_t as a lower bound."""
 from __future__ import annotations
 
@@ -22,6 +22,10 @@ class PushSettings:
     push_max_N: float = 45.0  # arm and SI-65-5 (65 N in x, y) limit on the push
     epsilon: float = 0.05  # the stop force is this lower quantile of the tip-away force
     finger_down_deg: float = 45.0
+    # steeper fingers, tried in turn when the first is out of reach: near the robot a 45 deg finger
+    # puts the wrist over the base (joint 3 past its limit at x 0.34-0.38 m); at 60-75 deg the
+    # wrist stands over the contact instead. The contact is the same ball on the same face.
+    finger_down_alternatives_deg: tuple[float, ...] = (60.0, 75.0)
     clearance_m: float = 0.15  # the approach comes down onto the start from this far above
     approach_margin_m: float = 0.01  # the joint move to above the start keeps the arm this far off the object
     # every joint this far inside its limits: at joint 4's -160 deg stop the servo's first step
@@ -93,7 +97,20 @@ def plan_push(push_point: np.ndarray, push_direction: np.ndarray, tip_radius_m: 
     stop = s.push_max_N
     if tips_first.mean() > s.epsilon:
         stop = min(stop, float(np.quantile(tip_away_force(m[tips_first], lever_m[0], h), s.epsilon)))
-    R = push_orientation(d, s.finger_down_deg)
+    first = None
+    for deg in (s.finger_down_deg, *s.finger_down_alternatives_deg):
+        try:
+            return _push_at(contact, d, deg, stop, flange_T_tip, q_seed, s, obstacle)
+        except ArcError as e:
+            first = first or ArcError(f"{e} (finger {s.finger_down_deg:g} deg down; nor at "
+                                      f"{', '.join(f'{a:g}' for a in s.finger_down_alternatives_deg)} deg)"
+                                      if s.finger_down_alternatives_deg else str(e))
+    raise first
+
+
+def _push_at(contact: np.ndarray, d: np.ndarray, down_deg: float, stop: float, flange_T_tip: np.ndarray,
+             q_seed: np.ndarray, s: PushSettings, obstacle) -> PushPlan:
+    R = push_orientation(d, down_deg)
     poses = []
     for p in (contact - s.standoff_m * d, contact + s.travel_m * d):
         T = np.eye(4)

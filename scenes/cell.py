@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 from core.models import irb120 as K
 from drivers.sim.robot import HOME
 from drivers.sim.world import SimWorld
+from planner.push_plan import PushSettings, push_orientation
 from scenes.objects import ObjectError, ObjectSpec
 
 TABLE_X = (-0.6, 1.4)  # table extent in {B} [m] (SimWorld's table)
@@ -66,14 +67,16 @@ def place(world: SimWorld, spec: ObjectSpec, x: float, y: float, yaw: float) -> 
     return PlacedObject(spec, body, T)
 
 
-# The push finger 45 deg down towards +x_B, as the tests hold it (turned to face the object).
-_PUSH_45 = np.array([[0.5 ** 0.5, 0, 0.5 ** 0.5], [0, 1, 0], [-(0.5 ** 0.5), 0, 0.5 ** 0.5]])
+
+
+PUSH = PushSettings()
 
 
 def _check_reach(world: SimWorld, spec: ObjectSpec, x: float, y: float, base_R_object: np.ndarray) -> None:
     """The arm must reach the two points it will work at: the near edge's press point (12 mm in,
     the finger down or tilted up to 60 deg towards the robot, which brings a tall object's top
-    within reach) and low on the near face (the push, the finger 45 deg down). IK decides."""
+    within reach) and low on the near face (the push, the finger 45, 60 or 75 deg down: planner.push_plan's
+    angles). IK decides; the session's own check (fgtip.session.reach) plans the whole push and arc."""
     if math.hypot(x, y) < 0.2:
         raise ObjectError(f"pose ({x:.3f}, {y:.3f}): {math.hypot(x, y):.2f} m from the robot base, inside its footprint")
     x_P = base_R_object[:, 0]  # towards the robot at yaw 0
@@ -82,7 +85,8 @@ def _check_reach(world: SimWorld, spec: ObjectSpec, x: float, y: float, base_R_o
     face_robot = Rotation.from_euler("z", math.atan2(-x_P[1], -x_P[0])).as_matrix()  # finger x along -x_P
     press = [face_robot @ Rotation.from_euler("y", math.radians(90 - tilt)).as_matrix() for tilt in (0, 30, 45, 60)]
     targets = (("press point", edge - 0.012 * x_P + [0, 0, spec.top_height + r], press),
-               ("push point", edge + (r + 0.004) * x_P + [0, 0, 0.013], [face_robot @ _PUSH_45]))
+               ("push point", edge + (r + 0.004) * x_P + [0, 0, 0.013],
+                [push_orientation(-x_P, deg) for deg in (PUSH.finger_down_deg, *PUSH.finger_down_alternatives_deg)]))
     flange_T_tip = world.settings.tool.flange_T_tip()
     for what, p, rotations in targets:
         errors = []

@@ -8,7 +8,7 @@ import pytest
 from core.models.irb120 import LOWER, MAX_SPEED, UPPER, tool_pose
 from drivers.sim.irb120_urdf import ToolGeometry
 from planner.arc import ArcError, ArcSettings, EtaStop, plan_arc, plan_longest_arc, press_orientations, wrist_flipped
-from planner.push_plan import plan_push, tip_away_force
+from planner.push_plan import PushSettings, plan_push, tip_away_force
 from scenes.cameras import PARK
 
 pytestmark = pytest.mark.sim
@@ -156,3 +156,22 @@ def test_a_push_whose_nearest_branch_is_at_a_joint_limit_takes_the_other():
     margin = math.radians(PushSettings().limit_margin_deg)
     assert np.all(qs >= LOWER + margin) and np.all(qs <= UPPER - margin)
     assert np.abs(p.q_end - p.q_start).max() < 0.2  # one branch along the push
+
+
+def _finger_down_deg(p) -> float:
+    return math.degrees(math.asin(-p.base_R_tool[2, 0]))
+
+
+def test_a_push_near_the_robot_takes_a_steeper_finger_where_45_deg_is_out_of_reach():
+    near = ([0.30, 0.0, 0.013], [1.0, 0.0, 0.0], 0.010, (0.2, 2.0), (0.05, 0.01), T_TIP, PARK)
+    with pytest.raises(ArcError, match="the push cannot be reached"):
+        plan_push(*near, s=PushSettings(finger_down_alternatives_deg=()))  # 45 deg alone: joint 3 past its limit
+    p = plan_push(*near)
+    assert _finger_down_deg(p) in (pytest.approx(60.0), pytest.approx(75.0))
+    assert np.allclose(p.contact, [0.289, 0.0, 0.013])  # the same ball on the same face
+    assert _finger_down_deg(plan_push([0.40, 0.0, 0.013], *near[1:])) == pytest.approx(45.0)  # 45 where it reaches
+
+
+def test_a_push_out_of_reach_at_every_angle_names_them_all():
+    with pytest.raises(ArcError, match=r"finger 45 deg down; nor at 60, 75 deg"):
+        plan_push([0.12, 0.0, 0.013], [1.0, 0.0, 0.0], 0.010, (0.2, 2.0), (0.05, 0.01), T_TIP, PARK)

@@ -24,6 +24,9 @@ from fgtip.perception.result import Perception
 from fgtip.preprocess.push import SlipMeasurement
 from fgtip.session.mode1 import PushOutcome, run_push
 from fgtip.session.mode2 import AttemptResult, AttemptSettings, raised, run_attempt
+from fgtip.session.reach import Plans
+from fgtip.session.reach import problems as reach_problems
+from fgtip.session.reach import region as reach_region
 from fgtip.session.resume import RecordedSession, RecordedTrial, ResumeError, differs, set_aside
 from fgtip.session.rig import Rig, ToolCalibration
 from fgtip.session.slip_check import SlipCheck, SlipCheckSettings, edge_rest
@@ -212,6 +215,8 @@ class Session:
                 self.check_resumed(resume, rest)
             self.rec.meta = self.meta(rest)
             self.out.meta(self.rec.meta, self.clouds)
+            if not self.servable(rest):
+                return self.rec
             self.mode1(rest)
             if self.rec.fault:
                 return self.rec
@@ -305,6 +310,21 @@ class Session:
     def trial_meta(self, rest: Perception, edge: str) -> ObjectMeta:
         point, axis, _ = edge_geometry(rest, edge, self.width)
         return checked(replace(self.rec.meta, pivot=Pivot(point, axis, self.s.pivot_sd_m), edge=edge), f"{edge} edge")
+
+    def servable(self, rest: Perception) -> bool:
+        """The push and a near arc planned before anything moves at the object (fgtip.session.reach);
+        when they are not, the session ends here with where the object could stand."""
+        s = self.s
+        p = Plans(self.rig.tool.flange_T_tip, self.rig.park_q, self.rig.tool.fingertip_radius, self.m_range(rest),
+                  s.push, s.arc, s.far_min_tilt_deg, s.planner.max_candidates)
+        bad = self._phase("plan", reach_problems, rest, p)
+        if not bad:
+            return True
+        self.progress("plan", f"not servable where it stands: {bad[0]}; looking for where it would be")
+        where = self._phase("plan", reach_region, rest, p)
+        self.rec.fault = f"the object cannot be served where it stands: {bad[0]}; this arm serves it with {where}"
+        self.out.log("reach", result="unreachable", problems=bad, region=where)
+        return False
 
     # ---- Mode 1 ------------------------------------------------------------------------------
     def mode1(self, rest: Perception) -> None:

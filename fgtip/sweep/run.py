@@ -28,7 +28,7 @@ def outcome(rep: dict) -> str:
     why = " ".join(s.get("why", [])).lower()
     m1 = (s.get("mode1") or {}).get("result", "")
     attempts = [a.get("outcome") for t in rep.get("trials", []) for a in t.get("press_attempts", [])]
-    if m1 == "unreachable" or "cannot be reached" in why or "within reach" in why:
+    if m1 == "unreachable" or "cannot be reached" in why or "within reach" in why or "cannot be served" in why:
         return "unreachable"
     if "yaw" in why or "roll" in why or "swirl" in why:
         return "roll"

@@ -1,0 +1,113 @@
+"""Whether the arm can serve an object where it stands, asked before anything moves at it: the
+push of Mode 1 and a press-and-pull arc over the near edge planned from the first perception,
+as the session will plan them. When it cannot, the same plans for the same object moved over
+the table (the perceived geometry translated, its yaw kept) say where it could: the message
+names the span along x at its y and along y at its x.
+
+The plans are kinematic (inverse kinematics within the joint limits, the approach clear of the
+object): a pose they pass may still fail in the physics (a slide, a slip), one they refuse cannot
+work. The far edge is not asked: a session without it falls back to one pivot."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from core.errors import FgtipError
+from fgtip.perception.result import Perception, PressCandidate
+from planner.arc import ArcError, ArcSettings, plan_arc, press_orientations
+from planner.push_plan import PushSettings, plan_push
+
+
+@dataclass(frozen=True)
+class ReachSettings:
+    """Where the region is looked for, {B} [m]; the step of its search."""
+
+    x_span_m: tuple[float, float] = (0.22, 0.76)
+    y_span_m: tuple[float, float] = (-0.42, 0.42)
+    step_m: float = 0.03  # each position a push and an arc planned: ~0.1-0.3 s, most of it the refusals
+
+
+@dataclass(frozen=True)
+class Plans:
+    """The session's planning inputs (SessionSettings' and the rig's)."""
+
+    flange_T_tip: np.ndarray  # shape=(4, 4)
+    park_q: np.ndarray  # shape=(6,) the arm's joints where every move starts
+    tip_radius_m: float
+    m_range: tuple[float, float]  # [kg] the mass prior
+    push: PushSettings = PushSettings()
+    arc: ArcSettings = ArcSettings()
+    min_tilt_deg: float = 4.0  # an arc shorter than this does not count
+    max_candidates: int = 10
+
+
+def translated(rest: Perception, dx: float, dy: float) -> Perception:
+    """The perceived object moved by (dx, dy) [m] over the table, its yaw kept."""
+    d = np.array([dx, dy, 0.0])
+    return replace(rest, pivot_point=rest.pivot_point + d, push_point=rest.push_point + d,
+                   press_candidates=tuple(PressCandidate(c.point + d, c.h, c.a) for c in rest.press_candidates),
+                   com_xy_mean=rest.com_xy_mean + d[:2], footprint_hull=rest.footprint_hull + d[:rest.footprint_hull.shape[1]],
+                   object_points=rest.object_points + d if len(rest.object_points) else rest.object_points)
+
+
+def problems(rest: Perception, p: Plans) -> list[str]:
+    """What the arm cannot do for the object as perceived: [] when the push and a near arc plan."""
+    out = []
+    lever = ((rest.width if rest.width is not None else 2 * rest.x_c_prior[0]) - rest.x_c_prior[0], rest.x_c_prior[1])
+    try:
+        plan_push(rest.push_point, rest.push_direction, p.tip_radius_m, p.m_range, lever, p.flange_T_tip, p.park_q,
+                  p.push, obstacle=(rest.footprint_hull, rest.top_height))
+    except (ArcError, FgtipError) as e:
+        out.append(f"Mode 1's push: {e}")
+    first = None
+    for c in rest.press_candidates[: p.max_candidates]:
+        try:  # the shortest arc the session takes: a longer one starts with its waypoints
+            plan_arc(rest.pivot_point, rest.pivot_axis, c.point + [0.0, 0.0, p.tip_radius_m], p.flange_T_tip,
+                     p.park_q, press_orientations(rest.x_O), p.arc, theta_max_rad=math.radians(p.min_tilt_deg))
+            break
+        except ArcError as e:
+            first = first or str(e)
+    else:
+        out.append("the press over the near edge: " + (first or "no press candidates"))
+    return out
+
+
+def _span(ok: list[tuple[float, bool]], at: float) -> tuple[float, float] | None:
+    """The run of passing positions nearest `at` (contiguous on the grid)."""
+    runs, cur = [], []
+    for v, good in ok:
+        if good:
+            cur.append(v)
+        elif cur:
+            runs.append(cur)
+            cur = []
+    if cur:
+        runs.append(cur)
+    if not runs:
+        return None
+    best = min(runs, key=lambda r: min(abs(v - at) for v in r))
+    return best[0], best[-1]
+
+
+def region(rest: Perception, p: Plans, s: ReachSettings = ReachSettings()) -> str:
+    """Where the same object could stand, in words: the span along x (at its y) and along y (at
+    its x) of the pivot point over which the plans pass."""
+    x0, y0 = float(rest.pivot_point[0]), float(rest.pivot_point[1])
+    c = rest.com_xy_mean  # the object's middle, not its edge, is what a user places
+    cx, cy = float(c[0]) - x0, float(c[1]) - y0
+    xs = np.arange(s.x_span_m[0], s.x_span_m[1] + 1e-9, s.step_m)
+    ys = np.arange(s.y_span_m[0], s.y_span_m[1] + 1e-9, s.step_m)
+    along_x = [(float(x), not problems(translated(rest, x - cx - x0, 0.0), p)) for x in xs]
+    along_y = [(float(y), not problems(translated(rest, 0.0, y - cy - y0), p)) for y in ys]
+    sx, sy = _span(along_x, x0 + cx), _span(along_y, y0 + cy)
+    if sx is None and sy is None:
+        return (f"no position within x {s.x_span_m[0]:.2f}..{s.x_span_m[1]:.2f} m at y {y0 + cy:.2f} m, nor along y "
+                f"at x {x0 + cx:.2f} m, serves it as it stands (turn it, or a lower or smaller object)")
+    parts = []
+    if sx is not None:
+        parts.append(f"x {sx[0]:.2f}..{sx[1]:.2f} m at y {y0 + cy:.2f} m")
+    if sy is not None:
+        parts.append(f"y {sy[0]:.2f}..{sy[1]:.2f} m at x {x0 + cx:.2f} m")
+    return "its middle within " + " or ".join(parts)

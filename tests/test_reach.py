@@ -1,0 +1,85 @@
+"""Reach (issue 16): a pose the arm cannot serve is refused before anything moves at the object,
+with where the same object could stand; the region's geometry, moved, is what a perception
+there sees."""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from core.cli import quiet_native_stderr
+from fgtip.session.reach import Plans, problems, translated
+from fgtip.sweep.objects import Params, write_urdf
+
+pytestmark = pytest.mark.sim
+
+
+def _rig(tmp_path, x, y=0.0):
+    with quiet_native_stderr():
+        from fgtip.session.sim_rig import SimRig
+        return SimRig(write_urdf(Params(), str(tmp_path / "obj")), (x, y, 0.0))
+
+
+def _plans(rig, rest, session):
+    s = session.s
+    return Plans(rig.tool.flange_T_tip, rig.park_q, rig.tool.fingertip_radius, session.m_range(rest), s.push, s.arc,
+                 s.far_min_tilt_deg, s.planner.max_candidates)
+
+
+def test_a_pose_out_of_reach_is_refused_before_any_motion_with_where_it_would_be_served(tmp_path):
+    from fgtip.session.execute import execute
+    from fgtip.session.runner import SessionSettings
+    from fgtip.session.trial_dir import SessionDirectory
+    rig = _rig(tmp_path, 0.30)  # the near face at 0.25 m: no push finger reaches it
+    try:
+        q0 = rig.robot.joint_state().q.copy()
+        rep, rec = execute(rig, SessionDirectory(str(tmp_path / "s")), SessionSettings(), record=False)
+        moved = np.abs(rig.robot.joint_state().q - q0).max()
+    finally:
+        rig.close()
+    why = " ".join(rep["session"]["why"])
+    assert rep["session"]["status"] == "failed" and rec.push is None and not rec.edges
+    assert "cannot be served where it stands: Mode 1's push" in why, why
+    assert moved < 1e-3  # the arm stayed at its park pose
+    lo, hi = map(float, re.search(r"x (\d\.\d\d)\.\.(\d\.\d\d) m at y", why).groups())
+    assert 0.30 < lo <= 0.40 and hi >= 0.60, why  # the pose is outside; the working band is inside
+
+
+def test_a_perception_where_the_region_begins_plans_as_the_moved_geometry_did(tmp_path):
+    from fgtip.session.runner import Session
+    from fgtip.session.trial_dir import SessionDirectory
+    rig = _rig(tmp_path, 0.30)
+    try:
+        session = Session(rig, SessionDirectory(str(tmp_path / "a")))
+        rest = session.perceive("at 0.30")
+        p = _plans(rig, rest, session)
+        assert problems(rest, p)
+        xs = [x for x in np.arange(0.31, 0.40, 0.01) if not problems(translated(rest, x - 0.30, 0.0), p)]
+    finally:
+        rig.close()
+    assert xs, "no position up to 0.40 m plans"
+    rig = _rig(tmp_path, xs[0])  # the object really there, perceived afresh
+    try:
+        session = Session(rig, SessionDirectory(str(tmp_path / "b")))
+        rest2 = session.perceive(f"at {xs[0]:.2f}")
+        assert problems(rest2, _plans(rig, rest2, session)) == []
+    finally:
+        rig.close()
+
+
+def test_moving_the_perceived_object_moves_every_point_and_keeps_its_measures(tmp_path):
+    from fgtip.session.runner import Session
+    from fgtip.session.trial_dir import SessionDirectory
+    rig = _rig(tmp_path, 0.45)
+    try:
+        rest = Session(rig, SessionDirectory(str(tmp_path / "a"))).perceive("at 0.45")
+    finally:
+        rig.close()
+    moved = translated(rest, 0.05, -0.02)
+    d = np.array([0.05, -0.02, 0.0])
+    assert np.allclose(moved.pivot_point - rest.pivot_point, d) and np.allclose(moved.push_point - rest.push_point, d)
+    assert np.allclose(moved.footprint_hull - rest.footprint_hull, d[: rest.footprint_hull.shape[1]])
+    assert [(c.h, c.a) for c in moved.press_candidates] == [(c.h, c.a) for c in rest.press_candidates]
+    assert np.allclose([c.point - c0.point for c, c0 in zip(moved.press_candidates, rest.press_candidates)], d)
+    assert moved.width == rest.width and np.allclose(moved.pivot_axis, rest.pivot_axis)
