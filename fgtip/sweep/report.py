@@ -273,9 +273,39 @@ def plots(rows: list[dict], out_dir: str, bound: float = 0.03) -> list[str]:
             ax.set_title(f"{len(rows)} cases: outcome over {a} and {b}", fontsize=8)
             fig.tight_layout()
             name = f"{a}__{b}.png"
-            fig.savefig(os.path.join(out_dir, name), dpi=100)
+            fig.savefig(os.path.join(out_dir, name), dpi=72)
             plt.close(fig)
             files.append(name)
+    return files
+
+
+def error_plots(rows: list[dict], out_dir: str, bound: float = 0.03) -> list[str]:
+    """One PNG per swept parameter: the complete cases' m, z_c and mu_t errors over it, the
+    bound's band shaded, and where cases did not complete."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    files = []
+    done = [r for r in rows if r.get("outcome") == "complete"]
+    for a in swept(rows):
+        fig, ax = plt.subplots(figsize=(5.2, 3.4))
+        ax.axhspan(-100 * bound, 100 * bound, color="#dddddd", zorder=0, label=f"±{100 * bound:.0f} %")
+        for k, mark in zip(JUDGED, ("o", "s", "^")):
+            pts = [(r["params"][a], 100 * r["errors"][k]) for r in done if (r.get("errors") or {}).get(k) is not None]
+            if pts:
+                ax.scatter(*zip(*pts), s=10, marker=mark, alpha=0.6, label=f"{k} error")
+        bad = [r["params"][a] for r in rows if r.get("outcome") not in ("complete", "fault")]
+        if bad:
+            ax.plot(bad, [0.0] * len(bad), "x", color="#d62728", label="not complete")
+        ax.set_xlabel(a)
+        ax.set_ylabel("error [%]")
+        ax.legend(fontsize=7)
+        ax.set_title(f"{len(done)} complete of {len(rows)} cases: errors over {a}", fontsize=8)
+        fig.tight_layout()
+        name = f"errors__{a}.png"
+        fig.savefig(os.path.join(out_dir, name), dpi=80)
+        plt.close(fig)
+        files.append(name)
     return files
 
 
@@ -297,7 +327,7 @@ def write(out: str, bound: float = 0.03, level: float = 0.95) -> dict:
                "region": None if box is None else box.text(bound), "rules": [r.text(bound) for r in rs],
                "coverage_95": coverage(rows), "policy_table": policy_table(rows, bound),
                "case_wall_s": {"mean": float(np.mean(walls)) if walls else None, "sum": float(np.sum(walls)) if walls else None}}
-    pngs = plots(rows, d, bound)
+    pngs = error_plots(rows, d, bound) + plots(rows, d, bound)
     with open(os.path.join(d, "report.json"), "w") as f:
         json.dump(summary, f, indent=1)
     with open(os.path.join(d, "report.html"), "w") as f:
