@@ -48,6 +48,7 @@ def outcome(rep: dict) -> str:
 def run_case(case: Case, out: str) -> dict:
     """One case, its session under out/<id>; never raises (a fault is a result)."""
     from fgtip.sweep.objects import write_urdf
+    from scenes.objects import ObjectError
     t0 = time.perf_counter()
     row = _head(case)
     d = os.path.join(out, "cases", case.id)
@@ -68,6 +69,11 @@ def run_case(case: Case, out: str) -> dict:
         row["press_N"] = max((a.get("press_N", 0.0) for a in att), default=None)
         row["press_total_N"] = sum(a.get("press_N", 0.0) for a in att)
         row["violations"] = sum(t.get("limit_violations", 0) for t in rep.get("trials", []))
+    except ObjectError as e:  # the sim cell refused the pose: the arm cannot reach it there
+        if "out of its reach" not in str(e) and "inside its footprint" not in str(e):
+            row.update(outcome="fault", error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc(limit=4))
+        else:
+            row.update(outcome="unreachable", why=[str(e)], errors={k: None for k in PARAMS}, attempts=0)
     except Exception as e:  # noqa: BLE001 - a sweep records any failure of a case and goes on
         row.update(outcome="fault", error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc(limit=4))
     row["wall_s"] = time.perf_counter() - t0
