@@ -42,3 +42,10 @@ def test_a_case_under_the_paper_s_rule_presses_5_n_then_1_25_times_more_within_f
     edges = [[a["press_N"] for a in t["press_attempts"]] for t in rep["trials"]]
     assert len(presses) >= 3 and all(e == [round(5 * 1.25 ** k, 4) for k in range(len(e))] for e in edges), edges
     assert max(presses) <= 30.0 and row["violations"] == 0
+
+
+def test_a_pose_the_sim_cell_refuses_as_out_of_reach_is_an_unreachable_case(tmp_path):
+    from fgtip.sweep.run import run_case
+    from fgtip.sweep.spec import Case
+    row = run_case(Case("far", Params(x=0.62, y=0.45), 1, 1), str(tmp_path))  # beyond the arm
+    assert row["outcome"] == "unreachable" and "out of its reach" in row["why"][0], row
