@@ -1,6 +1,7 @@
 """The Mode 1 push plan: low on the near face, into the object along -x_O at 5 mm/s, the finger
-45 deg down (or 60, 75 deg where 45 is out of reach); it stops at a force above which the object would rather tip away (about its far
-edge) than slide - then the session reports mu_t as a lower bound."""
+45 deg down (or 60, 75 deg where 45 is out of reach); it stops at a force above which the object
+would rather tip away (about its far edge) than slide - then the session reports mu_t as a lower
+bound."""
 from __future__ import annotations
 
 import math
