@@ -232,3 +232,12 @@ def test_relabel_gives_old_rows_this_version_s_outcome_and_keeps_the_old_file(tm
     new = [json.loads(x) for x in (tmp_path / "results.jsonl").read_text().splitlines()]
     assert [r["outcome"] for r in new] == ["no_tip", "fault"]
     assert (tmp_path / "results.jsonl.before-relabel").read_text().count("failed") == 1
+
+
+def test_a_pose_grid_s_complete_area_counts_its_cells():
+    from fgtip.sweep.report import reach_area
+    rows = [{"id": f"{x}{y}", "params": Params(x=x, y=y).as_dict(), "outcome": "complete" if x > 0.4 else "unreachable"}
+            for x in (0.36, 0.42, 0.48) for y in (-0.1, 0.0, 0.1)]
+    a = reach_area(rows)
+    assert (a["cells"], a["complete"]) == (9, 6) and a["complete_m2"] == pytest.approx(6 * 0.06 * 0.1)
+    assert reach_area(rows[:-1] + [{**rows[0], "id": "dup"}]) is None  # two cases in one cell: not a map

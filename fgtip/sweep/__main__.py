@@ -58,6 +58,9 @@ def report_main(argv: list[str]) -> int:
     print("  region: " + (s["region"] or f"no box with {100 * s['level']:.0f} % good cases"))
     for t in s["rules"]:
         print("  " + t)
+    if s.get("reach"):
+        a = s["reach"]
+        print(f"  reach: {a['complete']} of {a['cells']} cells complete, {a['complete_m2']:.3f} m^2")
     return 0
 
 

@@ -210,6 +210,24 @@ def coverage(rows: list[dict]) -> dict:
     return out
 
 
+def reach_area(rows: list[dict]) -> dict | None:
+    """Where x and y were swept on a regular grid, one case per cell: the table area [m^2] whose
+    cells completed (each cell the grid's step in x times its step in y). None otherwise."""
+    rows = [r for r in rows if r.get("outcome") != "fault"]
+    if not rows or not {"x", "y"} <= set(swept(rows)):
+        return None
+    xs, ys = (np.unique([r["params"][k] for r in rows]) for k in ("x", "y"))
+    if len(xs) < 2 or len(ys) < 2 or len({(r["params"]["x"], r["params"]["y"]) for r in rows}) != len(rows):
+        return None
+    dx, dy = np.diff(xs), np.diff(ys)
+    if not (np.allclose(dx, dx[0]) and np.allclose(dy, dy[0])):
+        return None
+    cell = float(dx[0] * dy[0])
+    n = sum(r["outcome"] == "complete" for r in rows)
+    return {"cells": len(rows), "complete": n, "cell_m2": cell, "complete_m2": n * cell,
+            "x_m": [float(xs[0]), float(xs[-1])], "y_m": [float(ys[0]), float(ys[-1])]}
+
+
 def policy_table(rows: list[dict], bound: float = 0.03) -> dict | None:
     """Per policy, over the objects run under every policy of the sweep (the same objects and
     seeds): success, attempts per edge, press forces, limit violations, errors. None with one."""
@@ -325,7 +343,7 @@ def write(out: str, bound: float = 0.03, level: float = 0.95) -> dict:
     summary = {"cases": len(rows), "outcomes": counts, "good": sum(good(r, bound) for r in rows), "bound": bound,
                "level": level, "swept": swept(rows),
                "region": None if box is None else box.text(bound), "rules": [r.text(bound) for r in rs],
-               "coverage_95": coverage(rows), "policy_table": policy_table(rows, bound),
+               "coverage_95": coverage(rows), "policy_table": policy_table(rows, bound), "reach": reach_area(rows),
                "case_wall_s": {"mean": float(np.mean(walls)) if walls else None, "sum": float(np.sum(walls)) if walls else None}}
     pngs = error_plots(rows, d, bound) + plots(rows, d, bound)
     with open(os.path.join(d, "report.json"), "w") as f:
@@ -369,6 +387,10 @@ def _html(s: dict, pngs: list[str], rows: list[dict], bound: float) -> str:
     rule += ("<p>95 % intervals holding the truth (complete cases): " + ", ".join(
         f"{k} {v['held']} of {v['of']}" for k, v in cov.items()) + "</p>") if cov else ""
     rule += _policy_html(s.get("policy_table"))
+    a = s.get("reach")
+    rule += (f"<h2>Reach</h2><p>{a['complete']} of {a['cells']} cells complete ({a['cell_m2']:.4f} m² each): "
+             f"{a['complete_m2']:.3f} m² of the grid x {a['x_m'][0]:g}..{a['x_m'][1]:g} m, y {a['y_m'][0]:g}..{a['y_m'][1]:g} m"
+             "</p>") if a else ""
     figs = "".join(f'<img src="{html.escape(p)}" alt="{html.escape(p)}">' for p in pngs)
     cols = s["swept"]
     table = ("<table><tr><th>id</th>" + "".join(f"<th>{html.escape(c)}</th>" for c in cols)
