@@ -11,7 +11,7 @@ import numpy as np
 
 from core.models import irb120 as K
 from planner.arc import ArcError, wrist_flipped
-from planner.clearance import joint_path_hits
+from planner.clearance import capsules_hit_prism, joint_path_hits
 from planner.press_model import G
 
 
@@ -32,6 +32,7 @@ class PushSettings:
     # every joint this far inside its limits: at joint 4's -160 deg stop the servo's first step
     # along the push left the limits and the inverse took the other wrist branch, 180 deg away
     limit_margin_deg: float = 3.0
+    body_margin_m: float = 0.005  # the arm and the sensor (not the finger) this far off the object at the touch
 
 
 @dataclass(frozen=True)
@@ -123,6 +124,14 @@ def _push_at(contact: np.ndarray, d: np.ndarray, down_deg: float, stop: float, f
         q_above, q0, q1 = _push_joints(above, poses, flange_T_tip, q_seed, s.limit_margin_deg)
         if obstacle is not None:
             hull, top = np.asarray(obstacle[0], float)[:, :2], float(obstacle[1])
+            at_contact = np.eye(4)
+            at_contact[:3, :3], at_contact[:3, 3] = R, contact
+            q_touch = K.inverse(at_contact, flange_T_tip, q0)
+            # a steep finger brings the wrist and the sensor over the contact: they must clear the
+            # face the ball touches (the finger itself does not: its ball is on the face)
+            if capsules_hit_prism(K.body_capsules(q_touch, flange_T_tip)[:-1], hull, top, s.body_margin_m):
+                raise ArcError(f"with the finger {down_deg:g} deg down the wrist or the F/T sensor would hit the object "
+                               "as the ball touches it")
             if joint_path_hits(np.asarray(q_seed, float), q_above, flange_T_tip, hull, top, s.approach_margin_m):
                 # a yawed object's corner in the way of the swing down: come from over its top, on
                 # the push's own arm configuration (seeded from its start: no wrist flip on the way down)

@@ -175,3 +175,12 @@ def test_a_push_near_the_robot_takes_a_steeper_finger_where_45_deg_is_out_of_rea
 def test_a_push_out_of_reach_at_every_angle_names_them_all():
     with pytest.raises(ArcError, match=r"finger 45 deg down; nor at 60, 75 deg"):
         plan_push([0.12, 0.0, 0.013], [1.0, 0.0, 0.0], 0.010, (0.2, 2.0), (0.05, 0.01), T_TIP, PARK)
+
+
+def test_a_steep_push_finger_whose_wrist_would_hit_the_object_is_refused():
+    hull = np.array([[0.29, -0.05], [0.39, -0.05], [0.39, 0.05], [0.29, 0.05]])  # a 25 cm box centred at x 0.34
+    args = ([0.29, 0.0, 0.013], [1.0, 0.0, 0.0], 0.010, (0.2, 2.0), (0.05, 0.01), T_TIP, PARK)
+    steep = PushSettings(finger_down_deg=75.0, finger_down_alternatives_deg=())
+    assert _finger_down_deg(plan_push(*args, s=steep)) == pytest.approx(75.0)  # IK alone: reachable
+    with pytest.raises(ArcError, match="the wrist or the F/T sensor would hit the object"):
+        plan_push(*args, s=steep, obstacle=(hull, 0.25))
