@@ -32,7 +32,10 @@ class PushSettings:
     # every joint this far inside its limits: at joint 4's -160 deg stop the servo's first step
     # along the push left the limits and the inverse took the other wrist branch, 180 deg away
     limit_margin_deg: float = 3.0
-    body_margin_m: float = 0.005  # the arm and the sensor (not the finger) this far off the object at the touch
+    # the arm and the sensor (not the finger) this far off the object at the touch, beyond the capsules' own
+    # radii (already generous: a 60 deg push at x 0.38 m, 6 mm clear by them, ran in the sim; a 75 deg one at 0.34 m,
+    # the wrist 11 mm into the box, did not touch the face with the ball)
+    body_margin_m: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -55,14 +55,16 @@ def test_a_perception_where_the_region_begins_plans_as_the_moved_geometry_did(tm
         rest = session.perceive("at 0.30")
         p = _plans(rig, rest, session)
         assert problems(rest, p)
-        xs = [x for x in np.arange(0.31, 0.40, 0.01) if not problems(translated(rest, x - 0.30, 0.0), p)]
+        xs = [x for x in np.arange(0.31, 0.46, 0.01) if not problems(translated(rest, x - 0.30, 0.0), p)]
     finally:
         rig.close()
-    assert xs, "no position up to 0.40 m plans"
-    rig = _rig(tmp_path, xs[0])  # the object really there, perceived afresh
+    assert xs and xs[0] < 0.42, xs  # a steeper push finger brings the region nearer than today's 45 deg push
+    x = xs[0] + 0.02  # inside the region: at its very edge a millimetre of perception decides
+    assert not problems(translated(rest, x - 0.30, 0.0), p)
+    rig = _rig(tmp_path, x)  # the object really there, perceived afresh
     try:
         session = Session(rig, SessionDirectory(str(tmp_path / "b")))
-        rest2 = session.perceive(f"at {xs[0]:.2f}")
+        rest2 = session.perceive(f"at {x:.2f}")
         assert problems(rest2, _plans(rig, rest2, session)) == []
     finally:
         rig.close()
