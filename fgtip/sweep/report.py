@@ -285,16 +285,20 @@ def plots(rows: list[dict], out_dir: str, bound: float = 0.03) -> list[str]:
                 worst = [max((abs(v) for v in (r.get("errors") or {}).values() if v is not None), default=0.0) for r in sel]
                 ax.scatter([r["params"][a] for r in sel], [r["params"][b] for r in sel], c=colour, label=label,
                            s=[20 + 400 * min(w, 0.25) for w in worst], alpha=0.7, edgecolors="none")
-            ax.set_xlabel(a)
-            ax.set_ylabel(b)
-            ax.legend(fontsize=7)
-            ax.set_title(f"{len(rows)} cases: outcome over {a} and {b}", fontsize=8)
-            fig.tight_layout()
-            name = f"{a}__{b}.png"
-            fig.savefig(os.path.join(out_dir, name), dpi=72)
-            plt.close(fig)
-            files.append(name)
+            files.append(_save(fig, ax, a, b, f"{len(rows)} cases: outcome over {a} and {b}", out_dir, f"{a}__{b}.png", 72))
     return files
+
+
+def _save(fig, ax, xlabel: str, ylabel: str, title: str, out_dir: str, name: str, dpi: int) -> str:
+    import matplotlib.pyplot as plt
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7)
+    ax.set_title(title, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, name), dpi=dpi)
+    plt.close(fig)
+    return name
 
 
 def error_plots(rows: list[dict], out_dir: str, bound: float = 0.03) -> list[str]:
@@ -315,15 +319,8 @@ def error_plots(rows: list[dict], out_dir: str, bound: float = 0.03) -> list[str
         bad = [r["params"][a] for r in rows if r.get("outcome") not in ("complete", "fault")]
         if bad:
             ax.plot(bad, [0.0] * len(bad), "x", color="#d62728", label="not complete")
-        ax.set_xlabel(a)
-        ax.set_ylabel("error [%]")
-        ax.legend(fontsize=7)
-        ax.set_title(f"{len(done)} complete of {len(rows)} cases: errors over {a}", fontsize=8)
-        fig.tight_layout()
-        name = f"errors__{a}.png"
-        fig.savefig(os.path.join(out_dir, name), dpi=80)
-        plt.close(fig)
-        files.append(name)
+        files.append(_save(fig, ax, a, "error [%]", f"{len(done)} complete of {len(rows)} cases: errors over {a}", out_dir,
+                           f"errors__{a}.png", 80))
     return files
 
 
