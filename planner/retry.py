@@ -67,6 +67,7 @@ class PaperRuleSchedule(RetrySchedule):
     max_attempts: int = 20  # the rule's own stop is the force limit (5 N x 1.25^8 = 29.8 N under F_max 30 N)
     start_N: float = 5.0
     factor: float = 1.25
+    stale: bool = False  # an attempt the belief could not explain: the belief is the one before it
 
     def next(self) -> PressPlan | Stop:
         if self.history and self.history[-1][1] == Outcome.TIPPED:
@@ -78,10 +79,21 @@ class PaperRuleSchedule(RetrySchedule):
         h, a = self.candidates[0]
         F = next(itertools.islice(paper_rule_forces(self.start_N, self.factor), len(self.history), None))
         s = self.planner.s
-        limit = min(s.press_max_N, s.moment_max_Nm / a)
+        limit = min(s.press_max_N, s.moment_max_Nm / a) if a > 0 else s.press_max_N
         if F > limit:
             self.violations += 1
             return Stop(f"the paper's rule asks for {F:.1f} N after {len(self.history)} attempts, beyond the limit "
                         f"{limit:.1f} N (F_max {s.press_max_N:g} N, moment {s.moment_max_Nm:g} N m at a = {1e3 * a:.0f} mm)")
         return PressPlan(feasible=True, meets_target=False, candidate=0, h=h, a=a, press_N=F, pull_angle_rad=0.0,
                          p_tip=math.nan, p_fail={}, solver_status="paper rule")
+
+    def record(self, plan: PressPlan, result: str, peak_N: float, seed: int = 0) -> None:
+        """As the planner's, except that an attempt no sample of the belief explains keeps the
+        belief it had (the rule's presses do not depend on it; a push over the far edge after it
+        plans on the last belief that explained the attempts) and says so in `stale`."""
+        try:
+            super().record(plan, result, peak_N, seed)  # appends to history, then conditions the belief
+        except ValueError:
+            if result not in RESULTS:
+                raise
+            self.stale = True

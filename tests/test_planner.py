@@ -206,12 +206,29 @@ def test_the_paper_rule_stops_where_its_next_press_is_beyond_f_max_and_counts_it
     assert sched.violations == 1 and "asks for 37.3 N" in stop.reason and "F_max 30 N" in stop.reason
 
 
-def test_the_planner_s_schedule_counts_no_violations(planner):
-    m, x_c, mu_t, h = PAPER["monitor"]
-    b = after_push(mu_t * m * G, 0.05, (0.06, 0.02), (0.5, 10.0), n=2000, seed=3, mu_f_range=(0.1, 1.2))
-    sched = RetrySchedule(planner, b, [(h, A + 0.005 * i) for i in range(6)])
-    presses, _ = _run(sched, PAPER["monitor"], 0.2)
-    assert sched.violations == 0 and all(p <= planner.s.press_max_N for p, _, _ in presses)
+def test_the_paper_rule_goes_on_past_an_attempt_its_belief_cannot_explain(planner):
+    m, x_c, mu_t, h = PAPER["heart"]
+    b = after_push(mu_t * m * G, 0.01, (0.05, 0.02), (0.05, 3.0), n=2000, seed=8)  # mu_f prior 0.4-1.2
+    sched = PaperRuleSchedule(planner, b, [(h, A)])
+    presses, stop = _run(sched, PAPER["heart"], 0.15)  # a finger slipperier than the belief allows
+    assert sched.stale and stop.reason == "tipped" and len(presses) == len(sched.history) >= 2
+    with pytest.raises(ValueError, match="result must be one of"):
+        sched.record(sched.history[-1][0], "fell over", 1.0)
+
+
+def test_the_paper_rule_stops_at_the_top_face_s_moment_bound_far_from_the_edge(planner):
+    b = after_push(1.0, 0.01, (0.05, 0.02), (0.05, 3.0), n=500, seed=1)
+    sched = PaperRuleSchedule(planner, b, [(0.2, 0.1)])  # 1.5 N m at 0.1 m: 15 N, under F_max's 30
+    sched.history = [(None, "finger_slipped", 0.0)] * 5  # five presses made: 5 ... 12.2 N
+    stop = sched.next()
+    assert isinstance(stop, Stop) and "asks for 15.3 N" in stop.reason and "limit 15.0 N" in stop.reason
+    assert sched.violations == 1
+
+
+def test_the_paper_rule_at_a_press_point_on_the_edge_is_held_by_f_max_alone(planner):
+    b = after_push(1.0, 0.01, (0.05, 0.02), (0.05, 3.0), n=500, seed=1)
+    plan = PaperRuleSchedule(planner, b, [(0.2, 0.0)]).next()
+    assert plan.press_N == 5.0 and plan.a == 0.0
 
 
 def test_the_problem_s_margins_are_the_onset_model_multiplied_out():

@@ -84,4 +84,5 @@ def test_moving_the_perceived_object_moves_every_point_and_keeps_its_measures(tm
     assert np.allclose(moved.footprint_hull - rest.footprint_hull, d[: rest.footprint_hull.shape[1]])
     assert [(c.h, c.a) for c in moved.press_candidates] == [(c.h, c.a) for c in rest.press_candidates]
     assert np.allclose([c.point - c0.point for c, c0 in zip(moved.press_candidates, rest.press_candidates)], d)
+    assert np.allclose(moved.com_xy_mean - rest.com_xy_mean, d[:2])  # the region is said of the object's middle
     assert moved.width == rest.width and np.allclose(moved.pivot_axis, rest.pivot_axis)

@@ -111,6 +111,9 @@ def _report(status="failed", why=(), mode1="slid", attempts=()):
     (_report(why=["perception after the attempt: the object reaches the edge of the cameras' workspace: move it into "
                   "view"]), "lost"),  # not "unreachable": the arm reached it, and it moved away
     (_report(why=["trial 01 (near edge): no press point within reach: joint 4"]), "unreachable"),
+    (_report(why=["internal error: ValueError: no sample of the belief explains a finger_slipped"],
+             attempts=("finger_slipped",)), "fault"),  # fgtip's own error, not a slip of the method's
+    (_report(why=["trial 02 (far edge) not_tipped: no press candidates"]), "no_tip"),
     (_report(why=["something else"]), "failed"),
 ])
 def test_a_report_in_one_word(rep, expected):
@@ -241,3 +244,72 @@ def test_a_pose_grid_s_complete_area_counts_its_cells():
     a = reach_area(rows)
     assert (a["cells"], a["complete"]) == (9, 6) and a["complete_m2"] == pytest.approx(6 * 0.06 * 0.1)
     assert reach_area(rows[:-1] + [{**rows[0], "id": "dup"}]) is None  # two cases in one cell: not a map
+
+
+def _pol(obj, policy, outcome="complete", attempts=2, edges=2, press=(8.0, 10.0), violations=0, err=0.01):
+    return {"id": obj if policy == "planner" else f"{obj}-{policy}", "object": obj, "policy": policy,
+            "params": Params().as_dict(), "outcome": outcome, "attempts": attempts, "edges": edges,
+            "press_N": max(press), "press_total_N": sum(press), "violations": violations,
+            "errors": {"m": err, "z_c": -err, "mu_t": err, "x_c": 0.0}}
+
+
+def test_the_policy_table_pairs_objects_run_under_both_and_counts_what_each_did():
+    from fgtip.sweep.report import policy_table
+    rows = [_pol("a", "planner", attempts=2), _pol("a", "paper", attempts=6, press=(5, 6.25, 7.8), err=0.02),
+            _pol("b", "planner", attempts=2), _pol("b", "paper", outcome="no_tip", attempts=9, violations=1),
+            _pol("c", "planner"), _pol("c", "paper", outcome="fault"),  # a fault: the pair is left out
+            _pol("d", "planner")]  # run under one policy only: left out
+    t = policy_table(rows)
+    assert (t["objects"], t["complete_under_all"]) == (2, 1)
+    pl, pa = t["policies"]["planner"], t["policies"]["paper"]
+    assert (pl["complete"], pa["complete"]) == (2, 1)
+    assert (pl["attempts_per_edge"], pa["attempts_per_edge"]) == (1.0, 3.75)  # (6/2 + 9/2) / 2
+    assert pa["attempts_per_edge_complete_under_all"] == 3.0 and pa["limit_violations"] == 1
+    assert pa["median_abs_error_complete_under_all"]["m"] == pytest.approx(0.02)
+    assert policy_table([rows[0], rows[-1]]) is None  # one policy only: no table
+
+
+def test_a_policy_table_with_no_pair_complete_writes_valid_json(tmp_path):
+    from fgtip.sweep.report import write
+    rows = [_pol("a", "planner", outcome="no_tip"), _pol("a", "paper", outcome="no_tip")]
+    (tmp_path / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    write(str(tmp_path))
+    rep = json.loads((tmp_path / "report" / "report.json").read_text(), parse_constant=lambda c: pytest.fail(c))
+    assert rep["policy_table"]["policies"]["paper"]["attempts_per_edge_complete_under_all"] is None
+
+
+def test_rows_written_before_a_parameter_existed_report_with_its_default(tmp_path):
+    from fgtip.sweep.report import load, swept
+    new = _pol("a", "planner")
+    old = {**new, "id": "b", "params": {k: v for k, v in new["params"].items() if k != "mu_f"}}
+    (tmp_path / "results.jsonl").write_text(json.dumps(old) + "\n" + json.dumps(new) + "\n")
+    rows = load(str(tmp_path))
+    assert all(r["params"]["mu_f"] == new["params"]["mu_f"] for r in rows) and swept(rows) == []
+
+
+def test_retry_faults_runs_the_faulted_cases_again_and_their_new_rows_stand(tmp_path):
+    from fgtip.sweep.report import load
+    cases = load_spec("scenes/sweeps/smoke.toml").cases()
+    sweep(cases, str(tmp_path), "local", 2, case_fn=fake_case, progress=False)  # 2 faults (cylinder, fillet)
+    assert len(sweep(cases, str(tmp_path), "local", 2, case_fn=fake_case, progress=False)) == 0
+    rows = sweep(cases, str(tmp_path), "local", 2, case_fn=fixed_case, progress=False, retry_faults=True)
+    assert len(rows) == 2 and all(r["outcome"] != "fault" for r in rows)
+    final = {r["id"]: r["outcome"] for r in load(str(tmp_path))}
+    assert len(final) == 8 and "fault" not in final.values()
+
+
+def fixed_case(case, out):
+    """fake_case with its crash fixed."""
+    return {"id": case.id, "params": case.params.as_dict(), "outcome": "complete", "errors": {}, "wall_s": 0.0}
+
+
+def test_a_killed_case_s_half_written_session_is_set_aside_not_run_into(tmp_path):
+    from fgtip.sweep.run import _set_aside
+    s = tmp_path / "session"
+    s.mkdir()
+    (s / "meta.json").write_text("{}")
+    _set_aside(str(s))
+    assert not s.exists() and (tmp_path / "session.interrupted" / "meta.json").exists()
+    s.mkdir()
+    _set_aside(str(s))  # a second kill: the newer one is kept
+    assert not (tmp_path / "session.interrupted" / "meta.json").exists()

@@ -22,10 +22,11 @@ from planner.push_plan import PushSettings, plan_push
 
 @dataclass(frozen=True)
 class ReachSettings:
-    """Where the region is looked for, {B} [m]; the step of its search."""
+    """Where the region is looked for, {B} [m] (the object's middle; inside the cameras' view,
+    x 0.20-0.85 and y +-0.35 m, by a 5 cm half-width); the step of its search."""
 
-    x_span_m: tuple[float, float] = (0.22, 0.76)
-    y_span_m: tuple[float, float] = (-0.42, 0.42)
+    x_span_m: tuple[float, float] = (0.25, 0.76)
+    y_span_m: tuple[float, float] = (-0.30, 0.30)
     step_m: float = 0.03  # each position a push and an arc planned: ~0.1-0.3 s, most of it the refusals
 
 
@@ -59,7 +60,7 @@ def problems(rest: Perception, p: Plans) -> list[str]:
     try:
         plan_push(rest.push_point, rest.push_direction, p.tip_radius_m, p.m_range, lever, p.flange_T_tip, p.park_q,
                   p.push, obstacle=(rest.footprint_hull, rest.top_height))
-    except (ArcError, FgtipError) as e:
+    except FgtipError as e:  # ArcError among them
         out.append(f"Mode 1's push: {e}")
     first = None
     for c in rest.press_candidates[: p.max_candidates]:
@@ -102,12 +103,14 @@ def region(rest: Perception, p: Plans, s: ReachSettings = ReachSettings()) -> st
     along_x = [(float(x), not problems(translated(rest, x - cx - x0, 0.0), p)) for x in xs]
     along_y = [(float(y), not problems(translated(rest, 0.0, y - cy - y0), p)) for y in ys]
     sx, sy = _span(along_x, x0 + cx), _span(along_y, y0 + cy)
+    def m(v):
+        return f"{round(v, 2) + 0.0:.2f}"  # no "-0.00"
     if sx is None and sy is None:
-        return (f"no position within x {s.x_span_m[0]:.2f}..{s.x_span_m[1]:.2f} m at y {y0 + cy:.2f} m, nor along y "
-                f"at x {x0 + cx:.2f} m, serves it as it stands (turn it, or a lower or smaller object)")
+        return (f"no position within x {m(s.x_span_m[0])}..{m(s.x_span_m[1])} m at y {m(y0 + cy)} m, nor along y at "
+                f"x {m(x0 + cx)} m, serves it as it stands (turn it, or a lower or smaller object)")
     parts = []
     if sx is not None:
-        parts.append(f"x {sx[0]:.2f}..{sx[1]:.2f} m at y {y0 + cy:.2f} m")
+        parts.append(f"x {m(sx[0])}..{m(sx[1])} m at y {m(y0 + cy)} m")
     if sy is not None:
-        parts.append(f"y {sy[0]:.2f}..{sy[1]:.2f} m at x {x0 + cx:.2f} m")
-    return "its middle within " + " or ".join(parts)
+        parts.append(f"y {m(sy[0])}..{m(sy[1])} m at x {m(x0 + cx)} m")
+    return "its middle within " + " or ".join(parts) + " (searched within the cameras' view)"

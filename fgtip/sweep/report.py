@@ -85,8 +85,11 @@ def clopper_pearson(k: int, n: int) -> tuple[float, float]:
 
 
 def load(out: str) -> list[dict]:
-    """Each case's last row (a retried fault's new row stands over the old)."""
-    return list(latest(out).values())
+    """Each case's last row (a retried fault's new row stands over the old), its parameters
+    completed with Params' defaults (a row written before a parameter existed lacks it)."""
+    from fgtip.sweep.objects import Params
+    defaults = Params().as_dict()
+    return [{**r, "params": {**defaults, **r.get("params", {})}} for r in latest(out).values()]
 
 
 def good(row: dict, bound: float) -> bool:
@@ -252,10 +255,10 @@ def policy_table(rows: list[dict], bound: float = 0.03) -> dict | None:
         table["policies"][p] = {
             "complete": sum(r["outcome"] == "complete" for r in rs),
             "good": sum(good(r, bound) for r in rs),
-            "attempts_per_edge": float(np.mean(per_edge)),
+            "attempts_per_edge": float(np.mean(per_edge)) if per_edge else None,
             "attempts_per_edge_complete_under_all": float(np.mean([r.get("attempts", 0) / max(r.get("edges") or 1, 1)
                                                                    for r in on_both])) if on_both else None,
-            "press_total_N": float(np.mean([r.get("press_total_N") or 0.0 for r in rs])),
+            "press_total_N": float(np.mean([r.get("press_total_N") or 0.0 for r in rs])) if rs else None,
             "press_max_N": float(max((r.get("press_N") or 0.0 for r in rs), default=0.0)),
             "limit_violations": int(sum(r.get("violations") or 0 for r in rs)),
             "median_abs_error_complete_under_all": {k: med(k) for k in JUDGED},
@@ -378,8 +381,9 @@ def _html(s: dict, pngs: list[str], rows: list[dict], bound: float) -> str:
     head = (f"<h1>Sweep: {s['cases']} cases</h1><p>" + tally
             + f"; good (complete, m, z_c, mu_t within {100 * bound:.0f} %): {s['good']}</p>")
     rule = ("<h2>Admissible region, read off the data</h2><p>" + html.escape(s["region"] or "no box with "
-            f"{100 * s['level']:.0f} % good cases") + "</p><h3>One parameter at a time</h3><ul>" + "".join(
-        f"<li>{html.escape(t)}</li>" for t in s["rules"]) + "</ul>" if s["rules"] else "<p>No one-parameter rule.</p>")
+            f"{100 * s['level']:.0f} % good cases") + "</p><h3>One parameter at a time</h3>"
+            + ("<ul>" + "".join(f"<li>{html.escape(t)}</li>" for t in s["rules"]) + "</ul>" if s["rules"]
+               else "<p>No one-parameter rule.</p>"))
     cov = s.get("coverage_95") or {}
     rule += ("<p>95 % intervals holding the truth (complete cases): " + ", ".join(
         f"{k} {v['held']} of {v['of']}" for k, v in cov.items()) + "</p>") if cov else ""

@@ -20,12 +20,14 @@ PARAMS = ("m", "z_c", "x_c", "mu_t")
 
 
 def outcome(rep: dict) -> str:
-    """A session's report in one word: complete | unreachable | roll | finger_slip | table_slide |
-    no_tip | no_slide | lost | failed (in that order of precedence)."""
+    """A session's report in one word: complete | fault (an internal error) | unreachable | roll |
+    finger_slip | table_slide | no_tip | no_slide | lost | failed (in that order of precedence)."""
     s = rep.get("session", {})
     if s.get("status") == "complete":
         return "complete"
     why = " ".join(s.get("why", [])).lower()
+    if "internal error" in why:
+        return "fault"  # fgtip's own exception, not the method's outcome: left out of the rates, rerun by --retry-faults
     m1 = (s.get("mode1") or {}).get("result", "")
     attempts = [a.get("outcome") for t in rep.get("trials", []) for a in t.get("press_attempts", [])]
     if m1 == "unreachable" or "cannot be reached" in why or "within reach" in why or "cannot be served" in why:
@@ -36,7 +38,8 @@ def outcome(rep: dict) -> str:
         return "finger_slip"
     if attempts and attempts[-1] == "table_slid":
         return "table_slide"
-    if "no press-and-pull tipped" in why or "no press within the limits" in why or "beyond the limit" in why:
+    if ("no press-and-pull tipped" in why or "no press within the limits" in why or "beyond the limit" in why
+            or "no press candidates" in why):
         return "no_tip"
     if "mode 1 did not slide" in why:
         return "no_slide"
@@ -118,7 +121,8 @@ def relabel(out: str) -> dict[str, tuple[str, str]]:
             changed[r["id"]] = (r["outcome"], new)
             r["outcome"] = new
     if changed:
-        os.replace(path, path + ".before-relabel")
+        if not os.path.exists(path + ".before-relabel"):  # a second relabel keeps the original
+            os.replace(path, path + ".before-relabel")
         with open(path + ".tmp", "w") as f:
             f.write("".join(json.dumps(r) + "\n" for r in rows))
         os.replace(path + ".tmp", path)

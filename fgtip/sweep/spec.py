@@ -37,7 +37,7 @@ class SpecError(FgtipError):
 
 @dataclass(frozen=True)
 class Case:
-    id: str  # 12 hex digits of the parameters' and the seed's hash
+    id: str  # 12 hex digits of the parameters' and the seed's hash (the object's), + "-paper" under the paper's rule
     params: Params
     seed: int  # the session's --seed: from the object's id, so a case keeps it whatever the spec's order
     trials: int
@@ -112,7 +112,8 @@ def load_spec(path: str) -> Spec:
     seed, trials, lhs = integer("seed", 0, 0), integer("trials", 1, 1), integer("lhs_cases", 0, 0)
     policy = sweep.get("policy", "planner")
     policies = tuple(policy) if isinstance(policy, list) else (policy,)
-    if not policies or len(set(policies)) != len(policies) or any(p not in POLICIES for p in policies):
+    if (not policies or not all(isinstance(p, str) for p in policies) or len(set(policies)) != len(policies)
+            or any(p not in POLICIES for p in policies)):
         raise SpecError(f"{path}: [sweep] policy = {policy!r}: one of {', '.join(POLICIES)}, or a list of them")
     known = {f.name: f.type for f in fields(Params)}
     fixed, grids, ranges = {}, {}, {}
