@@ -23,7 +23,7 @@ SECTIONS = {
     "session": "Session: the paper's four objects in the sim cell",
     "random": "Session: objects nobody tuned for",
     "perception": "Perception",
-    "planner": "Planner",
+    "planner": "Planner logic on its own analytic outcome model (the policies in the cell: sweeps.md)",
     "sim": "Sim cell speed",
     "profile": "Where a session trial's time goes",
     "look": "The EGM loop while a vision look runs (emulated cell)",
