@@ -9,6 +9,7 @@ import pytest
 
 from core.errors import FgtipError
 from core.interfaces import Pose
+from core.models import irb120 as K
 from core.models.irb120 import tool_pose
 from drivers.sim.irb120_urdf import ToolGeometry
 from fgtip.perception.result import Perception, PressCandidate
@@ -97,11 +98,23 @@ def test_raised_comes_down_where_the_arm_does_not_reach_as_high():
     T[:3, :3] = press_orientations(np.array([-1.0, 0.0, 0.0]), (30.0,))[0]
     T[:3, 3] = [0.47, 0.0, 0.45]  # 12 cm up is out of reach with the finger tilted 30 deg, 6 cm is not
     up, q = raised(T, tool, PARK, 0.12)
-    assert up[2, 3] == pytest.approx(0.45 + 0.09)  # the highest of 12, 9, 6, 3, 0 cm in reach
+    assert 0.45 + 0.09 <= up[2, 3] < 0.45 + 0.12  # 9 cm up is in reach, 12 not: the line stops between (4 mm steps)
     np.testing.assert_allclose(tool_pose(q, tool), up, atol=1e-6)
     T[:3, 3] = [0.47, 0.0, 0.60]
     with pytest.raises(FgtipError, match="out of reach"):
         raised(T, tool, PARK, 0.12)
+
+
+def test_raised_keeps_the_arm_in_the_wrist_branch_it_has_at_the_pose():
+    # the press approach of the reach map's x 0.62, y 0.06 box, joint 5 at -10 deg
+    tool = ToolGeometry().flange_T_tip()
+    q_approach = np.radians([8.51, 31.45, 5.74, 48.11, -10.26, 136.78])
+    T = tool_pose(q_approach, tool)
+    up, q = raised(T, tool, q_approach, 0.12)
+    assert up[2, 3] == pytest.approx(T[2, 3] + 0.12)
+    np.testing.assert_allclose(tool_pose(q, tool), up, atol=1e-6)
+    assert q[4] < 0  # joint 5 on q_approach's side of the wrist singularity
+    assert K.inverse(up, tool, q_approach)[4] > 0  # where a fresh inverse from the same seed lands: the other branch
 
 
 def _belief(mu_t_m_g, x_c, m_range, lower_bound=False, seed=0):

@@ -86,17 +86,31 @@ class AttemptResult:
 
 
 def raised(T: np.ndarray, flange_T_tip: np.ndarray, q_seed: np.ndarray, clearance_m: float,
-           steps: int = 4) -> tuple[np.ndarray, np.ndarray]:
+           steps: int = 30, max_turn_rad: float = math.radians(30.0)) -> tuple[np.ndarray, np.ndarray]:
     """T raised by clearance_m, or by less where the arm does not reach that high (a tall
-    object's top): (base_T_tool, its joint angles). The last try is T itself."""
-    for k in range(steps, -1, -1):
+    object's top): (base_T_tool, its joint angles), followed up the vertical line from q_seed's
+    joints at T so that the move back down retraces it into q_seed's configuration. A fresh
+    inverse at the raised pose, near the wrist singularity, can land in the other wrist branch:
+    the move down then kept it, and the arc planned in the first ran into joint 4's limit 7 deg
+    in (the reach map's x 0.62, y 0.06 box). The line stops below a step that would turn a joint
+    more than max_turn_rad (through the singularity itself); T itself is the last try."""
+    try:
+        q = K.inverse(T, flange_T_tip, q_seed)
+    except K.IKError as e:
+        raise FgtipError(f"the pose above the press point is out of reach: {e}") from None
+    best = (T, q)
+    for k in range(1, steps + 1):
         up = T.copy()
         up[2, 3] += clearance_m * k / steps
         try:
-            return up, K.inverse(up, flange_T_tip, q_seed)
-        except K.IKError as e:
-            err = e
-    raise FgtipError(f"the pose above the press point is out of reach: {err}")
+            q_k = K.inverse(up, flange_T_tip, q)
+        except K.IKError:
+            break
+        if np.abs(q_k - q).max() > max_turn_rad:
+            break
+        q = q_k
+        best = (up, q)
+    return best
 
 
 def _quiet(robot, rec, T, state, seconds):
