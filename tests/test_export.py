@@ -197,6 +197,7 @@ def test_bad_input_is_one_line_and_exit_2(run, tmp_path, capsys, drop, edit, arg
     assert not (tmp_path / "out" / "manifest.json").exists()
 
 
+@pytest.mark.slow  # 11 s: the default tier keeps CI under its 10 minutes
 def test_the_replay_of_the_recorded_trials_tips_the_asset_as_recorded_in_both_simulators(run, exported):
     """Both synthetic trials (near, far) replayed on the exported box: each simulator's moment curve
     within the stated tolerance of the other's and of the recorded one, theta* within 0.5 deg."""

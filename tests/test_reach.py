@@ -46,6 +46,7 @@ def test_a_pose_out_of_reach_is_refused_before_any_motion_with_where_it_would_be
     assert 0.30 < lo <= 0.40 and hi >= 0.60, why  # the pose is outside; the working band is inside
 
 
+@pytest.mark.slow  # two perceptions and a region search: ~10 s
 def test_a_perception_where_the_region_begins_plans_as_the_moved_geometry_did(tmp_path):
     from fgtip.session.runner import Session
     from fgtip.session.trial_dir import SessionDirectory
