@@ -35,6 +35,10 @@ class ArcSettings:
     # by millimetres, and a step past a limit sends the IK to the other wrist branch (a 180 deg
     # turn of joint 4 in one period: a random box's far edge planned at joint 4's -160 deg)
     limit_margin_deg: float = 3.0
+    # every waypoint's wrist centre this far inside the arm's full reach: a far arc planned out to
+    # the stretched arm (0.2 um short of it at x 0.59 m) passed its 1 deg checks, and the servo's
+    # step there asked joint 3 for 13 deg in one period (the elbow singularity)
+    reach_margin_m: float = 0.005
     # Turn the finger with the object (the paper's alternative to a world-fixed finger): a rigid
     # ball then stays put on the top face instead of skidding ~r theta across it, which biased z_c
     # by a few percent in the sim (docs/design.md, "The sim cell"); the wrist's turn after the tare is the tool
@@ -136,10 +140,12 @@ def plan_arc(pivot_point: np.ndarray, axis: np.ndarray, contact: np.ndarray, fla
             qs = [K.inverse(poses[0], flange_T_tip, q_up)]
             _check_wrist(qs[0], 0.0, s)
             _check_limits(qs[0], 0.0, s)
+            _check_reach(qs[0], 0.0, s)
             for i, T in enumerate(poses[1:], start=1):
                 q = K.inverse(T, flange_T_tip, qs[-1])
                 _check_wrist(q, thetas[i], s)
                 _check_limits(q, thetas[i], s)
+                _check_reach(q, thetas[i], s)
                 rate = np.abs(q - qs[-1]) / dt[i - 1]
                 if np.any(rate > s.speed_margin * K.MAX_SPEED):
                     j = int(np.argmax(rate / K.MAX_SPEED))
@@ -170,6 +176,14 @@ def wrist_flipped(q: np.ndarray) -> np.ndarray:
         q[j] += -math.pi if q[j] > 0 else math.pi
     q[4] = -q[4]
     return q
+
+
+def _check_reach(q: np.ndarray, theta: float, s: ArcSettings) -> None:
+    d = float(np.linalg.norm(K.joint_frames(q)[4][:3, 3] - K.SHOULDER))
+    if d > K.WRIST_REACH - s.reach_margin_m:
+        raise ArcError(f"the arm is stretched to within {1e3 * (K.WRIST_REACH - d):.1f} mm of its full reach at "
+                       f"{math.degrees(theta):.0f} deg of the arc (the elbow singularity; the margin is "
+                       f"{1e3 * s.reach_margin_m:.0f} mm)")
 
 
 def _check_limits(q: np.ndarray, theta: float | None, s: ArcSettings) -> None:

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from core.models.irb120 import LOWER, MAX_SPEED, UPPER, tool_pose
+from core.models.irb120 import LOWER, MAX_SPEED, SHOULDER, UPPER, WRIST_REACH, joint_frames, tool_pose
 from drivers.sim.irb120_urdf import ToolGeometry
 from planner.arc import ArcError, ArcSettings, EtaStop, plan_arc, plan_longest_arc, press_orientations, wrist_flipped
 from planner.push_plan import PushSettings, plan_push, tip_away_force
@@ -184,3 +184,18 @@ def test_a_steep_push_finger_whose_wrist_would_hit_the_object_is_refused():
     assert _finger_down_deg(plan_push(*args, s=steep)) == pytest.approx(75.0)  # IK alone: reachable
     with pytest.raises(ArcError, match="the wrist or the F/T sensor would hit the object"):
         plan_push(*args, s=steep, obstacle=(hull, 0.25))
+
+
+def test_a_far_arc_stops_short_of_the_stretched_arm():
+    # the far edge of a 26 cm box at x 0.60 m, tipped away: out there the arm straightens (the
+    # elbow singularity) before its IK fails
+    pivot = np.array([0.60, 0.06, 0.0])
+    contact = pivot + [-0.015, 0.0, 0.26]
+    args = (pivot, -AXIS, contact, T_TIP, PARK, press_orientations(X_O))
+
+    def stretch(arc):
+        return max(np.linalg.norm(frames[4][:3, 3] - SHOULDER) for frames in map(joint_frames, arc.q))
+    bare = plan_longest_arc(*args, ArcSettings(reach_margin_m=0.0))
+    held = plan_longest_arc(*args)
+    assert stretch(bare) > WRIST_REACH - 0.005  # without the margin the arc runs into the stretch
+    assert stretch(held) <= WRIST_REACH - ArcSettings().reach_margin_m and held.thetas[-1] < bare.thetas[-1]
