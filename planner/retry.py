@@ -31,12 +31,17 @@ class RetrySchedule:
     history: list = field(default_factory=list)  # (plan, result, peak_N)
     violations: int = 0  # presses asked for beyond the force limits (none from the planner: its problem holds them)
 
-    def next(self) -> PressPlan | Stop:
-        """The next plan, or why there is none."""
+    def _ended(self) -> Stop | None:
         if self.history and self.history[-1][1] == Outcome.TIPPED:
             return Stop(Outcome.TIPPED)
         if len(self.history) >= self.max_attempts:
             return Stop(f"{self.max_attempts} attempts without tipping")
+        return None
+
+    def next(self) -> PressPlan | Stop:
+        """The next plan, or why there is none."""
+        if (ended := self._ended()) is not None:
+            return ended
         plan = self.planner.plan(self.belief, self.candidates)
         if not plan.feasible:
             return Stop(f"no press within the limits tips the object with a chance of at least "
@@ -70,10 +75,8 @@ class PaperRuleSchedule(RetrySchedule):
     stale: bool = False  # an attempt the belief could not explain: the belief is the one before it
 
     def next(self) -> PressPlan | Stop:
-        if self.history and self.history[-1][1] == Outcome.TIPPED:
-            return Stop(Outcome.TIPPED)
-        if len(self.history) >= self.max_attempts:
-            return Stop(f"{self.max_attempts} attempts without tipping")
+        if (ended := self._ended()) is not None:
+            return ended
         if not self.candidates:
             return Stop("no press candidates")
         h, a = self.candidates[0]

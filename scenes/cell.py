@@ -67,9 +67,7 @@ def place(world: SimWorld, spec: ObjectSpec, x: float, y: float, yaw: float) -> 
     return PlacedObject(spec, body, T)
 
 
-
-
-PUSH = PushSettings()
+PUSH = PushSettings()  # its finger angles: the sim's reach check takes the push's own
 
 
 def _check_reach(world: SimWorld, spec: ObjectSpec, x: float, y: float, base_R_object: np.ndarray) -> None:

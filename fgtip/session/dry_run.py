@@ -9,6 +9,7 @@ import tempfile
 import numpy as np
 
 from core.errors import FgtipError
+from fgtip.session.reach import push_lever
 from fgtip.session.report import EXIT_FAILED, EXIT_OK
 from fgtip.session.runner import Session, SessionSettings, edge_geometry
 from fgtip.session.trial_dir import SessionDirectory
@@ -40,10 +41,8 @@ def dry_run(rig, s: SessionSettings, say=print) -> int:
             for c in clouds:
                 say(f"  camera {c.serial}: {len(c.points)} points")
             rest = session.perceive("dry run")
-            lever = ((rest.width if rest.width is not None else 2 * rest.x_c_prior[0]) - rest.x_c_prior[0],
-                     rest.x_c_prior[1])
             plan = plan_push(rest.push_point, rest.push_direction, rig.tool.fingertip_radius, session.m_range(rest),
-                             lever, rig.tool.flange_T_tip, rig.park_q, s.push, seed=s.seed,
+                             push_lever(rest), rig.tool.flange_T_tip, rig.park_q, s.push, seed=s.seed,
                              obstacle=(rest.footprint_hull, rest.top_height))
             say(f"  Mode 1: push at {np.round(plan.contact, 3).tolist()} m along "
                 f"{np.round(plan.direction, 3).tolist()}, stop force {plan.stop_force_N:.1f} N")

@@ -53,12 +53,18 @@ def translated(rest: Perception, dx: float, dy: float) -> Perception:
                    object_points=rest.object_points + d if len(rest.object_points) else rest.object_points)
 
 
+def push_lever(rest: Perception) -> tuple[float, float]:
+    """(mean, sd) [m] of the far edge's distance from the CoM, W - x_c, as the push plan takes it
+    (twice vision's x_c prior where the width is not seen)."""
+    W = rest.width if rest.width is not None else 2 * rest.x_c_prior[0]
+    return W - rest.x_c_prior[0], rest.x_c_prior[1]
+
+
 def problems(rest: Perception, p: Plans) -> list[str]:
     """What the arm cannot do for the object as perceived: [] when the push and a near arc plan."""
     out = []
-    lever = ((rest.width if rest.width is not None else 2 * rest.x_c_prior[0]) - rest.x_c_prior[0], rest.x_c_prior[1])
     try:
-        plan_push(rest.push_point, rest.push_direction, p.tip_radius_m, p.m_range, lever, p.flange_T_tip, p.park_q,
+        plan_push(rest.push_point, rest.push_direction, p.tip_radius_m, p.m_range, push_lever(rest), p.flange_T_tip, p.park_q,
                   p.push, obstacle=(rest.footprint_hull, rest.top_height))
     except FgtipError as e:  # ArcError among them
         out.append(f"Mode 1's push: {e}")

@@ -24,7 +24,7 @@ from fgtip.perception.result import Perception
 from fgtip.preprocess.push import SlipMeasurement
 from fgtip.session.mode1 import PushOutcome, run_push
 from fgtip.session.mode2 import AttemptResult, AttemptSettings, raised, run_attempt
-from fgtip.session.reach import Plans
+from fgtip.session.reach import Plans, push_lever
 from fgtip.session.reach import problems as reach_problems
 from fgtip.session.reach import region as reach_region
 from fgtip.session.resume import RecordedSession, RecordedTrial, ResumeError, differs, set_aside
@@ -329,11 +329,9 @@ class Session:
     # ---- Mode 1 ------------------------------------------------------------------------------
     def mode1(self, rest: Perception) -> None:
         rig, s = self.rig, self.s
-        lever = ((rest.width if rest.width is not None else 2 * rest.x_c_prior[0]) - rest.x_c_prior[0],
-                 rest.x_c_prior[1])
         try:
             plan = plan_push(rest.push_point, rest.push_direction, rig.tool.fingertip_radius, self.m_range(rest),
-                             lever, rig.tool.flange_T_tip, rig.park_q, s.push, seed=s.seed,
+                             push_lever(rest), rig.tool.flange_T_tip, rig.park_q, s.push, seed=s.seed,
                              obstacle=(rest.footprint_hull, rest.top_height))
         except ArcError as e:
             self.rec.fault = f"Mode 1: {e}"
@@ -513,12 +511,9 @@ class Session:
     def edge(self, run: EdgeRun, rest: Perception) -> None:
         s, index, edge = self.s, run.trial_index, run.edge
         point, axis, cands = edge_geometry(rest, edge, self.width)
-        if s.policy == "paper":
-            schedule = PaperRuleSchedule(self.planner, self.belief(rest, edge), [(h, a) for h, a, _ in cands],
-                                         force_sd_N=s.attempt_force_sd_N)
-        else:
-            schedule = RetrySchedule(self.planner, self.belief(rest, edge), [(h, a) for h, a, _ in cands],
-                                     force_sd_N=s.attempt_force_sd_N, max_attempts=s.max_attempts)
+        kind, limits = (PaperRuleSchedule, {}) if s.policy == "paper" else (RetrySchedule, {"max_attempts": s.max_attempts})
+        schedule = kind(self.planner, self.belief(rest, edge), [(h, a) for h, a, _ in cands],
+                        force_sd_N=s.attempt_force_sd_N, **limits)
         while True:
             self.rec.stopped_in = f"trial {index:02d} ({edge} edge), planning attempt {len(run.results) + 1}"
             plan = schedule.next()
