@@ -313,3 +313,23 @@ def test_a_killed_case_s_half_written_session_is_set_aside_not_run_into(tmp_path
     s.mkdir()
     _set_aside(str(s))  # a second kill: the newer one is kept
     assert not (tmp_path / "session.interrupted" / "meta.json").exists()
+
+
+def test_the_paired_error_difference_finds_a_policy_worse_on_every_object_and_not_one_that_differs_by_noise():
+    from fgtip.sweep.report import paired_difference
+    rng = np.random.default_rng(0)
+    base = rng.uniform(0.002, 0.03, 40)  # what each object does to both policies
+    worse = paired_difference([(b + 0.002 + rng.normal(0, 0.001), -b) for b in base])  # signs do not matter: |error|
+    assert worse["p_worse"] < 0.01 and worse["ci"][0] > 0 and worse["worse_on"] >= 35
+    same = paired_difference([(b + rng.normal(0, 0.001), b + rng.normal(0, 0.001)) for b in base])
+    assert same["p_worse"] > 0.05 and same["ci"][0] < 0 < same["ci"][1]
+    assert paired_difference([(0.01, 0.02)] * 4) is None  # too few objects to say
+
+
+def test_the_policy_table_compares_the_planner_with_the_other_policy_object_by_object():
+    from fgtip.sweep.report import policy_table
+    rows = [r for i in range(6) for r in (_pol(f"o{i}", "planner", err=0.01 + 0.001 * i),
+                                          _pol(f"o{i}", "paper", err=0.02 + 0.001 * i))]
+    d = policy_table(rows)["planner_minus"]
+    assert d["policy"] == "paper" and d["m"]["n"] == 6 and d["m"]["mean"] == pytest.approx(-0.01)
+    assert d["m"]["worse_on"] == 0 and d["m"]["p_worse"] > 0.5

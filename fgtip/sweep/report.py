@@ -25,7 +25,8 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import binomtest, fisher_exact
+from scipy.stats import binomtest, fisher_exact, wilcoxon
+from scipy.stats import t as student_t
 
 from fgtip.sweep.run import RESULTS, latest
 
@@ -264,7 +265,25 @@ def policy_table(rows: list[dict], bound: float = 0.03) -> dict | None:
             "median_abs_error_complete_under_all": {k: med(k) for k in JUDGED},
             "outcomes": {k: sum(r["outcome"] == k for r in rs) for k in sorted({r["outcome"] for r in rs})},
         }
+    if "planner" in pols and len(pols) == 2:
+        other = next(p for p in pols if p != "planner")
+        table["planner_minus"] = {"policy": other, **{k: paired_difference(
+            [(o["planner"]["errors"].get(k), o[other]["errors"].get(k)) for o in both]) for k in JUDGED}}
     return table
+
+
+def paired_difference(pairs: list[tuple[float | None, float | None]], level: float = 0.95) -> dict | None:
+    """|error| under one policy minus under the other, object by object (the same object and
+    seed, so what the object does to both cancels): the mean with its Student-t interval at
+    `level`, the median, how many objects the first does worse on, and the one-sided Wilcoxon
+    signed-rank p that the first's |error| is the larger (scipy). None below 5 pairs."""
+    d = np.array([abs(a) - abs(b) for a, b in pairs if a is not None and b is not None], float)
+    if len(d) < 5:
+        return None
+    half = float(student_t.ppf(0.5 + level / 2, len(d) - 1) * d.std(ddof=1) / np.sqrt(len(d)))
+    p = float(wilcoxon(d, alternative="greater").pvalue) if np.any(d != 0) else 1.0
+    return {"n": int(len(d)), "mean": float(d.mean()), "ci": [float(d.mean()) - half, float(d.mean()) + half],
+            "median": float(np.median(d)), "worse_on": int((d > 0).sum()), "p_worse": p}
 
 
 def plots(rows: list[dict], out_dir: str, bound: float = 0.03) -> list[str]:
@@ -371,7 +390,13 @@ def _policy_html(t: dict | None) -> str:
         out.append(f"<tr><td>median |{k} error| (complete under all: {t['complete_under_all']})</td>" + "".join(
             "<td>–</td>" if t["policies"][p]["median_abs_error_complete_under_all"][k] is None
             else f"<td>{100 * t['policies'][p]['median_abs_error_complete_under_all'][k]:.2f} %</td>" for p in pols) + "</tr>")
-    return "".join(out) + "</table>"
+    out.append("</table>")
+    if (d := t.get("planner_minus")) is not None:
+        out.append(f"<p>|error| under the planner minus under {html.escape(d['policy'])}, object by object: " + "; ".join(
+            f"{k} {100 * v['mean']:+.2f} % (95 % {100 * v['ci'][0]:+.2f} .. {100 * v['ci'][1]:+.2f}; worse on "
+            f"{v['worse_on']} of {v['n']}; Wilcoxon p {v['p_worse']:.3f} that the planner's is larger)"
+            for k in JUDGED if (v := d[k]) is not None) + "</p>")
+    return "".join(out)
 
 
 def _html(s: dict, pngs: list[str], rows: list[dict], bound: float) -> str:
