@@ -36,6 +36,9 @@ class PushSettings:
     # radii (already generous: a 60 deg push at x 0.38 m, 6 mm clear by them, ran in the sim; a 75 deg one at 0.34 m,
     # the wrist 11 mm into the box, did not touch the face with the ball)
     body_margin_m: float = 0.0
+    # the faces Mode 1 may push, tried in this order (fgtip.session.reach.push_faces): the near face
+    # (along -x_O, from the robot's side), then the side faces (along +-y_O) where it is out of reach
+    faces: tuple[str, ...] = ("near", "left", "right")
 
 
 @dataclass(frozen=True)

@@ -201,7 +201,7 @@ def test_the_dry_run_connects_perceives_and_plans_without_moving(tmp_path, capsy
         log = emu.stop()
     out = capsys.readouterr().out
     assert code == 0, out + log[-2000:]
-    assert "nothing moved, ready" in out and "Mode 1: push at" in out and "near edge: press" in out
+    assert "nothing moved, ready" in out and "Mode 1: push on the near face at" in out and "near edge: press" in out
     assert _summary(log)["travel_rad"] < 1e-3
 
 

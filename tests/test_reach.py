@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from core.cli import quiet_native_stderr
-from fgtip.session.reach import Plans, problems, translated
+from fgtip.session.reach import Plans, plan_mode1_push, problems, translated
 from fgtip.sweep.objects import Params, write_urdf
+from planner.push_plan import PushSettings
 
 pytestmark = pytest.mark.sim
 
@@ -21,9 +22,12 @@ def _rig(tmp_path, x, y=0.0):
         return SimRig(write_urdf(Params(), str(tmp_path / "obj")), (x, y, 0.0))
 
 
-def _plans(rig, rest, session):
+NEAR_ONLY = PushSettings(faces=("near",))  # a cell that lets Mode 1 push only from the robot's side
+
+
+def _plans(rig, rest, session, push=NEAR_ONLY):
     s = session.s
-    return Plans(rig.tool.flange_T_tip, rig.park_q, rig.tool.fingertip_radius, session.m_range(rest), s.push, s.arc,
+    return Plans(rig.tool.flange_T_tip, rig.park_q, rig.tool.fingertip_radius, session.m_range(rest), push, s.arc,
                  s.far_min_tilt_deg, s.planner.max_candidates)
 
 
@@ -31,10 +35,10 @@ def test_a_pose_out_of_reach_is_refused_before_any_motion_with_where_it_would_be
     from fgtip.session.execute import execute
     from fgtip.session.runner import SessionSettings
     from fgtip.session.trial_dir import SessionDirectory
-    rig = _rig(tmp_path, 0.30)  # the near face at 0.25 m: no push finger reaches it
+    rig = _rig(tmp_path, 0.30)  # the near face at 0.25 m: no push finger reaches it from the robot's side
     try:
         q0 = rig.robot.joint_state().q.copy()
-        rep, rec = execute(rig, SessionDirectory(str(tmp_path / "s")), SessionSettings(), record=False)
+        rep, rec = execute(rig, SessionDirectory(str(tmp_path / "s")), SessionSettings(push=NEAR_ONLY), record=False)
         moved = np.abs(rig.robot.joint_state().q - q0).max()
     finally:
         rig.close()
@@ -87,3 +91,46 @@ def test_moving_the_perceived_object_moves_every_point_and_keeps_its_measures(tm
     assert np.allclose([c.point - c0.point for c, c0 in zip(moved.press_candidates, rest.press_candidates)], d)
     assert np.allclose(moved.com_xy_mean - rest.com_xy_mean, d[:2])  # the region is said of the object's middle
     assert moved.width == rest.width and np.allclose(moved.pivot_axis, rest.pivot_axis)
+
+
+def test_where_the_near_face_is_out_of_reach_mode_1_pushes_a_side_face_along_the_pivot_axis(tmp_path):
+    from fgtip.session.runner import Session
+    from fgtip.session.trial_dir import SessionDirectory
+    rig = _rig(tmp_path, 0.30)
+    try:
+        session = Session(rig, SessionDirectory(str(tmp_path / "a")))
+        rest = session.perceive("at 0.30")
+        every, near = _plans(rig, rest, session, PushSettings()), _plans(rig, rest, session)
+        tip = rig.tool.fingertip_radius
+    finally:
+        rig.close()
+    assert problems(rest, near) and not problems(rest, every)
+    face, plan = plan_mode1_push(rest, every)
+    assert face in ("left", "right")
+    assert abs(plan.direction @ rest.pivot_axis) > 0.999  # along y_O: the side face's normal
+    # the ball a radius (and the plan's millimetre) outside the 100 mm box's side face
+    off = (rest.com_xy_mean - plan.contact[:2]) @ plan.direction[:2]
+    assert off == pytest.approx(0.05 + tip + 0.001, abs=0.004)
+    assert plan_mode1_push(translated(rest, 0.15, 0.0), every)[0] == "near"  # where it reaches, the near face as before
+
+
+@pytest.mark.slow  # a push and the way back: ~25 s
+def test_the_arm_leaves_a_side_push_the_way_it_came_and_the_object_stays_where_the_push_left_it(tmp_path):
+    from fgtip.session.runner import Session
+    from fgtip.session.trial_dir import SessionDirectory
+    rig = _rig(tmp_path, 0.30, -0.12)
+    try:
+        session = Session(rig, SessionDirectory(str(tmp_path / "a")))
+        rig.robot.move_joints(rig.park_q, 0.8)
+        before = session.perceive("at rest")
+        session.rec.meta = session.meta(before)
+        session.mode1(before)
+        assert session.rec.push_face in ("left", "right") and session.rec.push.result == "slid"
+        session.park(via=session.push_plan.above)
+        after = session.perceive("after the push")
+    finally:
+        rig.close()
+    moved = after.pivot_point - before.pivot_point
+    # the push's own travel (15 mm along y) and no more: a swing to the park pose from just above
+    # the push went through the box and threw it 12 cm
+    assert abs(moved[0]) < 0.005 and abs(moved[1]) < 0.02, moved

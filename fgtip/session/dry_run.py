@@ -9,12 +9,11 @@ import tempfile
 import numpy as np
 
 from core.errors import FgtipError
-from fgtip.session.reach import push_lever
+from fgtip.session.reach import plan_mode1_push
 from fgtip.session.report import EXIT_FAILED, EXIT_OK
 from fgtip.session.runner import Session, SessionSettings, edge_geometry
 from fgtip.session.trial_dir import SessionDirectory
 from planner.arc import ArcError
-from planner.push_plan import plan_push
 
 
 def dry_run(rig, s: SessionSettings, say=print) -> int:
@@ -41,10 +40,8 @@ def dry_run(rig, s: SessionSettings, say=print) -> int:
             for c in clouds:
                 say(f"  camera {c.serial}: {len(c.points)} points")
             rest = session.perceive("dry run")
-            plan = plan_push(rest.push_point, rest.push_direction, rig.tool.fingertip_radius, session.m_range(rest),
-                             push_lever(rest), rig.tool.flange_T_tip, rig.park_q, s.push, seed=s.seed,
-                             obstacle=(rest.footprint_hull, rest.top_height))
-            say(f"  Mode 1: push at {np.round(plan.contact, 3).tolist()} m along "
+            face, plan = plan_mode1_push(rest, session.plans(rest), seed=s.seed)
+            say(f"  Mode 1: push on the {face} face at {np.round(plan.contact, 3).tolist()} m along "
                 f"{np.round(plan.direction, 3).tolist()}, stop force {plan.stop_force_N:.1f} N")
             session.width = rest.width
             n, why = session.choose_pivots(rest)

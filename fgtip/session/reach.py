@@ -17,7 +17,7 @@ import numpy as np
 from core.errors import FgtipError
 from fgtip.perception.result import Perception, PressCandidate
 from planner.arc import ArcError, ArcSettings, plan_arc, press_orientations
-from planner.push_plan import PushSettings, plan_push
+from planner.push_plan import PushPlan, PushSettings, plan_push
 
 
 @dataclass(frozen=True)
@@ -60,12 +60,51 @@ def push_lever(rest: Perception) -> tuple[float, float]:
     return W - rest.x_c_prior[0], rest.x_c_prior[1]
 
 
+def push_faces(rest: Perception) -> list[tuple[str, np.ndarray, np.ndarray, tuple[float, float]]]:
+    """The faces Mode 1 may push, in the order tried, each (name, push point {B} [m], direction
+    into the object, the tip-away lever's (mean, sd) [m]): the near face, perception's, along
+    -x_O (the one every session took before); then the two side faces along +-y_O, low on the
+    face where the line through vision's CoM along the push enters the footprint, the lever from
+    that CoM to the opposite side. Mode 1 measures mu_t m g whichever way the object slides: near
+    the robot, where a push from its side puts the wrist over the base, a side push keeps the
+    wrist beside the object. (The far face, pushed towards the robot, is not offered: the wrist
+    reaching over the object meets it or the arm's reach.)"""
+    d_near = np.array([rest.push_direction[0], rest.push_direction[1], 0.0])
+    d_near /= np.linalg.norm(d_near)
+    faces = [("near", np.asarray(rest.push_point, float), d_near, push_lever(rest))]
+    hull, com = np.asarray(rest.footprint_hull, float)[:, :2], np.asarray(rest.com_xy_mean, float)
+    cov = np.diag(np.asarray(rest.com_xy_sd, float) ** 2)
+    for name, sign in (("left", 1.0), ("right", -1.0)):
+        d = sign * np.cross([0.0, 0.0, 1.0], d_near)
+        along = (hull - com) @ d[:2]
+        point = np.r_[com + d[:2] * along.min(), rest.push_point[2]]
+        faces.append((name, point, d, (float(along.max()), float(math.sqrt(d[:2] @ cov @ d[:2])))))
+    return faces
+
+
+def plan_mode1_push(rest: Perception, p: Plans, seed: int = 0) -> tuple[str, PushPlan]:
+    """(face, plan): the first face of push_faces among p.push.faces whose push plans
+    (planner.push_plan: its finger angles, the wrist and sensor clear of the object); ArcError
+    with the first face's reason and a side's when none does."""
+    errors = []
+    for name, point, d, lever in push_faces(rest):
+        if name not in p.push.faces:
+            continue
+        try:
+            return name, plan_push(point, d, p.tip_radius_m, p.m_range, lever, p.flange_T_tip, p.park_q, p.push, seed=seed,
+                                   obstacle=(rest.footprint_hull, rest.top_height))
+        except ArcError as e:
+            errors.append(str(e))
+    if not errors:
+        raise ArcError(f"no face to push: PushSettings.faces {p.push.faces} names none of near, left, right")
+    raise ArcError(errors[0] + (f"; nor from the side faces ({errors[1]})" if len(errors) > 1 else ""))
+
+
 def problems(rest: Perception, p: Plans) -> list[str]:
     """What the arm cannot do for the object as perceived: [] when the push and a near arc plan."""
     out = []
     try:
-        plan_push(rest.push_point, rest.push_direction, p.tip_radius_m, p.m_range, push_lever(rest), p.flange_T_tip, p.park_q,
-                  p.push, obstacle=(rest.footprint_hull, rest.top_height))
+        plan_mode1_push(rest, p)
     except FgtipError as e:  # ArcError among them
         out.append(f"Mode 1's push: {e}")
     first = None

@@ -103,7 +103,7 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
         "trials_requested": s.trials,
         "trials_complete": sum(all(e.status == EdgeStatus.TIPPED for e in rec.edges if e.group == g) for g in groups),
         "pivots": rec.pivots, "pivots_reason": rec.pivots_reason,
-        "mode1": None if rec.push is None else {"result": rec.push.result, "peak_N": rec.push.peak_N,
+        "mode1": None if rec.push is None else {"result": rec.push.result, "face": rec.push_face, "peak_N": rec.push.peak_N,
                                                 "detail": rec.push.detail},
         "unrecorded_trials": sorted({e.trial_index for e in rec.edges} - recorded),
         "wall_s": wall_s, "phases_wall_s": phases, "seed": s.seed, "policy": s.policy,

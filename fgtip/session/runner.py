@@ -24,7 +24,7 @@ from fgtip.perception.result import Perception
 from fgtip.preprocess.push import SlipMeasurement
 from fgtip.session.mode1 import PushOutcome, run_push
 from fgtip.session.mode2 import AttemptResult, AttemptSettings, raised, run_attempt
-from fgtip.session.reach import Plans, push_lever
+from fgtip.session.reach import Plans, plan_mode1_push
 from fgtip.session.reach import problems as reach_problems
 from fgtip.session.reach import region as reach_region
 from fgtip.session.resume import RecordedSession, RecordedTrial, ResumeError, differs, set_aside
@@ -37,7 +37,7 @@ from planner.arc import ArcError, ArcSettings, plan_longest_arc, press_orientati
 from planner.belief import Belief, after_push
 from planner.press_planner import PlannerSettings, PressPlanner
 from planner.push_over import plan_push_over
-from planner.push_plan import PushSettings, plan_push, push_orientation
+from planner.push_plan import PushPlan, PushSettings, push_orientation
 from planner.retry import PaperRuleSchedule, RetrySchedule, Stop
 
 
@@ -84,6 +84,7 @@ class SessionRecord:
 
     rests: list[Perception] = field(default_factory=list)
     push: PushOutcome | None = None
+    push_face: str | None = None  # which face Mode 1 pushed (fgtip.session.reach.push_faces)
     pivots: int = 1
     pivots_reason: str = ""
     edges: list[EdgeRun] = field(default_factory=list)
@@ -152,6 +153,7 @@ class Session:
         self.width: float | None = None  # W [m] from the perception after the push: the object's, all session
         self.clouds: list = []  # the newest perception's depth clouds
         self.meta_rest: Perception | None = None  # the perception meta.json was made from
+        self.push_plan: PushPlan | None = None  # Mode 1's, once planned: the arm leaves the push the way it came
 
     # ---- phases ----------------------------------------------------------------------------
     def _phase(self, name: str, fn, *a, **kw):
@@ -177,12 +179,15 @@ class Session:
                       f"top {1e3 * rest.top_height:.1f} mm, {len(rest.press_candidates)} press points")
         return rest
 
-    def park(self) -> None:
-        """Up off the work, then a joint move to the park pose (out of the cameras' view)."""
+    def park(self, via: np.ndarray | None = None) -> None:
+        """Up off the work, then a joint move to the park pose (out of the cameras' view). via: the
+        pose {B} (4 x 4) a planned approach came down from, its joint move from the park pose checked
+        clear of the object: the way back retraces it (a side push's arm stands beside the object, and
+        a swing to the park pose from just above the push would go through it)."""
         robot = self.rig.robot
         self.rec.stopped_in = "moving to the park pose"
-        up, _ = raised(pose_to_matrix(robot.tool_pose()), self.rig.tool.flange_T_tip, robot.joint_state().q,
-                       self.s.attempt.clearance_m)
+        up = via if via is not None else raised(pose_to_matrix(robot.tool_pose()), self.rig.tool.flange_T_tip,
+                                                robot.joint_state().q, self.s.attempt.clearance_m)[0]
         self._phase("move", robot.move_to, matrix_to_pose(up), self.s.attempt.approach_speed_m_s)
         self._phase("move", robot.move_joints, self.rig.park_q, self.s.attempt.joint_speed_rad_s)
 
@@ -220,7 +225,9 @@ class Session:
             self.mode1(rest)
             if self.rec.fault:
                 return self.rec
-            self.park()
+            # a side push's arm stands beside the object: back up the way it came down. From the
+            # near face (the arm between the robot and the object) the way up is the attempts'
+            self.park(via=self.push_plan.above if self.rec.push_face not in (None, "near") else None)
             rest = self.perceive("after the push")
             self.width = rest.width
             self.rec.pivots, self.rec.pivots_reason = self.choose_pivots(rest)
@@ -275,6 +282,7 @@ class Session:
         self.rec.meta, self.meta_rest = resume.meta, rest
         m1 = resume.mode1
         self.slip = resume.slip
+        self.rec.push_face = m1.get("face")  # None: a session recorded before the side faces
         self.rec.push = PushOutcome(str(m1.get("result")), resume.slip, float(m1.get("peak_N") or 0.0), resume.push,
                                     str(m1.get("detail") or ""))
         self.width = resume.meta.width.mean if resume.meta.width is not None else rest.width
@@ -314,9 +322,7 @@ class Session:
     def servable(self, rest: Perception) -> bool:
         """The push and a near arc planned before anything moves at the object (fgtip.session.reach);
         when they are not, the session ends here with where the object could stand."""
-        s = self.s
-        p = Plans(self.rig.tool.flange_T_tip, self.rig.park_q, self.rig.tool.fingertip_radius, self.m_range(rest),
-                  s.push, s.arc, s.far_min_tilt_deg, s.planner.max_candidates)
+        p = self.plans(rest)
         bad = self._phase("plan", reach_problems, rest, p)
         if not bad:
             return True
@@ -326,18 +332,24 @@ class Session:
         self.out.log("reach", result="unreachable", problems=bad, region=where)
         return False
 
+    def plans(self, rest: Perception) -> Plans:
+        """What the reach check and Mode 1's push plan with: the rig's tool and park pose, the settings."""
+        s = self.s
+        return Plans(self.rig.tool.flange_T_tip, self.rig.park_q, self.rig.tool.fingertip_radius, self.m_range(rest),
+                     s.push, s.arc, s.far_min_tilt_deg, s.planner.max_candidates)
+
     # ---- Mode 1 ------------------------------------------------------------------------------
     def mode1(self, rest: Perception) -> None:
         rig, s = self.rig, self.s
         try:
-            plan = plan_push(rest.push_point, rest.push_direction, rig.tool.fingertip_radius, self.m_range(rest),
-                             push_lever(rest), rig.tool.flange_T_tip, rig.park_q, s.push, seed=s.seed,
-                             obstacle=(rest.footprint_hull, rest.top_height))
+            face, plan = plan_mode1_push(rest, self.plans(rest), seed=s.seed)
         except ArcError as e:
             self.rec.fault = f"Mode 1: {e}"
             self.out.log("mode1", result="unreachable", detail=str(e))
             return
-        self.progress("mode1", f"push at {np.round(plan.contact, 3).tolist()} m, stop force {plan.stop_force_N:.1f} N")
+        self.rec.push_face, self.push_plan = face, plan
+        self.progress("mode1", f"push on the {face} face at {np.round(plan.contact, 3).tolist()} m, stop force "
+                               f"{plan.stop_force_N:.1f} N")
         meta = self.rec.meta
         self.rec.stopped_in = "Mode 1's push"
         journal = self.out.journal("push", {"result": "running", "stop_force_N": plan.stop_force_N})
@@ -361,7 +373,7 @@ class Session:
         if out.result == "fault":
             self.rec.fault = f"Mode 1: {out.detail}"
         self.slip = out.slip
-        self.out.log("mode1", result=out.result, peak_N=out.peak_N, detail=out.detail,
+        self.out.log("mode1", result=out.result, face=face, peak_N=out.peak_N, detail=out.detail,
                      f_t=out.slip.f_t if out.slip else None)
         if self.recording:
             self.recording.push(out)
