@@ -1,7 +1,7 @@
-"""The Mode 1 push plan: low on the near face, into the object along -x_O at 5 mm/s, the finger
-45 deg down (or 60, 75 deg where 45 is out of reach); it stops at a force above which the object
-would rather tip away (about its far edge) than slide - then the session reports mu_t as a lower
-bound."""
+"""The Mode 1 push plan: low on a face (the session's choice: the near one, into the object along
+-x_O, or a side one) at 5 mm/s, the finger 45 deg down (or 60, 75 deg where 45 is out of reach);
+it stops at a force above which the object would rather tip away (about its far edge) than
+slide - then the session reports mu_t as a lower bound."""
 from __future__ import annotations
 
 import math
@@ -37,8 +37,12 @@ class PushSettings:
     # the wrist 11 mm into the box, did not touch the face with the ball)
     body_margin_m: float = 0.0
     # the faces Mode 1 may push, tried in this order (fgtip.session.reach.push_faces): the near face
-    # (along -x_O, from the robot's side), then the side faces (along +-y_O) where it is out of reach
+    # (along -x_O, from the robot's side), then the side faces (along -+y_O) where it is out of reach
     faces: tuple[str, ...] = ("near", "left", "right")
+
+    def __post_init__(self):
+        if not self.faces or len(set(self.faces)) != len(self.faces) or not set(self.faces) <= {"near", "left", "right"}:
+            raise ValueError(f"PushSettings.faces must name some of near, left, right once each, not {self.faces}")
 
 
 @dataclass(frozen=True)

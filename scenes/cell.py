@@ -73,8 +73,9 @@ PUSH = PushSettings()  # its finger angles: the sim's reach check takes the push
 def _check_reach(world: SimWorld, spec: ObjectSpec, x: float, y: float, base_R_object: np.ndarray) -> None:
     """The arm must reach the two points it will work at: the near edge's press point (12 mm in,
     the finger down or tilted up to 60 deg towards the robot, which brings a tall object's top
-    within reach) and low on the near face (the push, the finger 45, 60 or 75 deg down: planner.push_plan's
-    angles). IK decides; the session's own check (fgtip.session.reach) plans the whole push and arc."""
+    within reach) and low on the near face or a side face (the push, the finger 45, 60 or 75 deg down:
+    planner.push_plan's angles). IK decides; the session's own check (fgtip.session.reach) plans the whole
+    push and arc."""
     if math.hypot(x, y) < 0.2:
         raise ObjectError(f"pose ({x:.3f}, {y:.3f}): {math.hypot(x, y):.2f} m from the robot base, inside its footprint")
     x_P = base_R_object[:, 0]  # towards the robot at yaw 0
@@ -82,13 +83,20 @@ def _check_reach(world: SimWorld, spec: ObjectSpec, x: float, y: float, base_R_o
     r = world.settings.tool.tip_radius
     face_robot = Rotation.from_euler("z", math.atan2(-x_P[1], -x_P[0])).as_matrix()  # finger x along -x_P
     press = [face_robot @ Rotation.from_euler("y", math.radians(90 - tilt)).as_matrix() for tilt in (0, 30, 45, 60)]
-    targets = (("press point", edge - 0.012 * x_P + [0, 0, spec.top_height + r], press),
-               ("push point", edge + (r + 0.004) * x_P + [0, 0, 0.013],
-                [push_orientation(-x_P, deg) for deg in (PUSH.finger_down_deg, *PUSH.finger_down_alternatives_deg)]))
+    angles = (PUSH.finger_down_deg, *PUSH.finger_down_alternatives_deg)
+    # the push on the near face, or on a side face (fgtip.session.reach.push_faces), its half-depth
+    # taken as half the width here: the session plans the real one
+    y_P, middle = base_R_object[:, 1], edge - 0.5 * spec.width * x_P
+    pushes = [(edge + (r + 0.004) * x_P + [0, 0, 0.013], R) for R in (push_orientation(-x_P, deg) for deg in angles)]
+    for side in (1.0, -1.0):
+        at = middle + side * (0.5 * spec.width + r + 0.004) * y_P + [0, 0, 0.013]
+        pushes += [(at, push_orientation(-side * y_P, deg)) for deg in angles]
+    targets = (("press point", [(edge - 0.012 * x_P + [0, 0, spec.top_height + r], R) for R in press]),
+               ("push point", pushes))
     flange_T_tip = world.settings.tool.flange_T_tip()
-    for what, p, rotations in targets:
+    for what, poses in targets:
         errors = []
-        for R in rotations:
+        for p, R in poses:
             T = np.eye(4)
             T[:3, :3], T[:3, 3] = R, p
             try:

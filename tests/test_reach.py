@@ -11,6 +11,7 @@ import pytest
 from core.cli import quiet_native_stderr
 from fgtip.session.reach import Plans, plan_mode1_push, problems, translated
 from fgtip.sweep.objects import Params, write_urdf
+from planner.arc import ArcError
 from planner.push_plan import PushSettings
 
 pytestmark = pytest.mark.sim
@@ -108,10 +109,25 @@ def test_where_the_near_face_is_out_of_reach_mode_1_pushes_a_side_face_along_the
     face, plan = plan_mode1_push(rest, every)
     assert face in ("left", "right")
     assert abs(plan.direction @ rest.pivot_axis) > 0.999  # along y_O: the side face's normal
+    # the box stands square in front of the robot at y 0: its left face (as the robot sees it) is at +y
+    side = np.sign(plan.contact[1] - rest.com_xy_mean[1])
+    assert side == (1 if face == "left" else -1), (face, plan.contact)
     # the ball a radius (and the plan's millimetre) outside the 100 mm box's side face
     off = (rest.com_xy_mean - plan.contact[:2]) @ plan.direction[:2]
     assert off == pytest.approx(0.05 + tip + 0.001, abs=0.004)
     assert plan_mode1_push(translated(rest, 0.15, 0.0), every)[0] == "near"  # where it reaches, the near face as before
+    # the faces are tried in the settings' order; each reason is named when none plans
+    right_first = _plans(rig, rest, session, PushSettings(faces=("right", "near")))
+    assert plan_mode1_push(translated(rest, 0.15, 0.0), right_first)[0] == "right"
+    with pytest.raises(ArcError, match=r"^near face: .*; left face: .*; right face: "):
+        plan_mode1_push(translated(rest, 0.46, 0.0), every)  # beyond the arm
+
+
+def test_push_settings_refuse_faces_that_are_not_the_object_s():
+    with pytest.raises(ValueError, match="near, left, right"):
+        PushSettings(faces=("near", "lft"))
+    with pytest.raises(ValueError):
+        PushSettings(faces=())
 
 
 @pytest.mark.slow  # a push and the way back: ~25 s
@@ -126,7 +142,7 @@ def test_the_arm_leaves_a_side_push_the_way_it_came_and_the_object_stays_where_t
         session.rec.meta = session.meta(before)
         session.mode1(before)
         assert session.rec.push_face in ("left", "right") and session.rec.push.result == "slid"
-        session.park(via=session.push_plan.above)
+        session.leave_push()
         after = session.perceive("after the push")
     finally:
         rig.close()

@@ -324,6 +324,9 @@ def test_the_paired_error_difference_finds_a_policy_worse_on_every_object_and_no
     same = paired_difference([(b + rng.normal(0, 0.001), b + rng.normal(0, 0.001)) for b in base])
     assert same["p_worse"] > 0.05 and same["ci"][0] < 0 < same["ci"][1]
     assert paired_difference([(0.01, 0.02)] * 4) is None  # too few objects to say
+    # a missing or non-finite error leaves its pair out, not the table poisoned
+    assert paired_difference([(0.01, 0.02)] * 4 + [(None, 0.01), (float("nan"), 0.01)]) is None
+    assert paired_difference([(0.01, 0.02)] * 5 + [(float("nan"), 0.01)])["n"] == 5
 
 
 def test_the_policy_table_compares_the_planner_with_the_other_policy_object_by_object():

@@ -60,44 +60,58 @@ def push_lever(rest: Perception) -> tuple[float, float]:
     return W - rest.x_c_prior[0], rest.x_c_prior[1]
 
 
-def push_faces(rest: Perception) -> list[tuple[str, np.ndarray, np.ndarray, tuple[float, float]]]:
-    """The faces Mode 1 may push, in the order tried, each (name, push point {B} [m], direction
-    into the object, the tip-away lever's (mean, sd) [m]): the near face, perception's, along
-    -x_O (the one every session took before); then the two side faces along +-y_O, low on the
-    face where the line through vision's CoM along the push enters the footprint, the lever from
-    that CoM to the opposite side. Mode 1 measures mu_t m g whichever way the object slides: near
-    the robot, where a push from its side puts the wrist over the base, a side push keeps the
-    wrist beside the object. (The far face, pushed towards the robot, is not offered: the wrist
-    reaching over the object meets it or the arm's reach.)"""
+def _through(hull: np.ndarray, origin: np.ndarray, d: np.ndarray) -> float:
+    """How far from origin (inside the convex hull, shape=(N, 2)) along d the hull's boundary
+    lies [m]; the hull's extent along d from origin where origin is outside it."""
+    best = -math.inf
+    for p, q in zip(hull, np.roll(hull, -1, axis=0)):
+        e = q - p
+        den = d[0] * -e[1] + d[1] * e[0]  # origin + t d = p + s e, solved by Cramer's rule
+        if abs(den) < 1e-12:
+            continue
+        w = p - origin
+        t, u = (w[0] * -e[1] + w[1] * e[0]) / den, (d[0] * w[1] - d[1] * w[0]) / den
+        if t > 0 and -1e-9 <= u <= 1 + 1e-9:
+            best = max(best, t)
+    return best if math.isfinite(best) else float(((hull - origin) @ d).max())
+
+
+def push_faces(rest: Perception) -> dict[str, tuple[np.ndarray, np.ndarray, tuple[float, float]]]:
+    """The faces Mode 1 may push, by name: (push point {B} [m], direction into the object, the
+    tip-away lever's (mean, sd) [m]). "near": perception's, on the face towards the robot, along
+    -x_O (every session's before the side faces). "left" and "right": the side faces as the robot
+    sees them looking at the object (left: towards +y_B for an object in front of it), pushed
+    along -+y_O, low on the face where the line through vision's CoM along the push meets the
+    footprint; the lever from that CoM to the opposite side, its sd vision's CoM SD along the
+    push. Mode 1 measures mu_t m g whichever way the object slides: near the robot, where a push
+    from its side puts the wrist over the base, a side push keeps the wrist beside the object. (The
+    far face, pushed towards the robot, is not offered: the wrist reaching over the object meets
+    it or the arm's reach.)"""
     d_near = np.array([rest.push_direction[0], rest.push_direction[1], 0.0])
     d_near /= np.linalg.norm(d_near)
-    faces = [("near", np.asarray(rest.push_point, float), d_near, push_lever(rest))]
+    faces = {"near": (np.asarray(rest.push_point, float), d_near, push_lever(rest))}
     hull, com = np.asarray(rest.footprint_hull, float)[:, :2], np.asarray(rest.com_xy_mean, float)
     cov = np.diag(np.asarray(rest.com_xy_sd, float) ** 2)
-    for name, sign in (("left", 1.0), ("right", -1.0)):
-        d = sign * np.cross([0.0, 0.0, 1.0], d_near)
-        along = (hull - com) @ d[:2]
-        point = np.r_[com + d[:2] * along.min(), rest.push_point[2]]
-        faces.append((name, point, d, (float(along.max()), float(math.sqrt(d[:2] @ cov @ d[:2])))))
+    to_left = np.cross([0.0, 0.0, 1.0], d_near)  # the robot's left, looking along the near push
+    for name, d in (("left", -to_left), ("right", to_left)):
+        point = np.r_[com - d[:2] * _through(hull, com, -d[:2]), rest.push_point[2]]
+        faces[name] = (point, d, (_through(hull, com, d[:2]), float(math.sqrt(d[:2] @ cov @ d[:2]))))
     return faces
 
 
 def plan_mode1_push(rest: Perception, p: Plans, seed: int = 0) -> tuple[str, PushPlan]:
-    """(face, plan): the first face of push_faces among p.push.faces whose push plans
+    """(face, plan): the first face of p.push.faces, in its order, whose push plans
     (planner.push_plan: its finger angles, the wrist and sensor clear of the object); ArcError
-    with the first face's reason and a side's when none does."""
-    errors = []
-    for name, point, d, lever in push_faces(rest):
-        if name not in p.push.faces:
-            continue
+    naming each face's reason when none does."""
+    faces, errors = push_faces(rest), []
+    for name in p.push.faces:
+        point, d, lever = faces[name]
         try:
             return name, plan_push(point, d, p.tip_radius_m, p.m_range, lever, p.flange_T_tip, p.park_q, p.push, seed=seed,
                                    obstacle=(rest.footprint_hull, rest.top_height))
         except ArcError as e:
-            errors.append(str(e))
-    if not errors:
-        raise ArcError(f"no face to push: PushSettings.faces {p.push.faces} names none of near, left, right")
-    raise ArcError(errors[0] + (f"; nor from the side faces ({errors[1]})" if len(errors) > 1 else ""))
+            errors.append(f"{name} face: {e}")
+    raise ArcError("; ".join(errors))
 
 
 def problems(rest: Perception, p: Plans) -> list[str]:

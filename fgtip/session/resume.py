@@ -116,7 +116,9 @@ def read_recorded(path: str, settings: EstimatorSettings = EstimatorSettings()) 
     if mode1 is not None:
         f = Fields(log_path, "mode1: ", mode1, ResumeError)
         mode1 = {"result": f.string("result"), "peak_N": f.nonnegative("peak_N", None) or 0.0,
-                 "detail": f.string("detail", allow_empty=True, default="")}
+                 "detail": f.string("detail", allow_empty=True, default=""),
+                 # None: recorded before Mode 1 named the face it pushed
+                 "face": None if mode1.get("face") is None else f.one_of("face", ("near", "left", "right"))}
     ts = read_trial_set(path) if _has_data(path) else None
     push, slip = (ts.push if ts else None), None
     if push is not None:

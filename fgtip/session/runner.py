@@ -191,6 +191,13 @@ class Session:
         self._phase("move", robot.move_to, matrix_to_pose(up), self.s.attempt.approach_speed_m_s)
         self._phase("move", robot.move_joints, self.rig.park_q, self.s.attempt.joint_speed_rad_s)
 
+    def leave_push(self) -> None:
+        """To the park pose after Mode 1. A side push's arm stands beside the object: back up the
+        way it came down. From the near face (the arm between the robot and the object) the way
+        up is the attempts'."""
+        side = self.push_plan is not None and self.rec.push_face not in (None, "near")
+        self.park(via=self.push_plan.above if side else None)
+
     def m_range(self, rest: Perception) -> tuple[float, float]:
         V = footprint_area(rest.footprint_hull) * rest.top_height
         return self.s.density_kg_m3[0] * V, self.s.density_kg_m3[1] * V
@@ -210,7 +217,10 @@ class Session:
         """The session; resume: a stopped one's record - its trials are kept, the rest is run."""
         rig, s = self.rig, self.s
         self.rec.stopped_in = "the first move to the park pose"
-        self._phase("move", rig.robot.move_joints, rig.park_q, s.attempt.joint_speed_rad_s)
+        if resume is not None:  # the arm may stand where the stop left it, beside the object: up first
+            self.park()
+        else:
+            self._phase("move", rig.robot.move_joints, rig.park_q, s.attempt.joint_speed_rad_s)
         done: dict[int, RecordedTrial] = {}
         if resume is not None and resume.mode1_ended:
             rest, done = self.resumed(resume)
@@ -225,9 +235,7 @@ class Session:
             self.mode1(rest)
             if self.rec.fault:
                 return self.rec
-            # a side push's arm stands beside the object: back up the way it came down. From the
-            # near face (the arm between the robot and the object) the way up is the attempts'
-            self.park(via=self.push_plan.above if self.rec.push_face not in (None, "near") else None)
+            self.leave_push()
             rest = self.perceive("after the push")
             self.width = rest.width
             self.rec.pivots, self.rec.pivots_reason = self.choose_pivots(rest)
@@ -282,7 +290,7 @@ class Session:
         self.rec.meta, self.meta_rest = resume.meta, rest
         m1 = resume.mode1
         self.slip = resume.slip
-        self.rec.push_face = m1.get("face")  # None: a session recorded before the side faces
+        self.rec.push_face = m1.get("face")
         self.rec.push = PushOutcome(str(m1.get("result")), resume.slip, float(m1.get("peak_N") or 0.0), resume.push,
                                     str(m1.get("detail") or ""))
         self.width = resume.meta.width.mean if resume.meta.width is not None else rest.width
@@ -368,7 +376,7 @@ class Session:
             self.out.attempt_push(out.push, {"result": out.result, "peak_N": out.peak_N, "detail": out.detail})
             self.out.discard(journal)
         if out.interrupt is not None:
-            self.out.log("mode1", result=out.result, peak_N=out.peak_N, detail=out.detail)
+            self.out.log("mode1", result=out.result, face=face, peak_N=out.peak_N, detail=out.detail)
             raise out.interrupt
         if out.result == "fault":
             self.rec.fault = f"Mode 1: {out.detail}"

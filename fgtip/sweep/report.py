@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import html
 import json
+import math
 import os
 from dataclasses import dataclass
 
@@ -234,7 +235,9 @@ def reach_area(rows: list[dict]) -> dict | None:
 
 def policy_table(rows: list[dict], bound: float = 0.03) -> dict | None:
     """Per policy, over the objects run under every policy of the sweep (the same objects and
-    seeds): success, attempts per edge, press forces, limit violations, errors. None with one."""
+    seeds): success, attempts per edge, press forces, limit violations, errors; with the planner
+    and one other, `planner_minus`: paired_difference of each judged |error| over the objects both
+    completed. None with one policy."""
     pols = sorted({r.get("policy", "planner") for r in rows})
     if len(pols) < 2:
         return None
@@ -268,7 +271,8 @@ def policy_table(rows: list[dict], bound: float = 0.03) -> dict | None:
     if "planner" in pols and len(pols) == 2:
         other = next(p for p in pols if p != "planner")
         table["planner_minus"] = {"policy": other, **{k: paired_difference(
-            [(o["planner"]["errors"].get(k), o[other]["errors"].get(k)) for o in both]) for k in JUDGED}}
+            [((o["planner"].get("errors") or {}).get(k), (o[other].get("errors") or {}).get(k)) for o in both])
+            for k in JUDGED}}
     return table
 
 
@@ -276,8 +280,11 @@ def paired_difference(pairs: list[tuple[float | None, float | None]], level: flo
     """|error| under one policy minus under the other, object by object (the same object and
     seed, so what the object does to both cancels): the mean with its Student-t interval at
     `level`, the median, how many objects the first does worse on, and the one-sided Wilcoxon
-    signed-rank p that the first's |error| is the larger (scipy). None below 5 pairs."""
-    d = np.array([abs(a) - abs(b) for a, b in pairs if a is not None and b is not None], float)
+    signed-rank p under the alternative that the first's |error| is the larger (scipy; ties,
+    a difference of exactly 0, are dropped from that test, not from n). None below 5 pairs with
+    both errors finite."""
+    d = np.array([abs(a) - abs(b) for a, b in pairs if a is not None and b is not None
+                  and math.isfinite(a) and math.isfinite(b)], float)
     if len(d) < 5:
         return None
     half = float(student_t.ppf(0.5 + level / 2, len(d) - 1) * d.std(ddof=1) / np.sqrt(len(d)))
@@ -391,11 +398,13 @@ def _policy_html(t: dict | None) -> str:
             "<td>–</td>" if t["policies"][p]["median_abs_error_complete_under_all"][k] is None
             else f"<td>{100 * t['policies'][p]['median_abs_error_complete_under_all'][k]:.2f} %</td>" for p in pols) + "</tr>")
     out.append("</table>")
-    if (d := t.get("planner_minus")) is not None:
-        out.append(f"<p>|error| under the planner minus under {html.escape(d['policy'])}, object by object: " + "; ".join(
-            f"{k} {100 * v['mean']:+.2f} % (95 % {100 * v['ci'][0]:+.2f} .. {100 * v['ci'][1]:+.2f}; worse on "
-            f"{v['worse_on']} of {v['n']}; Wilcoxon p {v['p_worse']:.3f} that the planner's is larger)"
-            for k in JUDGED if (v := d[k]) is not None) + "</p>")
+    d = t.get("planner_minus")
+    if d is not None and any(d[k] is not None for k in JUDGED):
+        out.append(f"<p>|error| under the planner minus under {html.escape(d['policy'])}, object by object, in "
+                   "percentage points: " + "; ".join(
+                       f"{k} {100 * v['mean']:+.2f} (95 % {100 * v['ci'][0]:+.2f} .. {100 * v['ci'][1]:+.2f}; the "
+                       f"planner's larger on {v['worse_on']} of {v['n']}; one-sided Wilcoxon p {v['p_worse']:.3g}, "
+                       "H1: the planner's larger)" for k in JUDGED if (v := d[k]) is not None) + "</p>")
     return "".join(out)
 
 
