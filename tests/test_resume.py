@@ -33,7 +33,7 @@ def _killed_and_resumed(tmp_path):
     rep = _report(out)
     assert rep["session"]["status"] == "complete" and rep["session"]["trials_complete"] == 2
     assert [t["index"] for t in rep["trials"]] == [1, 2] and (out / "trial_01_ft.csv.gz").read_bytes() == kept
-    assert rep["mode1"]["face"] == "near"  # what Mode 1 pushed, read back from the stopped session's log
+    assert rep["session"]["mode1"]["face"] == "near"  # what Mode 1 pushed, read back from the stopped session's log
     # the killed attempt's journal is kept, aside
     assert list((out / "attempts" / "before_resume_1").glob("trial_02_attempt_01_*.csv"))
     return out, rep
