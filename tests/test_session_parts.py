@@ -153,3 +153,19 @@ def test_near_face_point_is_the_face_nearest_the_robot_at_that_height():
     assert p[0] == pytest.approx(0.43, abs=2e-3) and p[2] == pytest.approx(0.45)
     assert near_face_point(rest, 0.2)[0] == pytest.approx(0.40, abs=2e-3)
     assert near_face_point(rest, 0.9) is None  # nothing seen that high
+
+
+def test_a_pivot_vision_saw_move_while_the_object_tipped_is_a_warning_in_the_report():
+    from core.outcomes import EdgeStatus
+    from fgtip.session.report import pivot_warnings
+    from fgtip.session.runner import EdgeRun, SessionRecord
+
+    def edge(i, shifts, status=EdgeStatus.TIPPED):
+        looks = [{"theta_cmd_deg": 1.5 + 3 * k, "verdict": "follows", "tilt_deg": 1.5 + 3 * k, "pivot_shift_mm": v}
+                 for k, v in enumerate(shifts)]
+        return EdgeRun(i, 1, "near", status, attempts=[{"press_N": 29.0, "outcome": "tipped", "looks": looks}])
+    # the 29 N slide of the policy sweep's heavy box, as its looks saw it; then a pivot that held
+    rec = SessionRecord(edges=[edge(1, [-1.79, -2.67, -2.89, -2.64, -2.62, -2.72]), edge(2, [0.03, -0.08, -0.14, 0.0]),
+                               edge(3, [-3.0, -3.0], EdgeStatus.NOT_TIPPED), edge(4, [-2.5, None, 0.1, 0.2])])
+    w = pivot_warnings(rec)
+    assert len(w) == 1 and w[0].startswith("trial 01: vision saw the pivot move -2.7 mm"), w

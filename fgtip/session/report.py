@@ -86,6 +86,7 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
         if e.yaw_drift_deg is not None:
             (entry or rep["trials"][-1])["yaw_drift_deg"] = e.yaw_drift_deg
     rep["trials"].sort(key=lambda t: t["index"])
+    rep.setdefault("warnings", []).extend(pivot_warnings(rec))
     status, code, why = status_of(rec, res)
     bound = mu_t_lower_bound(rec, rep, rec.meta.gravity if rec.meta else 9.81)
     if bound:
@@ -115,6 +116,29 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
     if res is not None and res.fused is not None and rep.get("ground_truth"):
         rep["errors"] = relative_errors(rep)
     return rep, res, ts
+
+
+PIVOT_MOVED_M = 0.001  # vision's pivot holds within this while a box tips (the perception bench: 1.4 mm worst)
+
+
+def pivot_warnings(rec: SessionRecord, moved_m: float = PIVOT_MOVED_M) -> list[str]:
+    """Per tipped edge, a warning where vision's looks during the tip (after the first, which may
+    come before the object has left the table) put the pivot further than moved_m from where it
+    stood before the attempt, by their median: the estimate takes the pivot from before the attempt,
+    so m and the CoM are off by about that shift over the CoM's lever (the sim's contact solve
+    let a heavily pressed edge slide so: docs/sweeps.md, "The policy sweep")."""
+    out = []
+    for e in rec.edges:
+        if e.status != EdgeStatus.TIPPED or not e.attempts:
+            continue
+        shifts = [lk["pivot_shift_mm"] for lk in (e.attempts[-1].get("looks") or [])[1:] if lk.get("pivot_shift_mm") is not None]
+        if shifts:
+            mid = sorted(shifts)[len(shifts) // 2]
+            if abs(mid) > 1e3 * moved_m:
+                out.append(f"trial {e.trial_index:02d}: vision saw the pivot move {mid:+.1f} mm along x_O while it tipped "
+                           f"(median of {len(shifts)} looks); the estimate takes it from before the attempt, so m and the "
+                           "CoM carry about that shift over the CoM's lever")
+    return out
 
 
 def relative_errors(rep: dict) -> dict:
