@@ -124,9 +124,10 @@ PIVOT_MOVED_M = 0.001  # vision's pivot holds within this while a box tips (the 
 def pivot_warnings(rec: SessionRecord, moved_m: float = PIVOT_MOVED_M) -> list[str]:
     """Per tipped edge, a warning where vision's looks during the tip (after the first, which may
     come before the object has left the table) put the pivot further than moved_m from where it
-    stood before the attempt, by their median: the estimate takes the pivot from before the attempt,
-    so m and the CoM are off by about that shift over the CoM's lever (the sim's contact solve
-    let a heavily pressed edge slide so: docs/sweeps.md, "The policy sweep")."""
+    stood before the attempt, by their median: the estimate's pivot is the centre of the finger's
+    arc (vision's pivot its prior), which a sliding pivot leaves, so m and the CoM are off by about
+    that shift over the CoM's lever (the sim's contact solve let a heavily pressed edge slide so:
+    docs/sweeps.md, "The policy sweep")."""
     out = []
     for e in rec.edges:
         if e.status != EdgeStatus.TIPPED or not e.attempts:
@@ -136,7 +137,7 @@ def pivot_warnings(rec: SessionRecord, moved_m: float = PIVOT_MOVED_M) -> list[s
             mid = sorted(shifts)[len(shifts) // 2]
             if abs(mid) > 1e3 * moved_m:
                 out.append(f"trial {e.trial_index:02d}: vision saw the pivot move {mid:+.1f} mm along x_O while it tipped "
-                           f"(median of {len(shifts)} looks); the estimate takes it from before the attempt, so m and the "
+                           f"(median of {len(shifts)} looks); the estimate's pivot is the finger arc's centre, so m and the "
                            "CoM carry about that shift over the CoM's lever")
     return out
 
