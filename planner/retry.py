@@ -30,6 +30,7 @@ class RetrySchedule:
     max_attempts: int = 6
     history: list = field(default_factory=list)  # (plan, result, peak_N)
     violations: int = 0  # presses asked for beyond the force limits (none from the planner: its problem holds them)
+    stale: str = ""  # why the belief is the one before the last attempt: no sample of it explained that attempt
 
     def _ended(self) -> Stop | None:
         if self.history and self.history[-1][1] == Outcome.TIPPED:
@@ -39,9 +40,13 @@ class RetrySchedule:
         return None
 
     def next(self) -> PressPlan | Stop:
-        """The next plan, or why there is none."""
+        """The next plan, or why there is none (also where the belief could not explain the last
+        attempt: what the planner would plan on is what the object has just contradicted)."""
         if (ended := self._ended()) is not None:
             return ended
+        if self.stale:
+            return Stop(f"the planner's belief cannot explain attempt {len(self.history)}: {self.stale}; the object does "
+                        "not behave as its model of the press says (a contact the model does not have)")
         plan = self.planner.plan(self.belief, self.candidates)
         if not plan.feasible:
             return Stop(f"no press within the limits tips the object with a chance of at least "
@@ -50,14 +55,19 @@ class RetrySchedule:
         return plan
 
     def record(self, plan: PressPlan, result: str, peak_N: float, seed: int = 0) -> None:
-        """What the attempt with plan met first, at peak pull peak_N [N]."""
+        """What the attempt with plan met first, at peak pull peak_N [N]. An attempt no sample of
+        the belief explains keeps the belief it had and says why in `stale`."""
         if result not in RESULTS:
             raise ValueError(f"result must be one of {', '.join(RESULTS)}, not {result!r}")
         self.history.append((plan, result, peak_N))
         if result != Outcome.TIPPED:
-            self.belief = after_attempt(self.belief, result, plan.press_N, peak_N, plan.h, plan.a, self.force_sd_N,
-                                        seed=seed + len(self.history), psi=plan.pull_angle_rad,
-                                        pull_max_N=self.planner.s.pull_max_N)
+            try:
+                self.belief = after_attempt(self.belief, result, plan.press_N, peak_N, plan.h, plan.a, self.force_sd_N,
+                                            seed=seed + len(self.history), psi=plan.pull_angle_rad,
+                                            pull_max_N=self.planner.s.pull_max_N)
+                self.stale = ""
+            except ValueError as e:  # the result is valid (checked above): no sample explains it
+                self.stale = str(e)
 
 
 @dataclass
@@ -72,7 +82,6 @@ class PaperRuleSchedule(RetrySchedule):
     max_attempts: int = 20  # the rule's own stop is the force limit (5 N x 1.25^8 = 29.8 N under F_max 30 N)
     start_N: float = 5.0
     factor: float = 1.25
-    stale: bool = False  # an attempt the belief could not explain: the belief is the one before it
 
     def next(self) -> PressPlan | Stop:
         if (ended := self._ended()) is not None:
@@ -89,14 +98,3 @@ class PaperRuleSchedule(RetrySchedule):
                         f"{limit:.1f} N (F_max {s.press_max_N:g} N, moment {s.moment_max_Nm:g} N m at a = {1e3 * a:.0f} mm)")
         return PressPlan(feasible=True, meets_target=False, candidate=0, h=h, a=a, press_N=F, pull_angle_rad=0.0,
                          p_tip=math.nan, p_fail={}, solver_status="paper rule")
-
-    def record(self, plan: PressPlan, result: str, peak_N: float, seed: int = 0) -> None:
-        """As the planner's, except that an attempt no sample of the belief explains keeps the
-        belief it had (the rule's presses do not depend on it; a push over the far edge after it
-        plans on the last belief that explained the attempts) and says so in `stale`."""
-        try:
-            super().record(plan, result, peak_N, seed)  # appends to history, then conditions the belief
-        except ValueError:
-            if result not in RESULTS:
-                raise
-            self.stale = True

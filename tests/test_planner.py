@@ -216,6 +216,15 @@ def test_the_paper_rule_goes_on_past_an_attempt_its_belief_cannot_explain(planne
         sched.record(sched.history[-1][0], "fell over", 1.0)
 
 
+def test_the_planner_stops_an_edge_its_belief_cannot_explain_instead_of_failing(planner):
+    m, x_c, mu_t, h = PAPER["heart"]
+    b = after_push(mu_t * m * G, 0.01, (0.05, 0.02), (0.05, 3.0), n=2000, seed=8)  # mu_f prior 0.4-1.2
+    sched = RetrySchedule(planner, b, [(h, A)])
+    presses, stop = _run(sched, PAPER["heart"], 0.15)  # a finger slipperier than the belief allows
+    assert presses and presses[-1][2] == "finger_slipped" and sched.belief is b  # the belief it had
+    assert "belief cannot explain attempt" in stop.reason and "finger_slipped" in stop.reason, stop.reason
+
+
 def test_the_paper_rule_stops_at_the_top_face_s_moment_bound_far_from_the_edge(planner):
     b = after_push(1.0, 0.01, (0.05, 0.02), (0.05, 3.0), n=500, seed=1)
     sched = PaperRuleSchedule(planner, b, [(0.2, 0.1)])  # 1.5 N m at 0.1 m: 15 N, under F_max's 30
