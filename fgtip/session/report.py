@@ -118,7 +118,9 @@ def session_report(rec: SessionRecord, path: str, driver: str, s: SessionSetting
     return rep, res, ts
 
 
-PIVOT_MOVED_M = 0.001  # vision's pivot holds within this while a box tips (the perception bench: 1.4 mm worst)
+# the median of a tip's looks: a single look's pivot strays up to 1.4 mm in the perception bench,
+# the policy sweep's medians stayed under 0.5 mm in 96 of 108 complete cases
+PIVOT_MOVED_M = 0.001
 
 
 def pivot_warnings(rec: SessionRecord, moved_m: float = PIVOT_MOVED_M) -> list[str]:
