@@ -61,6 +61,11 @@ class PlannerSettings:
     # with at least this fraction of the best chance the point reaches
     best_effort_p: float = 0.5
     attempt_cost_N: float = 5.0  # what one more attempt costs against pressing harder, in N of press
+    # after an attempt that failed for want of press (the finger slipped, the table slid), the next
+    # press is at most this times that one, the paper's rule's step: a belief that has only learnt
+    # "more than that" can put its median far above the need, and a press beyond the need biases
+    # the estimate (docs/decisions/press-from-below.md)
+    retry_step: float = 1.25
 
 
 @dataclass(frozen=True)
@@ -201,9 +206,11 @@ class PressPlanner:
         return P, next_force
 
     # ---- solve and check ----------------------------------------------------------------------
-    def plan(self, belief: Belief, candidates: list[tuple[float, float]]) -> PressPlan:
+    def plan(self, belief: Belief, candidates: list[tuple[float, float]], press_cap_N: float | None = None) -> PressPlan:
         """candidates: (h, a) [m] of the press points perception offers; the max_candidates
-        nearest the edge are planned over. The plan's candidate indexes the list given."""
+        nearest the edge are planned over. The plan's candidate indexes the list given.
+        press_cap_N: a press this plan may not exceed, beside the limits (the retry schedule's
+        step after an attempt that failed for want of press)."""
         t0 = time.perf_counter()
         s, K = self.s, self._K
         order = _checked(belief, candidates, s)[:K]
@@ -215,6 +222,8 @@ class PressPlanner:
         hs, as_ = np.full(K, cand[0][0]), np.full(K, cand[0][1])
         hs[:n], as_[:n] = zip(*cand)  # padding rows repeat the nearest candidate
         upper = np.minimum(s.press_max_N, s.moment_max_Nm / np.maximum(as_, 1e-9))
+        if press_cap_N is not None:
+            upper = np.minimum(upper, press_cap_N)
         # 1. the second-moment problem: a pull angle and a press per point, and the kappa reached
         phi = self.phi(belief)
         mean_phi = belief.weights @ phi
@@ -326,6 +335,8 @@ def _checked(b: Belief, candidates, s: PlannerSettings) -> list[int]:
         raise PlanError(f"epsilon must lie in (0, 1), not {s.epsilon}")
     if not 0 < s.slide_epsilon < 1:
         raise PlanError(f"slide_epsilon must lie in (0, 1), not {s.slide_epsilon}")
+    if not s.retry_step > 1:
+        raise PlanError(f"retry_step must be above 1, not {s.retry_step}")
     if len(b.weights) == 0 or not np.isfinite(b.samples).all() or not np.isfinite(b.weights).all() \
             or (b.weights < 0).any() or abs(float(b.weights.sum()) - 1.0) > 1e-6:
         raise PlanError("the belief needs finite samples and non-negative weights that sum to 1")

@@ -192,6 +192,30 @@ def _run(sched, obj, mu_f):
     return presses, step
 
 
+@pytest.mark.parametrize("name, mu_f", [("monitor", 0.45), ("box", 0.3)])
+def test_after_a_press_too_light_the_planner_steps_up_by_the_rule_s_factor_at_most(planner, name, mu_f):
+    m, x_c, mu_t, h = PAPER[name]
+    b = after_push(mu_t * m * G, 0.01, (x_c, 0.3 * x_c), (0.2 * m, 3 * m), n=2000, seed=3)
+    presses, stop = _run(RetrySchedule(planner, b, [(h, A + 0.004 * i) for i in range(6)]), PAPER[name], mu_f)
+    assert stop.reason == "tipped" and len(presses) >= 3  # a slippery finger: slips first, then steps
+    for (before, _, result), (after, _, _) in zip(presses, presses[1:]):
+        assert result == "finger_slipped" and after <= 1.25 * before + 1e-3
+    need = pm.min_press_to_tip(m, x_c, mu_t, mu_f, h, presses[-1][1])
+    assert need <= presses[-1][0] <= 1.25 * need  # the press that tips is within one step of the need
+
+
+def test_a_step_up_is_taken_even_where_it_leaves_too_little_chance(planner):
+    m, x_c, mu_t, h = PAPER["box"]
+    b = after_push(mu_t * m * G, 0.01, (x_c, 0.3 * x_c), (0.2 * m, 3 * m), n=2000, seed=3)
+    sched = RetrySchedule(planner, b, [(h, A)])
+    first = sched.next()
+    sched.record(first, "finger_slipped", 0.3 * first.press_N)  # mu_f 0.3: the belief's least is 0.4
+    capped = planner.plan(sched.belief, [(h, A)], press_cap_N=1.25 * first.press_N)
+    step = sched.next()
+    assert not capped.feasible  # under the cap alone the planner would stop the edge
+    assert step.feasible and step.press_N == pytest.approx(1.25 * first.press_N)
+
+
 def test_the_paper_rule_schedule_presses_5_N_up_by_1_25_at_the_nearest_point_until_it_tips(planner):
     m, x_c, mu_t, h = PAPER["heart"]
     b = after_push(mu_t * m * G, 0.01, (0.05, 0.02), (0.05, 3.0), n=2000, seed=8, mu_f_range=(0.1, 1.2))
@@ -372,6 +396,8 @@ def test_bad_planner_input_is_a_typed_error(planner):
         PressPlanner(PlannerSettings(epsilon=0.0)).plan(b, [(0.3, A)])
     with pytest.raises(PlanError, match="slide_epsilon"):
         PressPlanner(PlannerSettings(slide_epsilon=1.0)).plan(b, [(0.3, A)])
+    with pytest.raises(PlanError, match="retry_step"):
+        PressPlanner(PlannerSettings(retry_step=1.0)).plan(b, [(0.3, A)])
     with pytest.raises(ValueError, match="force_sd_N"):
         after_attempt(b, "table_slid", 1.0, 1.0, 0.3, A, 0.0)
 
