@@ -70,7 +70,7 @@ class PlannerSettings:
 
 @dataclass(frozen=True)
 class PressPlan:
-    feasible: bool  # worth an attempt: p_tip >= p_try_min
+    feasible: bool  # worth an attempt: p_tip >= p_try_min, or a retry's step up towards a press that is
     meets_target: bool  # p_tip >= 1 - epsilon
     candidate: int | None  # index into the candidates given
     h: float | None  # [m]
@@ -160,11 +160,11 @@ class PressPlanner:
         d, e = a_s - (a_f - s.margins_N[1]), b_s - np.broadcast_to(b_f, a_s.shape)
         lo, hi = np.full(a_s.shape, -np.inf), np.full(a_s.shape, np.inf)
         with np.errstate(divide="ignore", invalid="ignore"):
-            for alpha, beta in ((a_s, b_s), (d, e)):  # alpha + beta F < 0 (<= for the tie with the finger)
+            for alpha, beta, strict in ((a_s, b_s, True), (d, e, False)):  # alpha + beta F < 0; <= for the finger's tie
                 root = -alpha / beta
                 hi = np.where(beta > 0, np.minimum(hi, root), hi)
                 lo = np.where(beta < 0, np.maximum(lo, root), lo)
-                never = (beta == 0) & (alpha >= 0)
+                never = (beta == 0) & ((alpha >= 0) if strict else (alpha > 0))
                 lo, hi = np.where(never, np.inf, lo), np.where(never, -np.inf, hi)
         some = lo <= hi
         w, lo, hi = b.weights[some], lo[some], hi[some]
@@ -291,7 +291,7 @@ class PressPlanner:
                 continue
             grid, P, next_force, load = c
             cost = load + (1 - P) * (s.attempt_cost_N + next_force)
-            allowed = P >= s.best_effort_p * reach[k]
+            allowed = P >= s.best_effort_p * max(reach[k], 0.0)
             held = allowed & (self.slide_first(b, hs[k], as_[k], grid, psi[k]) <= s.slide_epsilon)
             i = int(np.argmin(np.where(held if held.any() else allowed, cost, np.inf)))
             if cost[i] < best_cost:

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import itertools
 import math
+
+import numpy as np
 from dataclasses import dataclass, field, replace
 
 from core.outcomes import Outcome
@@ -51,16 +53,27 @@ class RetrySchedule:
         plan = self.planner.plan(self.belief, self.candidates, cap)
         if not plan.feasible and cap is not None:  # the step, not the limits, leaves too little chance
             free = self.planner.plan(self.belief, self.candidates)
-            if free.feasible and free.press_N > cap:  # a step up towards what would work
-                p_tip, p_fail = self.planner.probabilities(self.belief, free.h, free.a, cap, free.pull_angle_rad)
-                plan = replace(free, press_N=cap, p_tip=p_tip, p_fail=p_fail, meets_target=p_tip >= 1 - self.planner.s.epsilon)
-            else:
-                plan = free
+            plan = self._step(free, cap) if free.feasible and free.press_N > cap else free
         if not plan.feasible:
             return Stop(f"no press within the limits tips the object with a chance of at least "
                         f"{self.planner.s.p_try_min:.0%} (best {plan.p_tip:.0%}) after {len(self.history)} attempts",
                         plan.reasons)
         return plan
+
+    def _step(self, free: PressPlan, cap: float) -> PressPlan:
+        """The uncapped plan's point at the step: the least press from the cap up to the plan's
+        own that keeps the table's slide within slide_epsilon (the plan's own where none does)."""
+        P, s = self.planner, self.planner.s
+        grid = np.linspace(cap, free.press_N, 60)
+        held = P.slide_first(self.belief, free.h, free.a, grid, free.pull_angle_rad) <= s.slide_epsilon
+        F = float(grid[int(np.argmax(held))]) if held.any() else free.press_N
+        if F >= free.press_N:
+            return free
+        p_tip, p_fail = P.probabilities(self.belief, free.h, free.a, F, free.pull_angle_rad)
+        why = (f"a step: at most {s.retry_step:g}x the last press ({self.history[-1][0].press_N:.1f} N), which was too "
+               f"light; planned without the step, {free.press_N:.1f} N with a chance of {free.p_tip:.0%}",)
+        return replace(free, press_N=F, p_tip=p_tip, p_fail=p_fail, meets_target=False, press_bound_N=None,
+                       reasons=why + free.reasons)
 
     def press_cap(self) -> float | None:
         """The next press's cap [N]: retry_step times the last press where that attempt failed for
