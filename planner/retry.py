@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import dataclass, field, replace
 
 import numpy as np
-from dataclasses import dataclass, field, replace
 
 from core.outcomes import Outcome
 from planner.belief import RESULTS, Belief, after_attempt
