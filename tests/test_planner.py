@@ -214,6 +214,8 @@ def test_a_step_up_is_taken_even_where_it_leaves_too_little_chance(planner):
     step = sched.next()
     assert not capped.feasible  # under the cap alone the planner would stop the edge
     assert step.feasible and step.press_N == pytest.approx(1.25 * first.press_N)
+    assert not step.meets_target and step.reasons[0].startswith("a step: at most 1.25x the last press")
+    assert planner.slide_first(sched.belief, step.h, step.a, np.array([step.press_N]))[0] <= planner.s.slide_epsilon
 
 
 def test_the_paper_rule_schedule_presses_5_N_up_by_1_25_at_the_nearest_point_until_it_tips(planner):
