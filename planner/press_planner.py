@@ -38,13 +38,7 @@ CONDITIONS = ("table_slide", "finger_slip", "pull_limit")
 
 @dataclass(frozen=True)
 class PlannerSettings:
-    # allowed probability that the attempt does not tip: a half, so the press comes up to what tips
-    # the object from below, as the paper's rule's does - a press beyond the need biases the
-    # estimate (docs/decisions/press-from-below.md); a failed attempt measures the mode that failed
-    epsilon: float = 0.5
-    # allowed probability that the table slides first (the failure that moves the object; a finger
-    # slip or a pull at its limit leaves it where it was and measures the mode that failed)
-    slide_epsilon: float = 0.05
+    epsilon: float = 0.05  # allowed probability that the attempt does not tip
     press_min_N: float = 1.0  # the admittance holds a press no lighter than this
     press_max_N: float = 30.0  # F_max: finger shear strength, sensor and arm limits, top-face deformation
     moment_max_Nm: float = 1.5  # resistive moment F_p a the top face may take
@@ -58,19 +52,14 @@ class PlannerSettings:
     grid_points: int = 120  # presses evaluated exactly over the samples, per press point
     p_try_min: float = 0.05  # a best effort below this chance of tipping is not tried
     # where 1 - epsilon is out of reach (a broad belief before Mode 2), the least expected force
-    # with at least this fraction of the best chance the point reaches
-    best_effort_p: float = 0.5
+    # with at least this chance of tipping first: a failure measures the mode that failed
+    best_effort_p: float = 0.6
     attempt_cost_N: float = 5.0  # what one more attempt costs against pressing harder, in N of press
-    # after an attempt that failed for want of press (the finger slipped, the table slid), the next
-    # press is at most this times that one, the paper's rule's step: a belief that has only learnt
-    # "more than that" can put its median far above the need, and a press beyond the need biases
-    # the estimate (docs/decisions/press-from-below.md)
-    retry_step: float = 1.25
 
 
 @dataclass(frozen=True)
 class PressPlan:
-    feasible: bool  # worth an attempt: p_tip >= p_try_min, or a retry's step up towards a press that is
+    feasible: bool  # worth an attempt: p_tip >= p_try_min
     meets_target: bool  # p_tip >= 1 - epsilon
     candidate: int | None  # index into the candidates given
     h: float | None  # [m]
@@ -147,33 +136,6 @@ class PressPlanner:
             fail[name] = float(b.weights @ ~good)
         return float(b.weights @ np.logical_and.reduce(ok)), fail
 
-    def slide_first(self, b: Belief, h: float, a: float, grid: np.ndarray, psi: float = 0.0) -> np.ndarray:
-        """Over the samples, at each press in grid [N]: the chance that the table slides first -
-        before the object tips and before the finger slips (with the planning margins). Both are
-        linear in F_p, so each sample slides first over one interval of presses; sorted cumulative
-        weights over those intervals, as in chance_curves. shape=grid.shape."""
-        s = self.s
-        a_s, b_s = pm.slide_margin(b.m, b.x_c, b.mu_t, h, a, b.g, psi)
-        a_f, b_f = pm.finger_margin(b.m, b.x_c, b.mu_f, h, a, b.g, psi)
-        a_s = a_s - s.margins_N[0]
-        b_s = np.broadcast_to(b_s, a_s.shape)
-        d, e = a_s - (a_f - s.margins_N[1]), b_s - np.broadcast_to(b_f, a_s.shape)
-        lo, hi = np.full(a_s.shape, -np.inf), np.full(a_s.shape, np.inf)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            for alpha, beta, strict in ((a_s, b_s, True), (d, e, False)):  # alpha + beta F < 0; <= for the finger's tie
-                root = -alpha / beta
-                hi = np.where(beta > 0, np.minimum(hi, root), hi)
-                lo = np.where(beta < 0, np.maximum(lo, root), lo)
-                never = (beta == 0) & ((alpha >= 0) if strict else (alpha > 0))
-                lo, hi = np.where(never, np.inf, lo), np.where(never, -np.inf, hi)
-        some = lo <= hi
-        w, lo, hi = b.weights[some], lo[some], hi[some]
-        by_lo, by_hi = np.argsort(lo), np.argsort(hi)
-        c_lo = np.r_[0.0, np.cumsum(w[by_lo])]
-        c_hi = np.r_[0.0, np.cumsum(w[by_hi])]
-        grid = np.asarray(grid, float)
-        return c_lo[np.searchsorted(lo[by_lo], grid, side="right")] - c_hi[np.searchsorted(hi[by_hi], grid, side="left")]
-
     def chance_curves(self, b: Belief, h: np.ndarray, a: np.ndarray, psi: np.ndarray,
                       grids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Over the samples, for each press point k (h, a, psi shape=(K,)) at each press in
@@ -206,11 +168,9 @@ class PressPlanner:
         return P, next_force
 
     # ---- solve and check ----------------------------------------------------------------------
-    def plan(self, belief: Belief, candidates: list[tuple[float, float]], press_cap_N: float | None = None) -> PressPlan:
+    def plan(self, belief: Belief, candidates: list[tuple[float, float]]) -> PressPlan:
         """candidates: (h, a) [m] of the press points perception offers; the max_candidates
-        nearest the edge are planned over. The plan's candidate indexes the list given.
-        press_cap_N: a press this plan may not exceed, beside the limits (the retry schedule's
-        step after an attempt that failed for want of press)."""
+        nearest the edge are planned over. The plan's candidate indexes the list given."""
         t0 = time.perf_counter()
         s, K = self.s, self._K
         order = _checked(belief, candidates, s)[:K]
@@ -222,8 +182,6 @@ class PressPlanner:
         hs, as_ = np.full(K, cand[0][0]), np.full(K, cand[0][1])
         hs[:n], as_[:n] = zip(*cand)  # padding rows repeat the nearest candidate
         upper = np.minimum(s.press_max_N, s.moment_max_Nm / np.maximum(as_, 1e-9))
-        if press_cap_N is not None:
-            upper = np.minimum(upper, press_cap_N)
         # 1. the second-moment problem: a pull angle and a press per point, and the kappa reached
         phi = self.phi(belief)
         mean_phi = belief.weights @ phi
@@ -254,15 +212,13 @@ class PressPlanner:
                     belief.weights @ belief.m, belief.weights @ belief.x_c, hs[k], as_[k], grid, belief.g, psi[k])
                 curves[k] = (grid, P, next_all[row], load)
                 meets = (P >= 1 - s.epsilon) & (load <= upper[k])
-                if meets.any() and s.slide_epsilon < s.epsilon and load[int(np.argmax(meets))] < least:
-                    meets &= self.slide_first(belief, hs[k], as_[k], grid, psi[k]) <= s.slide_epsilon
                 if meets.any():
                     i = int(np.argmax(meets))
                     if load[i] < least:
                         best, force, least = k, float(grid[i]), float(load[i])
         meets_target = best is not None
         if not meets_target:  # 1 - epsilon out of reach: the press with the least expected force
-            best, force = self._best_effort(belief, curves, hs, as_, psi)
+            best, force = self._best_effort(belief, curves)
         h, a = cand[best]
         angle = float(psi[best])
         p_tip, p_fail = self.probabilities(belief, h, a, force, angle) if math.isfinite(force) else (0.0, {})
@@ -274,15 +230,14 @@ class PressPlanner:
                          force if math.isfinite(force) else None, angle, p_tip, p_fail, status, reasons, ms,
                          float(F_bound[best]) if solved and t[best] >= target[best] - 1e-6 else None)
 
-    def _best_effort(self, b: Belief, curves: list, hs: np.ndarray, as_: np.ndarray, psi: np.ndarray) -> tuple[int, float]:
+    def _best_effort(self, b: Belief, curves: list) -> tuple[int, float]:
         """Where no press tips with 1 - epsilon (a broad belief before Mode 2: Mode 1 measures
-        mu_t m, not m; or the slide's own chance held): among the points reaching the best chance,
-        the press whose attempt costs the least force in expectation - its own, and if it fails one
-        more attempt at what the samples it failed need, plus attempt_cost_N - with a chance of at
-        least best_effort_p of what the point reaches (so a press near the top of a flat curve is
-        not bought for its last percent), the table's slide within slide_epsilon where any such
-        press keeps it. A failure measures the failing mode (a slide: mu_t (m g + F_p); a slip:
-        mu_f F_p), so the next plan is sharper. (candidate, press [N]; nan when no point has a press)."""
+        mu_t m, not m): among the points reaching the best chance, the press whose attempt costs
+        the least force in expectation - its own, and if it fails one more attempt at what the
+        samples it failed need, plus attempt_cost_N - with a chance of at least best_effort_p
+        (or what the point reaches). A failure measures the failing mode (a slide:
+        mu_t (m g + F_p); a slip: mu_f F_p), so the next plan is sharper. (candidate, press [N];
+        nan when no point has a press)."""
         s = self.s
         reach = [float(c[1].max()) if c is not None else -1.0 for c in curves]
         best, best_cost, force = int(np.argmax(reach)), math.inf, math.nan
@@ -291,9 +246,8 @@ class PressPlanner:
                 continue
             grid, P, next_force, load = c
             cost = load + (1 - P) * (s.attempt_cost_N + next_force)
-            allowed = P >= s.best_effort_p * max(reach[k], 0.0)
-            held = allowed & (self.slide_first(b, hs[k], as_[k], grid, psi[k]) <= s.slide_epsilon)
-            i = int(np.argmin(np.where(held if held.any() else allowed, cost, np.inf)))
+            allowed = P >= min(s.best_effort_p, reach[k] - 0.02)
+            i = int(np.argmin(np.where(allowed, cost, np.inf)))
             if cost[i] < best_cost:
                 best, best_cost, force = k, float(cost[i]), float(grid[i])
         return best, force
@@ -333,10 +287,6 @@ def _checked(b: Belief, candidates, s: PlannerSettings) -> list[int]:
     """Indices of the candidates by distance from the edge; PlanError on bad input."""
     if not 0 < s.epsilon < 1:
         raise PlanError(f"epsilon must lie in (0, 1), not {s.epsilon}")
-    if not 0 < s.slide_epsilon < 1:
-        raise PlanError(f"slide_epsilon must lie in (0, 1), not {s.slide_epsilon}")
-    if not s.retry_step > 1:
-        raise PlanError(f"retry_step must be above 1, not {s.retry_step}")
     if len(b.weights) == 0 or not np.isfinite(b.samples).all() or not np.isfinite(b.weights).all() \
             or (b.weights < 0).any() or abs(float(b.weights.sum()) - 1.0) > 1e-6:
         raise PlanError("the belief needs finite samples and non-negative weights that sum to 1")

@@ -5,9 +5,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field, replace
-
-import numpy as np
+from dataclasses import dataclass, field
 
 from core.outcomes import Outcome
 from planner.belief import RESULTS, Belief, after_attempt
@@ -29,7 +27,7 @@ class RetrySchedule:
     belief: Belief
     candidates: list[tuple[float, float]]
     force_sd_N: float = 0.1
-    max_attempts: int = 9  # the paper's rule's own count from 5 N to F_max (5 N x 1.25^8 = 29.8 N)
+    max_attempts: int = 6
     history: list = field(default_factory=list)  # (plan, result, peak_N)
     violations: int = 0  # presses asked for beyond the force limits (none from the planner: its problem holds them)
     stale: str = ""  # why the belief is the one before the last attempt: no sample of it explained that attempt
@@ -49,39 +47,12 @@ class RetrySchedule:
         if self.stale:
             return Stop(f"the planner's belief cannot explain attempt {len(self.history)}: {self.stale}; the object does "
                         "not behave as its model of the press says (a contact the model does not have)")
-        cap = self.press_cap()
-        plan = self.planner.plan(self.belief, self.candidates, cap)
-        if not plan.feasible and cap is not None:  # the step, not the limits, leaves too little chance
-            free = self.planner.plan(self.belief, self.candidates)
-            plan = self._step(free, cap) if free.feasible and free.press_N > cap else free
+        plan = self.planner.plan(self.belief, self.candidates)
         if not plan.feasible:
             return Stop(f"no press within the limits tips the object with a chance of at least "
                         f"{self.planner.s.p_try_min:.0%} (best {plan.p_tip:.0%}) after {len(self.history)} attempts",
                         plan.reasons)
         return plan
-
-    def _step(self, free: PressPlan, cap: float) -> PressPlan:
-        """The uncapped plan's point at the step: the least press from the cap up to the plan's
-        own that keeps the table's slide within slide_epsilon (the plan's own where none does)."""
-        P, s = self.planner, self.planner.s
-        grid = np.linspace(cap, free.press_N, 60)
-        held = P.slide_first(self.belief, free.h, free.a, grid, free.pull_angle_rad) <= s.slide_epsilon
-        F = float(grid[int(np.argmax(held))]) if held.any() else free.press_N
-        if F >= free.press_N:
-            return free
-        p_tip, p_fail = P.probabilities(self.belief, free.h, free.a, F, free.pull_angle_rad)
-        why = (f"a step: at most {s.retry_step:g}x the last press ({self.history[-1][0].press_N:.1f} N), which was too "
-               f"light; planned without the step, {free.press_N:.1f} N with a chance of {free.p_tip:.0%}",)
-        return replace(free, press_N=F, p_tip=p_tip, p_fail=p_fail, meets_target=False, press_bound_N=None,
-                       reasons=why + free.reasons)
-
-    def press_cap(self) -> float | None:
-        """The next press's cap [N]: retry_step times the last press where that attempt failed for
-        want of press (the finger slipped, the table slid); None after a pull at its limit (the
-        press was too hard, if anything) or before the first attempt."""
-        if self.history and self.history[-1][1] in (Outcome.FINGER_SLIPPED, Outcome.TABLE_SLID):
-            return self.planner.s.retry_step * self.history[-1][0].press_N
-        return None
 
     def record(self, plan: PressPlan, result: str, peak_N: float, seed: int = 0) -> None:
         """What the attempt with plan met first, at peak pull peak_N [N]. An attempt no sample of

@@ -25,12 +25,6 @@ def planner():
     return PressPlanner()
 
 
-@pytest.fixture(scope="module")
-def sure():
-    """A planner that tips with 95 % (the default's 1 - epsilon is a half: it comes up from below)."""
-    return PressPlanner(PlannerSettings(epsilon=0.05))
-
-
 # ---- the onset algebra ----------------------------------------------------------------------
 def test_box_by_hand():
     # m g x_c / h = 0.676 * 9.81 * 0.05 / 0.3 = 1.10526 N; mu_t m g = 1.03452 N
@@ -125,11 +119,11 @@ def test_a_plan_that_meets_the_target_tips_with_that_chance(planner, name):
     assert np.mean(tipped) >= 1 - planner.s.epsilon - 0.01, np.mean(tipped)
 
 
-def test_the_plan_uses_less_press_when_the_object_is_better_known(sure):
+def test_the_plan_uses_less_press_when_the_object_is_better_known(planner):
     m, x_c, mu_t, h = PAPER["monitor"]
     cands = [(h, A)]
-    loose = sure.plan(_narrow_belief(m, x_c, mu_t, MU_F, rel=0.2, seed=5), cands)
-    tight = sure.plan(_narrow_belief(m, x_c, mu_t, MU_F, rel=0.03, seed=5), cands)
+    loose = planner.plan(_narrow_belief(m, x_c, mu_t, MU_F, rel=0.2, seed=5), cands)
+    tight = planner.plan(_narrow_belief(m, x_c, mu_t, MU_F, rel=0.03, seed=5), cands)
     need = pm.min_press_to_tip(m, x_c, mu_t, MU_F, h, A, psi=tight.pull_angle_rad)
     assert need < tight.press_N < loose.press_N
 
@@ -192,32 +186,6 @@ def _run(sched, obj, mu_f):
     return presses, step
 
 
-@pytest.mark.parametrize("name, mu_f", [("monitor", 0.45), ("box", 0.3)])
-def test_after_a_press_too_light_the_planner_steps_up_by_the_rule_s_factor_at_most(planner, name, mu_f):
-    m, x_c, mu_t, h = PAPER[name]
-    b = after_push(mu_t * m * G, 0.01, (x_c, 0.3 * x_c), (0.2 * m, 3 * m), n=2000, seed=3)
-    presses, stop = _run(RetrySchedule(planner, b, [(h, A + 0.004 * i) for i in range(6)]), PAPER[name], mu_f)
-    assert stop.reason == "tipped" and len(presses) >= 3  # a slippery finger: slips first, then steps
-    for (before, _, result), (after, _, _) in zip(presses, presses[1:]):
-        assert result == "finger_slipped" and after <= 1.25 * before + 1e-3
-    need = pm.min_press_to_tip(m, x_c, mu_t, mu_f, h, presses[-1][1])
-    assert need <= presses[-1][0] <= 1.25 * need  # the press that tips is within one step of the need
-
-
-def test_a_step_up_is_taken_even_where_it_leaves_too_little_chance(planner):
-    m, x_c, mu_t, h = PAPER["box"]
-    b = after_push(mu_t * m * G, 0.01, (x_c, 0.3 * x_c), (0.2 * m, 3 * m), n=2000, seed=3)
-    sched = RetrySchedule(planner, b, [(h, A)])
-    first = sched.next()
-    sched.record(first, "finger_slipped", 0.3 * first.press_N)  # mu_f 0.3: the belief's least is 0.4
-    capped = planner.plan(sched.belief, [(h, A)], press_cap_N=1.25 * first.press_N)
-    step = sched.next()
-    assert not capped.feasible  # under the cap alone the planner would stop the edge
-    assert step.feasible and step.press_N == pytest.approx(1.25 * first.press_N)
-    assert not step.meets_target and step.reasons[0].startswith("a step: at most 1.25x the last press")
-    assert planner.slide_first(sched.belief, step.h, step.a, np.array([step.press_N]))[0] <= planner.s.slide_epsilon
-
-
 def test_the_paper_rule_schedule_presses_5_N_up_by_1_25_at_the_nearest_point_until_it_tips(planner):
     m, x_c, mu_t, h = PAPER["heart"]
     b = after_push(mu_t * m * G, 0.01, (0.05, 0.02), (0.05, 3.0), n=2000, seed=8, mu_f_range=(0.1, 1.2))
@@ -248,13 +216,12 @@ def test_the_paper_rule_goes_on_past_an_attempt_its_belief_cannot_explain(planne
         sched.record(sched.history[-1][0], "fell over", 1.0)
 
 
-def test_the_planner_stops_an_edge_its_belief_cannot_explain_instead_of_failing(sure):
+def test_the_planner_stops_an_edge_its_belief_cannot_explain_instead_of_failing(planner):
     m, x_c, mu_t, h = PAPER["heart"]
     b = after_push(mu_t * m * G, 0.01, (0.05, 0.02), (0.05, 3.0), n=2000, seed=8)  # mu_f prior 0.4-1.2
-    sched = RetrySchedule(sure, b, [(h, A)])
+    sched = RetrySchedule(planner, b, [(h, A)])
     presses, stop = _run(sched, PAPER["heart"], 0.15)  # a finger slipperier than the belief allows
-    assert presses and presses[-1][2] == "finger_slipped"
-    assert len(sched.belief.attempts) == len(presses) - 1  # the belief it had: not conditioned on the last
+    assert presses and presses[-1][2] == "finger_slipped" and sched.belief is b  # the belief it had
     assert "belief cannot explain attempt" in stop.reason and "finger_slipped" in stop.reason, stop.reason
 
 
@@ -340,38 +307,14 @@ def test_outcome_and_margins_agree_with_a_tilted_pull():
         assert (pm.outcome(m, x_c, mu_t, mu_f, h, a, F, G, psi)[0] == "tipped") == tips
 
 
-def test_the_exact_check_finds_a_press_the_second_moment_bound_misses(sure):
+def test_the_exact_check_finds_a_press_the_second_moment_bound_misses(planner):
     m, x_c, mu_t, h = PAPER["monitor"]
     b = _narrow_belief(m, x_c, mu_t, 0.5, rel=0.05, seed=12)
     s = b.samples.copy()
     s[:80, 3] = 50.0  # 2 % of samples with a finger that cannot slip: harmless, but a huge variance
     b = Belief(s, b.weights)
-    plan = sure.plan(b, [(h, A)])
-    assert plan.meets_target and plan.p_tip >= 0.95 and plan.press_N <= sure.s.press_max_N
-
-
-def test_the_slide_first_chance_is_the_outcome_model_s_table_slides():
-    P = PressPlanner(PlannerSettings(margins_N=(0.0, 0.0, 0.0)))
-    b = _narrow_belief(1.5, 0.05, 0.2, 0.6, rel=0.15, n=2000, seed=15)
-    h, a = 0.25, 0.02
-    grid = np.array([1.0, 5.0, 10.0, 25.0])
-    slid = [np.mean([pm.outcome(*t, h, a, F)[0] == "table_slid" for t in b.samples]) for F in grid]
-    assert np.allclose(P.slide_first(b, h, a, grid), slid, atol=1e-12)
-    # the lightest press slips the finger first, a middling one slides this slippery object, a hard one neither
-    assert slid[0] < 0.01 and max(slid) > 0.05 and slid[-1] < 0.01
-
-
-def test_a_low_tip_target_still_keeps_the_table_slide_within_its_own_chance():
-    # tip with 1 - epsilon = 0.5 (the rest may slip the finger, harmless), slide first at most 2 %
-    m, x_c, mu_t, h = 1.5, 0.05, 0.2, 0.25
-    b = _narrow_belief(m, x_c, mu_t, 0.6, rel=0.15, seed=16)
-    cands = [(h, 0.02)]
-    free = PressPlanner(PlannerSettings(epsilon=0.5, slide_epsilon=0.5)).plan(b, cands)
-    held = PressPlanner(PlannerSettings(epsilon=0.5, slide_epsilon=0.02))
-    plan = held.plan(b, cands)
-    assert free.meets_target and plan.meets_target
-    assert held.slide_first(b, h, 0.02, np.array([free.press_N]))[0] > 0.02  # the tip target alone slides too often
-    assert plan.press_N > free.press_N and held.slide_first(b, h, 0.02, np.array([plan.press_N]))[0] <= 0.02
+    plan = planner.plan(b, [(h, A)])
+    assert plan.meets_target and plan.p_tip >= 0.95 and plan.press_N <= planner.s.press_max_N
 
 
 def test_the_moment_bound_caps_a_far_press_and_candidates_are_taken_nearest_first():
@@ -396,10 +339,6 @@ def test_bad_planner_input_is_a_typed_error(planner):
         planner.plan(Belief(b.samples, 3 * b.weights), [(0.3, A)])
     with pytest.raises(PlanError, match="epsilon"):
         PressPlanner(PlannerSettings(epsilon=0.0)).plan(b, [(0.3, A)])
-    with pytest.raises(PlanError, match="slide_epsilon"):
-        PressPlanner(PlannerSettings(slide_epsilon=1.0)).plan(b, [(0.3, A)])
-    with pytest.raises(PlanError, match="retry_step"):
-        PressPlanner(PlannerSettings(retry_step=1.0)).plan(b, [(0.3, A)])
     with pytest.raises(ValueError, match="force_sd_N"):
         after_attempt(b, "table_slid", 1.0, 1.0, 0.3, A, 0.0)
 

@@ -52,7 +52,7 @@ class SessionSettings:
     far_min_tilt_deg: float = 4.0  # a far arc shorter than this (reach) does not count as reachable
     vision_checks: bool = True
     streaming: bool = True
-    max_attempts: int = 9  # per edge, under the planner: its steps after a failure are the rule's x1.25
+    max_attempts: int = 6  # per edge, under the planner
     policy: str = "planner"  # the press policy: "planner" (planner.press_planner) or "paper" (planner.retry.PaperRuleSchedule)
     attempt_force_sd_N: float = 0.1  # how well an attempt's peak pull is known, for the belief
     attempt: AttemptSettings = AttemptSettings()
