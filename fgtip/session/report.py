@@ -129,7 +129,7 @@ def pivot_warnings(rec: SessionRecord, moved_m: float = PIVOT_MOVED_M) -> list[s
     stood before the attempt, by their median: the estimate's pivot is the centre of the finger's
     arc (vision's pivot its prior), which a sliding pivot leaves, so m and the CoM are off by about
     that shift over the CoM's lever (the sim's contact solve let a heavily pressed edge slide so:
-    docs/decisions/press-from-below.md, last section)."""
+    docs/decisions/press-from-below.md, "The ε = 0.05 planner's table")."""
     out = []
     for e in rec.edges:
         if e.status != EdgeStatus.TIPPED or not e.attempts:
