@@ -64,3 +64,19 @@ def mean_sd(option: str, text: str | None, positive: bool = True) -> tuple[float
     if len(vals) == 2 and vals[1] < 0:
         raise FgtipError(f"{option}: SD must be >= 0, got {vals[1]:g}")
     return vals
+
+
+def length_range(option: str, text: str | None) -> tuple[float, float] | None:
+    """LO[,HI] in metres, 0 <= LO <= HI (one value: LO = HI)."""
+    if text is None:
+        return None
+    try:
+        vals = tuple(float(p) for p in text.split(","))
+    except ValueError:
+        raise FgtipError(f"{option}: expected LO[,HI] in metres, got {text!r}") from None
+    if len(vals) not in (1, 2) or not all(math.isfinite(v) and v >= 0 for v in vals):
+        raise FgtipError(f"{option}: expected LO[,HI] in metres, each >= 0, got {text!r}")
+    lo, hi = vals[0], vals[-1]
+    if hi < lo:
+        raise FgtipError(f"{option}: HI must be >= LO, got {text!r}")
+    return lo, hi

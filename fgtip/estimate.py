@@ -1,5 +1,5 @@
 """python -m fgtip.estimate DIR [DIR ...] [--out FILE] [--x-c MEAN[,SD]] [--width MEAN[,SD]]
-[--layout fgtip|press-pull-tipping --object NAME]
+[--edge-radius LO[,HI] [--contact-margin M]] [--layout fgtip|press-pull-tipping --object NAME]
 
 Offline estimate from trial directories (one object each): writes report.json and prints a table.
 """
@@ -10,7 +10,7 @@ import dataclasses
 import os
 import sys
 
-from core.cli import mean_sd
+from core.cli import length_range, mean_sd
 from core.errors import FgtipError
 from core.trial.reader import read_trial_set
 from core.trial.writer import write_json
@@ -28,6 +28,10 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--x-c", metavar="MEAN[,SD]", help="prior on x_c [m] from the near edge; overrides meta.json")
     ap.add_argument("--width", metavar="MEAN[,SD]", help="footprint width [m] along x_O; overrides meta.json")
     ap.add_argument("--filter", action="store_true", help="fit the median + Savitzky-Golay filtered wrench")
+    ap.add_argument("--edge-radius", metavar="LO[,HI]",
+                    help="rounding [m] of the base edges the object tips on: it rolls on them (default: sharp)")
+    ap.add_argument("--contact-margin", metavar="M", type=float, default=0.0,
+                    help="part [m] of that rounding the cameras do not see (pybullet's contact margin; 0 on a real cell)")
     ap.add_argument("--layout", choices=("fgtip", LAYOUT), default="fgtip",
                     help=f"{LAYOUT}: the public release's folder as it is (no meta.json; needs --object)")
     ap.add_argument("--object", help=f"with --layout {LAYOUT}: {', '.join(RELEASE_OBJECTS)}")
@@ -69,7 +73,15 @@ def run_one(args, d: str, settings: EstimatorSettings) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    settings = dataclasses.replace(EstimatorSettings(), filter_fit=args.filter)
+    try:
+        edge = length_range("--edge-radius", args.edge_radius)
+        if not (args.contact_margin >= 0 and args.contact_margin < float("inf")):
+            raise FgtipError(f"--contact-margin: expected a length >= 0 in metres, got {args.contact_margin:g}")
+    except FgtipError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    settings = dataclasses.replace(EstimatorSettings(), filter_fit=args.filter, edge_radius_range_m=edge,
+                                   contact_margin_m=args.contact_margin)
     status = 0
     for d in args.dirs:
         try:

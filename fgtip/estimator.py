@@ -10,7 +10,7 @@ from core.trial.records import Gaussian1, TrialSet
 from fgtip.graph.object_stage import between_trial_sd, object_posterior, summarize_trial
 from fgtip.graph.posterior import Posterior
 from fgtip.graph.predictive import PredictiveParams, TrialPredictive, check_trial, failure_warning
-from fgtip.graph.problem import ObjectProblem, Priors
+from fgtip.graph.problem import ObjectProblem, Priors, edge_geometry
 from fgtip.graph.random_effects import outliers
 from fgtip.preprocess.push import SlipMeasurement, prepare_push, rest_orientation
 from fgtip.preprocess.tip import PreparedTrial, prepare_trial
@@ -160,7 +160,7 @@ def predictive_checks(ts: TrialSet, prepared: dict[int, PreparedTrial], settings
                     prob.add_trial(q)
             post, basis = object_posterior(prob, others, {})[0], "leave_one_out"
         out[idx] = check_trial(idx, p.block, fused.nuisance[idx], fused.noise[idx]["sigma_tau_Nm"], post, basis,
-                               slip, params)
+                               slip, params, edge_geometry(settings))
     return out
 
 

@@ -103,3 +103,82 @@ def test_block_factor_linearises_like_the_residual(huber):
     np.testing.assert_allclose(b, -np.sqrt(w) * r / sigma, rtol=1e-9, atol=1e-12)
     if huber is not None:
         assert (w < 1).any()  # the test point has outliers, so the weights were exercised
+
+
+ROLL = dict(rho=0.0015)
+
+
+def rolling_path(theta, rho, delta, q_rest):
+    """Forward kinematics of an object rolling on an edge of rounding rho: centre c0 = delta +
+    (0, rho) translates by rho theta, the body turns by theta (from z_O towards x_O) about it."""
+    c0 = np.asarray(delta) + [0.0, rho]
+    v = np.asarray(q_rest) - c0
+    c, s = np.cos(theta), np.sin(theta)
+    rot = np.column_stack([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
+    return c0 + np.column_stack([rho * theta, np.zeros_like(theta)]) + rot
+
+
+@pytest.mark.parametrize("far", [False, True])
+@pytest.mark.parametrize("arm_shift", [0.0, -0.002])
+def test_rolling_tip_torque_jacobian(far, arm_shift):
+    blk = make_block(np.linspace(0, 0.3, 40), far)
+    point = dict(POINT, **ROLL)
+    _, J = res.tip_torque(blk, **point, arm_shift=arm_shift)
+    for name in point:
+        def f(x, name=name):
+            kw = dict(point)
+            kw[name] = x if np.ndim(point[name]) else float(x[0])
+            return res.tip_torque(blk, **kw, arm_shift=arm_shift)[0]
+        np.testing.assert_allclose(J[name], numeric(f, point[name]), rtol=1e-5, atol=1e-7, err_msg=name)
+
+
+def test_rolling_arc_jacobian():
+    rest = np.array([-0.02, 0.25])
+    pts = rolling_path(np.linspace(0, 0.25, 30), 0.002, [0.001, -0.0005], rest) + 2e-4
+    d, R, rho = np.array([0.0012, -0.0004]), 0.251, 0.0021
+    _, J = res.arc(pts, d, R, rho, rest)
+    np.testing.assert_allclose(J["delta"], numeric(lambda x: res.arc(pts, x, R, rho, rest)[0], d), rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(J["radius"], numeric(lambda x: res.arc(pts, d, x[0], rho, rest)[0], [R]), rtol=1e-6)
+    np.testing.assert_allclose(J["rho"], numeric(lambda x: res.arc(pts, d, R, x[0], rest)[0], [rho]), rtol=1e-5, atol=1e-9)
+
+
+def test_rolling_tilt_and_arc_recover_the_forward_kinematics():
+    theta = np.linspace(0.0, 0.4, 25)
+    rho, delta, rest = 0.004, np.array([0.0008, -0.0003]), np.array([-0.03, 0.2])
+    path = rolling_path(theta, rho, delta, rest)
+    blk = res.TipBlock(np.zeros(25), np.zeros((25, 2)), path, rest, np.zeros((25, 2)), np.zeros(25),
+                       np.ones(25), False, 9.81)
+    np.testing.assert_allclose(res.tilt(blk, delta, rho)[0], theta, atol=1e-12)
+    R = np.linalg.norm(rest - delta - [0, rho])
+    np.testing.assert_allclose(res.arc(path, delta, R, rho, rest)[0], 0, atol=1e-12)
+    assert np.abs(res.tilt(blk, delta)[0] - theta).max() > 1e-4  # a fixed pivot would not
+    assert np.ptp(res.arc(path, delta, R)[0]) > 1e-4
+
+
+def test_rolling_tip_torque_vanishes_on_a_rolling_moment_balance():
+    """Data made from the statics of the rolled body, independently of tip_torque: the applied
+    force F at the fingertip balances gravity about the moving contact, the contact's reaction
+    has no moment there; the sensor reports the moment about vision's pivot (the origin)."""
+    m, g, rho, delta = 1.3, 9.81, 0.003, np.array([-0.0007, 0.0004])
+    theta = np.linspace(0.0, 0.35, 20)
+    rest = np.array([-0.04, 0.22])
+    tip = rolling_path(theta, rho, delta, rest)
+    c0 = delta + [0.0, rho]
+    com_rest = np.array([-0.045, 0.11])  # (x_O, z_O) from vision's pivot at rest
+    com = rolling_path(theta, rho, delta, com_rest)
+    contact = np.column_stack([delta[0] + rho * theta, np.full_like(theta, delta[1])])
+    fz = -np.linspace(8.0, 3.0, len(theta))  # pressing down
+    lever = tip - contact
+    # moment_y of (F about contact) + (gravity about contact) = 0, moment_y = z F_x - x F_z
+    fx = (-(com - contact)[:, 0] * m * g + lever[:, 0] * fz) / lever[:, 1]
+    tau_origin = tip[:, 1] * fx - tip[:, 0] * fz  # the moment of F about vision's pivot
+    blk = res.TipBlock(tau_origin, np.column_stack([fx, fz]), tip, rest, np.zeros((20, 2)), np.zeros(20),
+                       np.ones(20), False, g)
+    x_c = -(com_rest[0] - c0[0])  # the CoM's horizontal distance from the contact at rest
+    z_c = com_rest[1] - delta[1]  # its height above the table
+    r, _ = res.tip_torque(blk, m, x_c, z_c, 0.0, 0.0, delta, np.zeros(3), np.zeros(3), rho=rho)
+    np.testing.assert_allclose(r, 0, atol=1e-12)
+    r_face, _ = res.tip_torque(blk, m, x_c + rho, z_c, 0.0, 0.0, delta, np.zeros(3), np.zeros(3),
+                               rho=rho, arm_shift=-rho)  # x_c from the face, rho outside the contact
+    np.testing.assert_allclose(r_face, 0, atol=1e-12)
+    assert np.abs(res.tip_torque(blk, m, x_c, z_c, 0.0, 0.0, delta, np.zeros(3), np.zeros(3))[0]).max() > 1e-3

@@ -1,5 +1,6 @@
 """Model discrepancy of one trial: what the trial itself shows of the model being wrong, as a
-covariance on the amplitudes it observes, phi = (A, B) = (m g x_arm, m g z_c) [N m].
+covariance on the amplitudes it observes, phi = (A, B) = (m g x_arm, m g h) [N m], h the CoM's
+height above the centre of the edge's rounding (z_c on a sharp edge).
 
 The moment-balance model is exact only for a rigid object on a fixed edge, a finger that turns
 rigidly with it and a constant hysteresis. A real trial breaks each a little; the noise scale
@@ -24,7 +25,10 @@ onto phi through the linear least-squares fit tau = A cos(theta) - B sin(theta):
 - compliance (systematic, when the cell gives the pad's compliance as a range: meta.json
   tool.pad_compliance_m_per_N): the ball sits off the rigid point by the load times the
   compliance; the fit takes the middle, the range's spread (uniform) repeats in every trial (the
-  same tip and object), so it does not average out when fused.
+  same tip and object), so it does not average out when fused;
+- edge radius (systematic, when the settings give the rounding of the edge as a range:
+  EstimatorSettings.edge_radius_range_m): the object rolls on it; the fit takes the middle, the
+  range's spread repeats in every trial (the same object) like the compliance's.
 """
 from __future__ import annotations
 
@@ -66,25 +70,28 @@ def _sd_pair(C: np.ndarray) -> tuple[float, float]:
 
 
 def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, phi_cov: np.ndarray,
-                skid_dir: np.ndarray | None = None, compliance_dir: np.ndarray | None = None) -> Discrepancy:
+                skid_dir: np.ndarray | None = None, compliance_dir: np.ndarray | None = None,
+                rho: float = 0.0, edge_dir: np.ndarray | None = None) -> Discrepancy:
     """x: the trial's solution (m, x_c, z_c, width, b, delta, drift, offset); sigma_tau [N m]: the
     fitted noise scale (its autocorrelation time included); phi_cov: the trial's own covariance
-    of (A, B), to judge what is worth reporting; skid_dir, compliance_dir [N m]: the change of
-    phi from the middle of the declared skid range, or pad compliance range (the same every
-    trial), to its top (stage 1 measures each by a second solve, fgtip.graph.object_stage): a
-    uniform error d u, u ~ U(-1, 1)."""
-    u_skid = np.zeros((0, 2)) if skid_dir is None else np.asarray(skid_dir, float).reshape(1, 2)
-    u_comp = np.zeros((0, 2)) if compliance_dir is None else np.asarray(compliance_dir, float).reshape(1, 2)
-    skid_cov, compliance_cov = u_skid.T @ u_skid / 3.0, u_comp.T @ u_comp / 3.0
+    of (A, B), to judge what is worth reporting; skid_dir, compliance_dir, edge_dir [N m]: the
+    change of phi from the middle of the declared skid range, pad compliance range or edge radius
+    range (the last two the same every trial) to its top (stage 1 measures each by a second
+    solve, fgtip.graph.object_stage): a uniform error d u, u ~ U(-1, 1); rho [m]: the edge
+    radius the trial was fitted with (x was solved with the contact's own arm)."""
+    def row(d):
+        return np.zeros((0, 2)) if d is None else np.asarray(d, float).reshape(1, 2)
+    u_skid, u_comp, u_edge = row(skid_dir), row(compliance_dir), row(edge_dir)
+    skid_cov, compliance_cov, edge_cov = (u.T @ u / 3.0 for u in (u_skid, u_comp, u_edge))
     blk, g = p.block, p.block.gravity
     r, _ = res.tip_torque(blk, x["m"], x["x_c"], x["z_c"], x.get("width", 0.0), x["b"], x["delta"],
-                          x["drift"], x["offset"])
-    theta, _ = res.tilt(blk, x["delta"])
+                          x["drift"], x["offset"], rho=rho)
+    theta, _ = res.tilt(blk, x["delta"], rho)
     c, s = np.cos(theta), np.sin(theta)
     X = np.column_stack([c, -s])
     x_arm = x.get("width", 0.0) - x["x_c"] if blk.far_edge else x["x_c"]
-    phi = np.array([x["m"] * g * x_arm, x["m"] * g * x["z_c"]])
-    y = r + X @ phi  # the measured moment about the fitted pivot, bias and hysteresis removed
+    phi = np.array([x["m"] * g * x_arm, x["m"] * g * (x["z_c"] - rho)])  # B about the rounding's centre
+    y = r + X @ phi  # the measured moment about the fitted contact, bias and hysteresis removed
     n = len(y)
     se2 = sigma_tau ** 2
     XtX_inv = np.linalg.inv(X.T @ X)
@@ -128,15 +135,15 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, phi_cov: np.ndarray
     if segs[1] and segs[-1]:
         # each phase's pivot with the trial's arc radius held (a short arc's free circle fit is
         # ill-conditioned along the radius: a 0.03 mm spiral moves its centre by 0.7 mm)
-        R_fit = float(np.linalg.norm(blk.tip_q_rest - x["delta"]))
+        R_fit = float(np.linalg.norm(blk.tip_q_rest - x["delta"] - [0.0, rho]))
         centres, covs = [], []
         for k in (1, -1):
             pts = blk.tip_q[np.concatenate(segs[k])]
             ctr = np.array(x["delta"], float)
             for _ in range(5):  # Gauss-Newton on the arc residual with the radius held
-                resid, J = res.arc(pts, ctr, R_fit)
+                resid, J = res.arc(pts, ctr, R_fit, rho, blk.tip_q_rest)
                 ctr = ctr - _ls(J["delta"], resid)
-            resid, J = res.arc(pts, ctr, R_fit)
+            resid, J = res.arc(pts, ctr, R_fit, rho, blk.tip_q_rest)
             Ja = J["delta"]
             kappa_a = integrated_autocorrelation_time(resid)  # the path is smoothed: correlated
             centres.append(ctr)
@@ -148,7 +155,7 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, phi_cov: np.ndarray
             phis = []
             for ctr in centres:
                 d = ctr - x["delta"]
-                th_c, _ = res.tilt(blk, ctr)
+                th_c, _ = res.tilt(blk, ctr, rho)
                 phis.append(_ls(np.column_stack([np.cos(th_c), -np.sin(th_c)]), y - d[1] * fx + d[0] * fz))
             dphi = 0.5 * (phis[0] - phis[1])
             C_piv = np.outer(dphi, dphi)
@@ -161,7 +168,7 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, phi_cov: np.ndarray
     dv = np.asarray(x["delta"], float)
     if float(np.sum((dv / sd_v) ** 2)) > VISION_SD ** 2:  # the arc is the better pivot: only far off
         fx, fz = blk.force_xz[:, 0], blk.force_xz[:, 1]
-        th_v, _ = res.tilt(blk, np.zeros(2))
+        th_v, _ = res.tilt(blk, np.zeros(2), rho)
         phi_v = _ls(np.column_stack([np.cos(th_v), -np.sin(th_v)]), y + dv[1] * fx - dv[0] * fz)
         half = 0.5 * (phi - phi_v)
         C_vis = np.outer(half, half)
@@ -169,6 +176,7 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, phi_cov: np.ndarray
 
     parts["skid"] = skid_cov
     parts["compliance"] = compliance_cov
+    parts["edge_radius"] = edge_cov
     # The skid's fraction is taken to vary from trial to trial (how far a compliant pad rolls
     # depends on the press force and point, which vary): pooled like the rest, its scatter shows in
     # the trials'. A fraction shared by every trial would not average out (docs/estimation.md).
@@ -184,6 +192,6 @@ def discrepancy(p: PreparedTrial, x: dict, sigma_tau: float, phi_cov: np.ndarray
         if sa > REPORT_FRACTION * own[0] or sb > REPORT_FRACTION * own[1]:
             flags.append(f"{text}: +{100 * sb / max(abs(phi[1]), 1e-12):.2f} % of m g z_c, "
                          f"+{100 * sa / max(abs(phi[0]), 1e-12):.2f} % of m g x_arm (1 SD)")
-    return Discrepancy(random=random, systematic=compliance_cov,
+    return Discrepancy(random=random, systematic=compliance_cov + edge_cov,
                        parts_sd={k: _sd_pair(v) for k, v in parts.items()}, flags=tuple(flags),
-                       uniform_random=u_skid, uniform_systematic=u_comp)
+                       uniform_random=u_skid, uniform_systematic=np.vstack([u_comp, u_edge]))

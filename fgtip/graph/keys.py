@@ -17,7 +17,7 @@ TRIAL_VARIABLES = {
     "delta": (D, 2, "m", "pivot offset from the vision pivot, (x_O, z_O)"),
     "drift": (K, 3, "N/s, N/s, N m/s", "sensor bias rate in {O}: f_x, f_z, tau_y"),
     "offset": (O, 3, "N, N, N m", "sensor bias at the tare in {O}: f_x, f_z, tau_y (stale tare)"),
-    "radius": (R, 1, "m", "fingertip arc radius about the pivot"),
+    "radius": (R, 1, "m", "fingertip arc radius about the edge's rounding centre (the pivot when sharp)"),
 }
 
 

@@ -12,6 +12,7 @@ fgtip.graph.problem (the marginal of a Gaussian is its Schur complement).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import gtsam
@@ -44,23 +45,28 @@ def summarize_trial(p: PreparedTrial, settings: EstimatorSettings, gravity: floa
     base = without_skid(p, mid, r_tip)
     phi, cov, x, one, post = _gauge_amplitudes(base, settings, gravity)
 
-    def half_range(q: PreparedTrial) -> np.ndarray:  # phi at the range's top less at its middle
-        return _gauge_amplitudes(q, settings, gravity)[0] - phi
+    def half_range(q: PreparedTrial, s: EstimatorSettings = settings) -> np.ndarray:
+        return _gauge_amplitudes(q, s, gravity)[0] - phi  # phi at the range's top less at its middle
     d_skid = half_range(without_skid(p, skid_frac[1], r_tip)) if skid and skid_frac[1] > skid_frac[0] else None
     d_comp = None
     if compliance_range is not None and reprepare is not None and compliance_range[1] > compliance_range[0]:
         d_comp = half_range(without_skid(reprepare(compliance_range[1]), mid, r_tip))
-    disc = discrepancy(one.trials[0], x, one.sigma_tau[p.index], cov, d_skid, d_comp)
+    edge = settings.edge_radius_range_m
+    d_edge = None
+    if edge is not None and edge[1] > edge[0]:
+        d_edge = half_range(base, dataclasses.replace(settings, edge_radius_range_m=(edge[1], edge[1])))
+    disc = discrepancy(one.trials[0], x, one.sigma_tau[p.index], cov, d_skid, d_comp, one.rho, d_edge)
     return TrialSummary(p.index, p.far_edge, phi, cov, disc), post
 
 
 def _gauge_amplitudes(p: PreparedTrial, settings: EstimatorSettings, gravity: float):
     one = ObjectProblem(settings, gravity, Priors(None, None), None)
+    one.arm_shift = 0.0  # the amplitudes about the contact; stage 2 takes the inset
     one.add_trial(p)
     post = one.solve()
     x = one.point(one.values, p)
     i_m, i_z = post.index("m"), post.index("z_c")
-    m, z = x["m"], x["z_c"]
+    m, z = x["m"], x["z_c"] - one.rho  # above the rounding's centre: the gauge scales this, not z_c
     x_arm = (x["width"] - x["x_c"]) if p.far_edge else x["x_c"]  # the gauge's: 1 m
     J = gravity * np.array([[x_arm, 0.0], [z, m]])
     cov = J @ post.cov[np.ix_([i_m, i_z], [i_m, i_z])] @ J.T
@@ -77,21 +83,24 @@ def object_posterior(prob: ObjectProblem, summaries: list[TrialSummary],
     ov = {v.name: v for v in prob.object_vars()}
     G = gtsam.NonlinearFactorGraph()
     prob.add_object_factors(G, ov)
-    for pl in pooled:
-        L = np.linalg.cholesky(np.linalg.inv(pl.cov))  # whitening: L' r has unit covariance
+    values = _initial(prob, pooled, ov)
+    shift, cov_phi, uniform_phi = _arm_shifts(prob, pooled, read(values, ov["m"]))
+    for pl, sh, C in zip(pooled, shift, cov_phi):
+        L = np.linalg.cholesky(np.linalg.inv(C))  # whitening: L' r has unit covariance
         names = ["m", "x_c", "z_c"] + (["width"] if pl.far_edge else [])
 
-        def fn(v, pl=pl, L=L, names=names):
-            r, J = res.amplitudes(pl.phi, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), pl.far_edge, g)
+        def fn(v, pl=pl, L=L, names=names, sh=sh):
+            r, J = res.amplitudes(pl.phi, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), pl.far_edge, g,
+                                  sh, prob.rho)
             return L.T @ r, {n: L.T @ J[n] for n in names}
         G.add(block_factor([ov[n] for n in names], fn, 1.0, 2))
-    values = _initial(prob, pooled, ov)
     out = gauss_newton(G, values, prob.settings.max_iterations)
     values = out.values
     names = tuple(ov)
     cov = joint_covariance(out.linearized, list(ov.values()))["__all__"]
     mean = np.array([read(values, v) for v in ov.values()])
-    uniform = _uniform_in_params(pooled, dict(zip(names, mean)), cov, names, g)
+    uniform = _uniform_in_params(pooled, shift, cov_phi, uniform_phi, dict(zip(names, mean)), cov, names, g,
+                                 prob.rho)
     nuisance, noise = {}, {}
     for gp in gauge_posts.values():
         nuisance.update(gp.nuisance)
@@ -102,18 +111,45 @@ def object_posterior(prob: ObjectProblem, summaries: list[TrialSummary],
     return post, pooled
 
 
-def _uniform_in_params(pooled: list[Pooled], v: dict, cov: np.ndarray, names: tuple, g: float) -> np.ndarray:
+def _arm_shifts(prob: ObjectProblem, pooled: list[Pooled], m: float):
+    """Per edge: the arm's shift [m] (x_c and the width are the side faces', the arms run from
+    the contacts inset under the object), phi's covariance [N m]^2 and uniform rows [N m]. Over
+    the edge radius's range the inset and the rounding's centre move with the radius: the same
+    u, so their effect on (A, B) at the initial mass m joins the edge's uniform row (the last
+    one; stage 1 measured the data's part)."""
+    rng = prob.settings.edge_radius_range_m
+    shifts = [prob.arm_shift] * len(pooled)
+    if rng is None or rng[1] <= rng[0]:
+        return shifts, [pl.cov for pl in pooled], [pl.uniform for pl in pooled]
+    margin = prob.settings.contact_margin_m
+    d_inset = max(rng[1] - margin, 0.0) - prob.inset  # at the range's top less at its middle
+    d_rho = rng[1] - prob.rho
+    covs, uniforms = [], []
+    for pl in pooled:
+        u = np.array(pl.uniform, float)
+        if not len(u):  # trials declaring different ranges: no common row to join
+            u = np.zeros((1, 2))
+        old = u[-1].copy()
+        u[-1] += prob.gravity * m * np.array([d_inset, d_rho])  # read as larger A and B
+        covs.append(pl.cov + (np.outer(u[-1], u[-1]) - np.outer(old, old)) / 3.0)
+        uniforms.append(u)
+    return shifts, covs, uniforms
+
+
+def _uniform_in_params(pooled: list[Pooled], shift: list[float], cov_phi: list[np.ndarray],
+                       uniform_phi: list[np.ndarray], v: dict, cov: np.ndarray, names: tuple,
+                       g: float, rho: float) -> np.ndarray:
     """The pooled amplitudes' uniform rows d carried to the object's variables: the solve's
     estimate moves by cov J' W d when phi moves by d (J the amplitude factor's Jacobian, W its
     information), since cov is the inverse of the whole information."""
     rows = []
-    for pl in pooled:
-        if not len(pl.uniform):
+    for pl, sh, C, U in zip(pooled, shift, cov_phi, uniform_phi):
+        if not len(U):
             continue
-        _, J = res.amplitudes(pl.phi, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), pl.far_edge, g)
+        _, J = res.amplitudes(pl.phi, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), pl.far_edge, g, sh, rho)
         Jf = np.column_stack([J[n][:, 0] if n in J else np.zeros(2) for n in names])
-        K = cov @ Jf.T @ np.linalg.inv(pl.cov)
-        rows += [K @ d for d in pl.uniform]
+        K = cov @ Jf.T @ np.linalg.inv(C)
+        rows += [K @ d for d in U]
     return np.array(rows).reshape(-1, len(names))
 
 
@@ -134,7 +170,7 @@ def _initial(prob: ObjectProblem, pooled: list[Pooled], ov: dict) -> gtsam.Value
     v = gtsam.Values()
     v.insert(ov["m"].key, float(mg / g))
     v.insert(ov["x_c"].key, float(x_c))
-    v.insert(ov["z_c"].key, float(max(B / mg, 1e-3)))
+    v.insert(ov["z_c"].key, float(max(B / mg + prob.rho, 1e-3)))
     if "mu_t" in ov:
         sm = prob.slip
         v.insert(ov["mu_t"].key, float(sm.f_t / (mg + sm.f_down)))

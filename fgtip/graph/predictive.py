@@ -60,27 +60,31 @@ def draw(post: Posterior, n: int, rng: np.random.Generator) -> dict[str, np.ndar
     return {name: x[:, i] for i, name in enumerate(post.names)}
 
 
-def recorded_moment(block: TipBlock, nuisance: dict) -> tuple[np.ndarray, np.ndarray]:
-    """(tilt about the true pivot [rad], the applied moment there with the bias removed [N m])
-    of the block's samples, the trial's nuisances (b, delta, drift, offset) at their means."""
+def recorded_moment(block: TipBlock, nuisance: dict, rho: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(tilt about the true pivot [rad], the applied moment about the contact with the bias
+    removed [N m]) of the block's samples, the trial's nuisances (b, delta, drift, offset) at
+    their means; rho [m]: the rounding of the edge it rolls on."""
     get = lambda k: np.asarray(nuisance[k]["mean"], float)  # noqa: E731
     b = float(get("b")[0])
-    theta, _ = tilt(block, get("delta"))
-    r, _ = tip_torque(block, 0.0, 0.0, 0.0, 0.0, b, get("delta"), get("drift"), get("offset"))
+    theta, _ = tilt(block, get("delta"), rho)
+    r, _ = tip_torque(block, 0.0, 0.0, 0.0, 0.0, b, get("delta"), get("drift"), get("offset"), rho=rho)
     return theta, r + block.sign * b  # with m = 0 the residual is the measurement less sign b
 
 
 def check_trial(index: int, block: TipBlock, nuisance: dict, sigma_tau: float, post: Posterior, basis: str,
-                slip=None, params: PredictiveParams = PredictiveParams()) -> TrialPredictive:
+                slip=None, params: PredictiveParams = PredictiveParams(),
+                edge: tuple[float, float] = (0.0, 0.0)) -> TrialPredictive:
     """The check of one trial's lifted samples (block) against post (see the module's docstring).
-    slip: the session's SlipMeasurement or None."""
+    slip: the session's SlipMeasurement or None; edge: (rho, arm_shift) [m], the rolling edge
+    (fgtip.graph.problem.edge_geometry)."""
+    rho, arm_shift = edge
     rng = np.random.default_rng(params.seed + index)
     d = draw(post, params.draws, rng)
-    theta, recorded = recorded_moment(block, nuisance)
+    theta, recorded = recorded_moment(block, nuisance, rho)
     b = float(np.asarray(nuisance["b"]["mean"], float)[0])
     width = d.get("width", np.zeros(params.draws))
-    x_arm = width - d["x_c"] if block.far_edge else d["x_c"]
-    model = gravity_moment(theta[None, :], d["m"][:, None], x_arm[:, None], d["z_c"][:, None], block.gravity)
+    x_arm = (width - d["x_c"] if block.far_edge else d["x_c"]) + arm_shift
+    model = gravity_moment(theta[None, :], d["m"][:, None], x_arm[:, None], d["z_c"][:, None] - rho, block.gravity)
     model = model + block.sign[None, :] * b  # shape=(S, n)
     mean = model.mean(axis=0)
     sd = np.sqrt(model.var(axis=0) + sigma_tau ** 2)

@@ -52,6 +52,7 @@ class ObjectProblem:
         self.huber = True  # off for the Cramer-Rao bound (Gaussian likelihood)
         self.extra_factors: list = []  # e.g. linearised (frozen) sample blocks while streaming
         self.moment_fit: dict[int, tuple[float, float]] = {}  # (m g x_arm, m g z_c) by linear LS
+        self.arm_shift = -self.inset  # x_c and the width are the faces'; 0: the contacts' own (stage 1)
 
     # ---- structure -----------------------------------------------------------------------
     def add_trial(self, p: PreparedTrial) -> None:
@@ -101,6 +102,14 @@ class ObjectProblem:
         if self.has_far:
             names.append("width")
         return [object_var(n) for n in names]
+
+    @property
+    def rho(self) -> float:
+        return edge_geometry(self.settings)[0]
+
+    @property
+    def inset(self) -> float:
+        return -edge_geometry(self.settings)[1]
 
     def trial_vars(self, p: PreparedTrial) -> dict[str, Var]:
         return {n: trial_var(n, p.index) for n in ("delta", "drift", "offset", "radius", "b")}
@@ -203,16 +212,26 @@ class ObjectProblem:
             blk = p.block.take(slice(a, min(n, a + s.block_samples)))
 
             def fn(v, blk=blk):
-                r, J = res.tip_torque(blk, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0),
-                                      v["b"], v["delta"], v["drift"], v["offset"])
+                r, J = self.torque(blk, v)
                 return r, {k: J[k] for k in names}
             G.add(block_factor(torque_vars, fn, _part(self.sigma_tau[p.index], a, len(blk)), len(blk), huber))
         pts = p.arc_points
         for a in range(0, len(pts), s.block_samples):
             chunk = pts[a:a + s.block_samples]
-            G.add(block_factor([tv["delta"], tv["radius"]],
-                               lambda v, c=chunk: res.arc(c, v["delta"], v["radius"]),
+
+            def fn_arc(v, c=chunk):
+                r, J = self.arc(p, c, v)
+                return r, {k: J[k] for k in ("delta", "radius")}
+            G.add(block_factor([tv["delta"], tv["radius"]], fn_arc,
                                _part(self.sigma_arc[p.index], a, len(chunk)), len(chunk), huber))
+
+    def torque(self, blk, v: dict):
+        """The moment residual at the point v (object and trial variables by name)."""
+        return res.tip_torque(blk, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), v["b"], v["delta"],
+                              v["drift"], v["offset"], rho=self.rho, arm_shift=self.arm_shift)
+
+    def arc(self, p: PreparedTrial, points: np.ndarray, v: dict):
+        return res.arc(points, v["delta"], v["radius"], self.rho, p.block.tip_q_rest)
 
     def add_trial_priors(self, G, p: PreparedTrial) -> None:
         """Vision pivot, bias priors and out-of-contact windows, hysteresis prior."""
@@ -244,11 +263,10 @@ class ObjectProblem:
     def refit_noise(self, values: gtsam.Values) -> None:
         for p in self.trials:
             x = self.point(values, p)
-            r, _ = res.tip_torque(p.block, x["m"], x["x_c"], x["z_c"], x.get("width", 0.0),
-                                  x["b"], x["delta"], x["drift"], x["offset"])
+            r, _ = self.torque(p.block, x)
             kappa = segment_kappa(r, list(p.segments))
             self.sigma_tau[p.index] = max(robust_sigma(r) * math.sqrt(kappa), SIGMA_TAU_FLOOR)
-            ra, _ = res.arc(p.arc_points, x["delta"], x["radius"])
+            ra, _ = self.arc(p, p.arc_points, x)
             n_hold = len(p.arc_points) - len(p.block)
             kappa_a = segment_kappa(ra[n_hold:], list(p.segments))
             self.sigma_arc[p.index] = max(robust_sigma(ra) * math.sqrt(kappa_a), SIGMA_ARC_FLOOR)
@@ -299,6 +317,15 @@ class ObjectProblem:
                          identified=self.identified, x_c_source=self.x_c_source,
                          nuisance=nuisance, noise=noise, iterations=iterations, converged=converged,
                          near_defined=self.near_defined)
+
+
+def edge_geometry(settings: EstimatorSettings) -> tuple[float, float]:
+    """(rho, arm_shift) [m]: the rounding radius of the edge the object rolls on, fitted at the
+    middle of its range (0: a sharp, fixed pivot), and minus the contact's inset under the side
+    face vision sees (the rounding less what vision does not see, the cell's contact margin)."""
+    r = settings.edge_radius_range_m
+    rho = 0.0 if r is None else 0.5 * (r[0] + r[1])
+    return rho, -max(rho - settings.contact_margin_m, 0.0)
 
 
 def _part(sigma, start: int, n: int):

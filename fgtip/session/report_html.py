@@ -11,6 +11,7 @@ import numpy as np
 
 from core.models.residuals import tilt, tip_torque
 from fgtip.estimator import Result
+from fgtip.graph.problem import edge_geometry
 from fgtip.paper import TABLE2
 from fgtip.session.svg import COLOURS, Plot
 
@@ -89,6 +90,7 @@ def moment_plot(res: Result) -> str:
     post = res.fused
     p = Plot("moment balance about the pivot: data and fitted model", "tilt theta [deg]", "tau_O,y [N m]")
     v = dict(zip(post.names, post.mean))
+    rho, arm_shift = edge_geometry(res.settings)
     for i, (idx, prep) in enumerate(sorted(res.prepared.items())):
         nu = post.nuisance.get(idx)
         if nu is None:
@@ -97,15 +99,17 @@ def moment_plot(res: Result) -> str:
         blk = prep.block
         get = lambda k, nu=nu: np.asarray(nu[k]["mean"], float)  # noqa: E731
         b = float(get("b")[0])
-        r, _ = tip_torque(blk, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), b, get("delta"), get("drift"), get("offset"))
-        theta, _ = tilt(blk, get("delta"))
-        x_arm = v.get("width", 0.0) - v["x_c"] if blk.far_edge else v["x_c"]
-        model = v["m"] * blk.gravity * (x_arm * np.cos(theta) - v["z_c"] * np.sin(theta))
+        r, _ = tip_torque(blk, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), b, get("delta"), get("drift"),
+                          get("offset"), rho=rho, arm_shift=arm_shift)
+        theta, _ = tilt(blk, get("delta"), rho)
+        x_arm = (v.get("width", 0.0) - v["x_c"] if blk.far_edge else v["x_c"]) + arm_shift
+        h = v["z_c"] - rho
+        model = v["m"] * blk.gravity * (x_arm * np.cos(theta) - h * np.sin(theta))
         measured = r + model + blk.sign * b
         keep = np.linspace(0, len(theta) - 1, min(len(theta), 500)).astype(int)
         p.points(np.degrees(theta[keep]), measured[keep], c, f"trial {idx:02d} ({'far' if blk.far_edge else 'near'})")
         grid = np.linspace(0, theta.max(), 60)
-        fit = v["m"] * blk.gravity * (x_arm * np.cos(grid) - v["z_c"] * np.sin(grid))
+        fit = v["m"] * blk.gravity * (x_arm * np.cos(grid) - h * np.sin(grid))
         p.line(np.degrees(grid), fit + b, "#000", "", width=1)
         p.line(np.degrees(grid), fit - b, "#000", "", dash="3 3", width=1)
     return p.svg()

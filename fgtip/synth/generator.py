@@ -3,7 +3,10 @@
 Press-and-pull: the finger presses F_p straight down a distance a from the tipping edge on the
 top face and pulls horizontally so the moment balance about the true edge holds at every tilt
 (quasistatic), with hysteresis +b while pulling and -b while returning; before lift-off the pull
-ramps up with the object at rest (the table still carries it). The fingertip centre turns
+ramps up with the object at rest (the table still carries it). A base edge rounded with radius
+rho (SynthObject.edge_radius) rolls: the body turns about the rounding's centre, which moves rho
+theta outwards, and the balance is about the contact below it; x_c and the press distance are
+from the side face, which vision sees. The fingertip centre turns
 rigidly with the object (no finger slip). Mode 1: a horizontal push at 5 mm/s, force rising with
 the contact stiffness until mu_t (m g + f_down), then sliding. The sensor model adds drift from
 the tare, white noise, quantisation and saturation; the vision pivot and the x_c prior are off by
@@ -68,10 +71,12 @@ def base_R_tip(spec: TrialSpec) -> np.ndarray:
     return Rotation.from_euler("z", spec.tool_yaw).as_matrix() @ Rotation.from_euler("x", math.pi).as_matrix()
 
 
-def _rot_xz(theta: np.ndarray, x: float, z: float) -> tuple[np.ndarray, np.ndarray]:
-    """(x, z) turned by theta about y_O."""
+def _rot_xz(theta: np.ndarray, x: float, z: float, rho: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Body point (x, z) at rest, after the object tipped by theta about y_O: turned about the edge
+    (sharp: the origin; rounded with radius rho: its centre (-rho, rho), rolled rho theta)."""
     c, s = np.cos(theta), np.sin(theta)
-    return x * c + z * s, -x * s + z * c
+    u, v = x + rho, z - rho
+    return -rho + rho * theta + u * c + v * s, rho - u * s + v * c
 
 
 def sensor_wrench(contact_B: np.ndarray, force_on_object_B: np.ndarray, ball_B: np.ndarray,
@@ -95,15 +100,17 @@ def stop_angle(x_arm: float, z_c: float, eta: float) -> float:
 def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np.random.Generator):
     """Returns (FtStream, PoseStream, vision pivot dict, true pivot dict)."""
     g, a, H, r = spec.gravity, spec.press_a, obj.top_height, spec.fingertip_radius
-    x_arm = obj.x_c if spec.edge == "near" else obj.width - obj.x_c
+    rho = obj.edge_radius
+    x_arm = (obj.x_c if spec.edge == "near" else obj.width - obj.x_c) - rho  # from the contact
+    h = obj.z_c - rho  # above the rounding's centre
     b = noise.hysteresis_frac * obj.m * g * x_arm
     Fp = spec.press_N
-    R_ball = math.hypot(a, H + r)
+    R_ball = math.hypot(a - rho, H + r - rho)
     omega = spec.speed / R_ball
-    th_max = stop_angle(x_arm, obj.z_c, spec.eta)
+    th_max = stop_angle(x_arm, h, spec.eta)
     t_arc = th_max / omega
-    lift = (obj.m * g * x_arm + b + a * Fp) / H
-    land = (obj.m * g * x_arm - b + a * Fp) / H
+    lift = (obj.m * g * x_arm + b + (a - rho) * Fp) / H
+    land = (obj.m * g * x_arm - b + (a - rho) * Fp) / H
     # (duration, state, kind); kinds: approach, press, hold, prelift, pull, return, land, release, leave
     plan = [(0.5, STATE_PRESS, "approach"), (0.5, STATE_PRESS, "press"), (1.0, STATE_HOLD, "hold"),
             (0.4, STATE_PULL, "prelift"), (t_arc, STATE_PULL, "pull")]
@@ -143,11 +150,12 @@ def simulate_trial(obj: SynthObject, spec: TrialSpec, noise: NoiseModel, rng: np
             Fpress[:] = 0
             contact[:] = False
             lift_off = 0.005 * u
-        cx, cz = _rot_xz(theta, -a, H)
+        cx, cz = _rot_xz(theta, -a, H, rho)
         if kind in ("pull", "return"):
-            need = obj.m * g * (x_arm * np.cos(theta) - obj.z_c * np.sin(theta)) + sgn * b
-            Fu = (need - cx * Fpress) / cz
-        bx, bz = _rot_xz(theta, -a, H + r)
+            # about the contact, (rho theta - rho, 0): the table's reaction has no moment there
+            need = obj.m * g * (x_arm * np.cos(theta) - h * np.sin(theta)) + sgn * b
+            Fu = (need - (cx + rho - rho * theta) * Fpress) / cz
+        bx, bz = _rot_xz(theta, -a, H + r, rho)
         parts.append(dict(t=t0 + tau, state=np.full(n, state), cx=cx, cz=cz, bx=bx, bz=bz + lift_off,
                           fx=np.where(contact, Fu, 0.0), fz=np.where(contact, -Fpress, 0.0)))
         t0 += n / spec.fs

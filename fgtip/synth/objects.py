@@ -13,6 +13,7 @@ class SynthObject:
     mu_t: float  # object-table friction
     width: float  # footprint along the tipping direction [m]
     top_height: float  # press height above the table [m]
+    edge_radius: float = 0.0  # rounding of the base edges [m]: the object rolls on them
 
 
 PAPER_OBJECTS = {
