@@ -47,3 +47,9 @@ def test_a_posterior_with_a_uniform_row_keeps_its_sd_and_narrows_its_interval():
     assert math.isclose(hi - m.mean, half_width(m.sd, [0.05])) and hi - m.mean < Z95 * m.sd
     assert math.isclose(z.ci95[1] - z.mean, Z95 * z.sd)
     assert math.isclose(post.estimate("m_z_c").uniform[0], 0.05 * 0.15)
+
+
+def test_a_uniform_term_at_rounding_level_is_the_gaussian_interval():
+    """A range whose effect is 1e-12 of the SD (an inset that does not move x_c) must not break
+    the root bracket: the interval is the Gaussian one."""
+    assert half_width(0.029, [8e-14]) == pytest.approx(Z95 * 0.029, rel=1e-12)

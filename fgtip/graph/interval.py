@@ -54,9 +54,9 @@ def coverage(h: float, sd: float, half_widths) -> float:
 def half_width(sd: float, half_widths=(), level: float = 0.95) -> float:
     """h with P(|e| <= h) = level; +-z sd when there is no uniform term."""
     z = float(special.ndtri(0.5 + 0.5 * level))
-    a = [abs(float(v)) for v in half_widths if abs(float(v)) > 0.0]
+    a = [abs(float(v)) for v in half_widths if abs(float(v)) > 1e-9 * sd]  # below: rounding, not a range
     if not a or sd <= 0.0:
         return z * sd
     from scipy import optimize  # lazy: scipy.optimize takes 0.4 s to import, and few intervals need it
-    hi = z * sd + sum(a)  # the Gaussian's quantile plus every bound: at least level
+    hi = (z * sd + sum(a)) * (1 + 1e-9)  # the Gaussian's quantile plus every bound: at least level
     return float(optimize.brentq(lambda h: coverage(h, sd, a) - level, 0.0, hi, xtol=1e-12 * hi))
