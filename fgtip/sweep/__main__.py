@@ -1,13 +1,16 @@
 """python -m fgtip.sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR] [--retry-faults]
 python -m fgtip.sweep report DIR [--bound FRAC] [--level FRAC]
 python -m fgtip.sweep relabel DIR
+python -m fgtip.sweep reestimate SRC --out DIR [--edge-radius LO[,HI]] [--contact-margin M] [--workers N]
 
 Run a sweep: every case of SPEC.toml (fgtip.sweep.spec) a whole sim session on its procedural
 object, on this machine's processes or as Ray tasks; DIR/results.jsonl gets one JSON line per case
 as it finishes, and a rerun with the same DIR skips the cases already there. `report` writes
 DIR/report/ (report.html, report.json, a PNG per pair of swept parameters) with the admissible
 region read off the results (fgtip.sweep.report) and, for a sweep of both policies, their table;
-`relabel` gives each case its outcome again from its report.json by this version's rules."""
+`relabel` gives each case its outcome again from its report.json by this version's rules;
+`reestimate SRC --out DIR [--edge-radius LO[,HI]] [--contact-margin M]` estimates a sweep's
+recorded sessions again with other estimator settings (fgtip.sweep.reestimate)."""
 from __future__ import annotations
 
 import os
@@ -81,10 +84,51 @@ def relabel_main(argv: list[str]) -> int:
     return 0
 
 
+def reestimate_main(argv: list[str]) -> int:
+    import dataclasses
+
+    from core.cli import length_range
+    from fgtip.settings import EstimatorSettings
+    from fgtip.sweep.reestimate import reestimate
+    ap = OneLineParser(prog=f"python -m {PROG} reestimate",
+                       description="a sweep's recorded sessions estimated again offline with other settings")
+    ap.add_argument("dir", metavar="SRC")
+    ap.add_argument("--out", required=True, metavar="DIR")
+    ap.add_argument("--edge-radius", metavar="LO[,HI]", help="the base edges' rounding [m]: the object rolls on it")
+    ap.add_argument("--contact-margin", type=float, default=0.0, metavar="M",
+                    help="the part [m] of that rounding the cameras do not see (pybullet's margin)")
+    ap.add_argument("--workers", type=int, metavar="N", help="processes (default all cores)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    try:
+        a = ap.parse_args(argv)
+        if not os.path.isfile(os.path.join(a.dir, "results.jsonl")):
+            raise FgtipError(f"{a.dir}/results.jsonl: missing; run the sweep first")
+        if os.path.abspath(a.dir) == os.path.abspath(a.out):
+            raise FgtipError(f"--out {a.out}: must not be the source sweep")
+        if a.workers is not None and a.workers < 1:
+            raise FgtipError(f"--workers {a.workers}: must be >= 1")
+        if not a.contact_margin >= 0:
+            raise FgtipError(f"--contact-margin {a.contact_margin:g}: a length >= 0 in metres")
+        settings = dataclasses.replace(EstimatorSettings(), edge_radius_range_m=length_range("--edge-radius", a.edge_radius),
+                                       contact_margin_m=a.contact_margin)
+        rows = reestimate(a.dir, a.out, settings, a.workers, progress=not a.quiet)
+    except FgtipError as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"{PROG}: --out {a.out}: {e.strerror}", file=sys.stderr)
+        return 2
+    failed = sum(1 for r in rows if "error" in r["reestimated"])
+    print(f"{len(rows)} rows estimated again ({failed} could not be) -> {a.out}/results.jsonl")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["report"]:
         return report_main(argv[1:])
+    if argv[:1] == ["reestimate"]:
+        return reestimate_main(argv[1:])
     if argv[:1] == ["relabel"]:
         return relabel_main(argv[1:])
     from fgtip.sweep.run import done_ids, sweep

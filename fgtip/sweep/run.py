@@ -61,11 +61,7 @@ def run_case(case: Case, out: str) -> dict:
         rep = _session(urdf, case, os.path.join(d, "session"))
         row["outcome"] = outcome(rep)
         row["why"] = rep.get("session", {}).get("why", [])
-        est, gt = rep.get("estimates", {}), rep.get("ground_truth") or {}
-        row["errors"] = {k: ((est[k]["mean"] - gt[k]) / gt[k] if est.get(k, {}).get("mean") is not None and gt.get(k)
-                             else None) for k in PARAMS}
-        row["covered"] = {k: (est[k]["ci95"][0] <= gt[k] <= est[k]["ci95"][1] if est.get(k, {}).get("ci95") and k in gt
-                              else None) for k in PARAMS}
+        row.update(estimate_fields(rep))
         att = [a for t in rep.get("trials", []) for a in t.get("press_attempts", [])]
         row["attempts"] = len(att)
         row["edges"] = len(rep.get("trials", []))
@@ -81,6 +77,15 @@ def run_case(case: Case, out: str) -> dict:
         row.update(outcome="fault", error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc(limit=4))
     row["wall_s"] = time.perf_counter() - t0
     return row
+
+
+def estimate_fields(rep: dict) -> dict:
+    """A report's relative errors and whether each 95 % interval holds the truth, by parameter."""
+    est, gt = rep.get("estimates") or {}, rep.get("ground_truth") or {}
+    return {"errors": {k: ((est[k]["mean"] - gt[k]) / gt[k] if (est.get(k) or {}).get("mean") is not None and gt.get(k)
+                           else None) for k in PARAMS},
+            "covered": {k: (est[k]["ci95"][0] <= gt[k] <= est[k]["ci95"][1] if (est.get(k) or {}).get("ci95") and k in gt
+                            else None) for k in PARAMS}}
 
 
 def _session(urdf: str, case: Case, out: str) -> dict:
