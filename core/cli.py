@@ -80,3 +80,10 @@ def length_range(option: str, text: str | None) -> tuple[float, float] | None:
     if hi < lo:
         raise FgtipError(f"{option}: HI must be >= LO, got {text!r}")
     return lo, hi
+
+
+def edge_options(edge_radius: str | None, contact_margin: float) -> dict:
+    """--edge-radius LO[,HI] and --contact-margin M as EstimatorSettings fields."""
+    if not (0.0 <= contact_margin < math.inf):
+        raise FgtipError(f"--contact-margin: expected a length >= 0 in metres, got {contact_margin:g}")
+    return {"edge_radius_range_m": length_range("--edge-radius", edge_radius), "contact_margin_m": contact_margin}

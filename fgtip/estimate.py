@@ -10,7 +10,7 @@ import dataclasses
 import os
 import sys
 
-from core.cli import length_range, mean_sd
+from core.cli import edge_options, mean_sd
 from core.errors import FgtipError
 from core.trial.reader import read_trial_set
 from core.trial.writer import write_json
@@ -74,14 +74,11 @@ def run_one(args, d: str, settings: EstimatorSettings) -> dict:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
-        edge = length_range("--edge-radius", args.edge_radius)
-        if not (args.contact_margin >= 0 and args.contact_margin < float("inf")):
-            raise FgtipError(f"--contact-margin: expected a length >= 0 in metres, got {args.contact_margin:g}")
+        edge = edge_options(args.edge_radius, args.contact_margin)
     except FgtipError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    settings = dataclasses.replace(EstimatorSettings(), filter_fit=args.filter, edge_radius_range_m=edge,
-                                   contact_margin_m=args.contact_margin)
+    settings = dataclasses.replace(EstimatorSettings(), filter_fit=args.filter, **edge)
     status = 0
     for d in args.dirs:
         try:

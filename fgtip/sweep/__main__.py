@@ -87,7 +87,7 @@ def relabel_main(argv: list[str]) -> int:
 def reestimate_main(argv: list[str]) -> int:
     import dataclasses
 
-    from core.cli import length_range
+    from core.cli import edge_options
     from fgtip.settings import EstimatorSettings
     from fgtip.sweep.reestimate import reestimate
     ap = OneLineParser(prog=f"python -m {PROG} reestimate",
@@ -107,10 +107,7 @@ def reestimate_main(argv: list[str]) -> int:
             raise FgtipError(f"--out {a.out}: must not be the source sweep")
         if a.workers is not None and a.workers < 1:
             raise FgtipError(f"--workers {a.workers}: must be >= 1")
-        if not a.contact_margin >= 0:
-            raise FgtipError(f"--contact-margin {a.contact_margin:g}: a length >= 0 in metres")
-        settings = dataclasses.replace(EstimatorSettings(), edge_radius_range_m=length_range("--edge-radius", a.edge_radius),
-                                       contact_margin_m=a.contact_margin)
+        settings = dataclasses.replace(EstimatorSettings(), **edge_options(a.edge_radius, a.contact_margin))
         rows = reestimate(a.dir, a.out, settings, a.workers, progress=not a.quiet)
     except FgtipError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
