@@ -56,3 +56,10 @@ def test_the_bench_writes_the_issue_s_keys():
     assert {"cases", "failures", "hangs", "parsers"} <= set(r)
     assert r["cases"] >= len(TARGETS) * 3 and r["failures"] == 0 and r["hangs"] == 0, fuzz.report(r)
     assert [p["parser"] for p in r["parsers"]] == [t.name for t in TARGETS]
+
+
+def test_the_time_shift_keeps_a_row_an_earlier_mutation_broke():
+    """Two mutations of one CSV: a flipped byte, then the time shift (it crashed the generator)."""
+    from fgtip.bench.fuzz import _shift_time
+    assert _shift_time("1.5,2,3", 1.0) == "2.5,2,3"
+    assert _shift_time(":.016000,2", 1.0) == ":.016000,2"

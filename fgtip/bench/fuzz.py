@@ -270,6 +270,15 @@ def _apply_overrides(case, workdir):
     return apply_overrides(path, meta, load_json(path))
 
 
+def _shift_time(row: str, dt: float) -> str:
+    """A CSV row with its time moved by dt; a row an earlier mutation broke stays broken."""
+    t, *rest = row.split(",")
+    try:
+        return ",".join([repr(float(t) + dt), *rest])
+    except ValueError:
+        return row
+
+
 def _directory_case():
     st = _st()
 
@@ -290,8 +299,7 @@ def _directory_case():
                     lines = [lines[0], *lines[1 + lo:1 + lo + keep]]
                 else:
                     dt = draw(st.sampled_from([-100.0, -1.0, 0.5, 3.0, 1e6]))
-                    lines = [lines[0]] + [",".join([repr(float(r.split(",")[0]) + dt), *r.split(",")[1:]])
-                                          for r in lines[1:]]
+                    lines = [lines[0]] + [_shift_time(r, dt) for r in lines[1:]]
                 files[name] = "\n".join(lines) + "\n"
             elif op == "edit" and name.endswith(".csv"):
                 files[name] = csv_edits(draw(st.data()), text)
