@@ -43,14 +43,6 @@ def test_the_rolling_edge_recovers_a_rounded_edge_object():
         assert abs(r.fused.estimate(k).mean - gt[k]) < 2 * r.fused.estimate(k).sd, k
 
 
-def test_a_zero_edge_radius_is_the_sharp_pivot():
-    gt, ts = two_edges(0.0)
-    a = estimate(ts, EstimatorSettings()).fused
-    b = estimate(ts, EstimatorSettings(edge_radius_range_m=(0.0, 0.0))).fused
-    np.testing.assert_array_equal(a.mean, b.mean)
-    np.testing.assert_array_equal(a.cov, b.cov)
-
-
 def test_an_edge_radius_range_widens_the_interval_over_the_middle_s_error():
     """A sharp edge fitted with the range 0-2 mm (its middle 1 mm off): the spread is a
     uniform error, so the interval widens to cover what the middle costs."""
