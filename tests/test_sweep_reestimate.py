@@ -24,7 +24,7 @@ def fake_sweep(root) -> str:
     ds = synthesize(obj, n_trials=2, seed=3, spec=FAST, edges=("near", "far"), x_c_prior_sd=None, width_sd=5e-4,
                     prior_error=False)
     write_dataset(ds, os.path.join(src, "cases", "a", "session"))
-    row = {"id": "a", "object": "a", "policy": "paper", "outcome": "complete", "attempts": 7,
+    row = {"id": "a", "object": "a", "policy": "paper", "outcome": "complete", "attempts": 7, "params": {"fillet_mm": 1e3 * RHO},
            "errors": {"m": -0.05, "z_c": 0.05, "x_c": 0.0, "mu_t": 0.05}, "covered": {"m": False}}
     lost = dict(row, id="b", object="b")
     with open(os.path.join(src, "results.jsonl"), "w") as f:
@@ -57,3 +57,11 @@ def test_bad_input_is_one_line(tmp_path, args, what):
     src = fake_sweep(tmp_path)
     p = run_cli("-m", "fgtip.sweep", "reestimate", src, "--out", str(tmp_path / "o"), *args)
     assert p.returncode == 2 and what in p.stderr and p.stderr.count("\n") == 1 and "Traceback" not in p.stderr
+
+
+def test_each_case_can_take_its_own_rounding_from_a_parameter(tmp_path):
+    src = fake_sweep(tmp_path)
+    rows = {r["id"]: r for r in reestimate(src, str(tmp_path / "out"), EstimatorSettings(), workers=1, progress=False,
+                                           edge_param="fillet_mm")}
+    assert max(abs(rows["a"]["errors"][k]) for k in ("m", "z_c", "mu_t")) < 0.003
+    assert rows["a"]["reestimated"]["settings"]["edge_radius_range_m"] == pytest.approx((RHO, RHO))

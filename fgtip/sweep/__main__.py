@@ -1,7 +1,7 @@
 """python -m fgtip.sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR] [--retry-faults]
 python -m fgtip.sweep report DIR [--bound FRAC] [--level FRAC]
 python -m fgtip.sweep relabel DIR
-python -m fgtip.sweep reestimate SRC --out DIR [--edge-radius LO[,HI]] [--contact-margin M] [--workers N]
+python -m fgtip.sweep reestimate SRC --out DIR [--edge-radius LO[,HI] | --edge-radius-param NAME] [--contact-margin M]
 
 Run a sweep: every case of SPEC.toml (fgtip.sweep.spec) a whole sim session on its procedural
 object, on this machine's processes or as Ray tasks; DIR/results.jsonl gets one JSON line per case
@@ -97,6 +97,9 @@ def reestimate_main(argv: list[str]) -> int:
     ap.add_argument("--edge-radius", metavar="LO[,HI]", help="the base edges' rounding [m]: the object rolls on it")
     ap.add_argument("--contact-margin", type=float, default=0.0, metavar="M",
                     help="the part [m] of that rounding the cameras do not see (pybullet's margin)")
+    ap.add_argument("--edge-radius-param", metavar="NAME",
+                    help="each case's rounding from its parameter NAME [mm], plus the margin: the object's own, "
+                         "as a user who measured it would give it (instead of --edge-radius)")
     ap.add_argument("--workers", type=int, metavar="N", help="processes (default all cores)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     try:
@@ -108,7 +111,11 @@ def reestimate_main(argv: list[str]) -> int:
         if a.workers is not None and a.workers < 1:
             raise FgtipError(f"--workers {a.workers}: must be >= 1")
         settings = dataclasses.replace(EstimatorSettings(), **edge_options(a.edge_radius, a.contact_margin))
-        rows = reestimate(a.dir, a.out, settings, a.workers, progress=not a.quiet)
+        if a.edge_radius_param is not None:
+            if a.edge_radius is not None:
+                raise FgtipError("--edge-radius-param: give it or --edge-radius, not both")
+            _check_param(a.dir, a.edge_radius_param)
+        rows = reestimate(a.dir, a.out, settings, a.workers, progress=not a.quiet, edge_param=a.edge_radius_param)
     except FgtipError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
@@ -118,6 +125,14 @@ def reestimate_main(argv: list[str]) -> int:
     failed = sum(1 for r in rows if "error" in r["reestimated"])
     print(f"{len(rows)} rows estimated again ({failed} could not be) -> {a.out}/results.jsonl")
     return 0
+
+
+def _check_param(src: str, name: str) -> None:
+    from fgtip.sweep.run import latest
+    for r in latest(src).values():
+        v = (r.get("params") or {}).get(name)
+        if not isinstance(v, (int, float)) or not v >= 0:
+            raise FgtipError(f"--edge-radius-param {name}: row {r['id']} has no length >= 0 there ({v!r})")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,11 +18,16 @@ from fgtip.settings import EstimatorSettings
 from fgtip.sweep.run import _progress, append, estimate_fields, latest
 
 
-def reestimate_row(row: dict, src: str, settings: EstimatorSettings) -> dict:
-    """One row again from its case's recording; never raises (a failure is noted in the row)."""
+def reestimate_row(row: dict, src: str, settings: EstimatorSettings, edge_param: str | None = None) -> dict:
+    """One row again from its case's recording; never raises (a failure is noted in the row).
+    edge_param: the case's parameter [mm] that gives its object's edge rounding, as a user who
+    measured it would (plus the contact margin)."""
     from core.trial.reader import read_trial_set
     from fgtip.estimator import estimate
     from fgtip.report import build_report
+    if edge_param is not None:
+        rho = settings.contact_margin_m + 1e-3 * float(row["params"][edge_param])
+        settings = dataclasses.replace(settings, edge_radius_range_m=(rho, rho))
     out = dict(row, reestimated={"from": src, "settings": _changed(settings)})
     d = os.path.join(src, "cases", row["id"], "session")
     if not os.path.isfile(os.path.join(d, "meta.json")) or row.get("errors") is None:
@@ -52,7 +57,7 @@ def _changed(settings: EstimatorSettings) -> dict:
 
 
 def reestimate(src: str, out: str, settings: EstimatorSettings, workers: int | None = None,
-               progress: bool = True) -> list[dict]:
+               progress: bool = True, edge_param: str | None = None) -> list[dict]:
     """The rows of src not yet in out, estimated again; returns the new rows."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
     os.makedirs(out, exist_ok=True)
@@ -60,7 +65,7 @@ def reestimate(src: str, out: str, settings: EstimatorSettings, workers: int | N
     todo = [r for r in latest(src).values() if r["id"] not in have]
     rows, t0 = [], time.perf_counter()
     with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as ex:
-        futs = [ex.submit(reestimate_row, r, src, settings) for r in todo]
+        futs = [ex.submit(reestimate_row, r, src, settings, edge_param) for r in todo]
         for f in as_completed(futs):
             row = f.result()
             append(out, row)
