@@ -17,6 +17,12 @@ from planner.push_plan import PushSettings, push_orientation
 from scenes.objects import ObjectError, ObjectSpec
 
 TABLE_X = (-0.6, 1.4)  # table extent in {B} [m] (SimWorld's table)
+# pybullet grows a mesh's collision shape by its contact margin: a mesh body rests this far above
+# the table and tips on edges rounded by it, which the cameras do not see
+# (EstimatorSettings.contact_margin_m). A box primitive (the paper's box, the monitor) rests on the
+# table itself; how its edge moves as it tips was not measured. tests/test_sim_objects.py measures
+# both rests; docs/decisions/rolling-edge.md the mesh's roll.
+CONTACT_MARGIN_M = 1e-3
 TABLE_Y = (-1.0, 1.0)
 
 

@@ -10,7 +10,7 @@ from core.noise import NoiseModel
 from drivers.sim.ft_sensor import SimForceTorque
 from drivers.sim.robot import SimRobot, matrix_to_pose
 from drivers.sim.world import SimWorld
-from scenes.cell import object_pose, place, yaw_change
+from scenes.cell import CONTACT_MARGIN_M, object_pose, place, yaw_change
 from scenes.objects import PAPER, ObjectError, load_spec
 
 pytestmark = pytest.mark.sim
@@ -38,6 +38,17 @@ def test_object_rests_still(name):
     T1 = object_pose(w, obj)
     np.testing.assert_allclose(T1[:3, 3], T0[:3, 3], atol=5e-4)
     assert abs(yaw_change(T0, T1)) < math.radians(0.2)
+    w.close()
+
+
+@pytest.mark.parametrize("name,rest", [("heart", CONTACT_MARGIN_M), ("flashlight", CONTACT_MARGIN_M),
+                                       ("box", 0.0), ("monitor", 0.0)])
+def test_a_mesh_rests_on_the_contact_margin_a_box_primitive_on_the_table(name, rest):
+    w = SimWorld()
+    spec = load_spec(name)
+    obj = place(w, spec, 0.40 + spec.near_edge_x, 0.0, 0.0)
+    w.step(300)
+    assert object_pose(w, obj)[2, 3] == pytest.approx(rest, abs=5e-5)
     w.close()
 
 
