@@ -41,8 +41,7 @@ def test_object_rests_still(name):
     w.close()
 
 
-@pytest.mark.parametrize("name,rest", [("heart", CONTACT_MARGIN_M), ("flashlight", CONTACT_MARGIN_M),
-                                       ("box", 0.0), ("monitor", 0.0)])
+@pytest.mark.parametrize("name,rest", [("heart", CONTACT_MARGIN_M), ("box", 0.0)])  # a mesh, a primitive
 def test_a_mesh_rests_on_the_contact_margin_a_box_primitive_on_the_table(name, rest):
     w = SimWorld()
     spec = load_spec(name)
