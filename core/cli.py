@@ -82,6 +82,14 @@ def length_range(option: str, text: str | None) -> tuple[float, float] | None:
     return lo, hi
 
 
+def add_edge_arguments(ap) -> None:
+    """--edge-radius LO[,HI] and --contact-margin M on an argparse parser (read by edge_options)."""
+    ap.add_argument("--edge-radius", metavar="LO[,HI]",
+                    help="rounding [m] of the base edges the object tips on: it rolls on them (default: sharp)")
+    ap.add_argument("--contact-margin", metavar="M", type=float, default=0.0,
+                    help="part [m] of that rounding the cameras do not see (pybullet's contact margin; 0 on a real cell)")
+
+
 def edge_options(edge_radius: str | None, contact_margin: float) -> dict:
     """--edge-radius LO[,HI] and --contact-margin M as EstimatorSettings fields."""
     if not (0.0 <= contact_margin < math.inf):

@@ -10,7 +10,7 @@ import dataclasses
 import os
 import sys
 
-from core.cli import edge_options, mean_sd
+from core.cli import add_edge_arguments, edge_options, mean_sd
 from core.errors import FgtipError
 from core.trial.reader import read_trial_set
 from core.trial.writer import write_json
@@ -28,10 +28,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--x-c", metavar="MEAN[,SD]", help="prior on x_c [m] from the near edge; overrides meta.json")
     ap.add_argument("--width", metavar="MEAN[,SD]", help="footprint width [m] along x_O; overrides meta.json")
     ap.add_argument("--filter", action="store_true", help="fit the median + Savitzky-Golay filtered wrench")
-    ap.add_argument("--edge-radius", metavar="LO[,HI]",
-                    help="rounding [m] of the base edges the object tips on: it rolls on them (default: sharp)")
-    ap.add_argument("--contact-margin", metavar="M", type=float, default=0.0,
-                    help="part [m] of that rounding the cameras do not see (pybullet's contact margin; 0 on a real cell)")
+    add_edge_arguments(ap)
     ap.add_argument("--layout", choices=("fgtip", LAYOUT), default="fgtip",
                     help=f"{LAYOUT}: the public release's folder as it is (no meta.json; needs --object)")
     ap.add_argument("--object", help=f"with --layout {LAYOUT}: {', '.join(RELEASE_OBJECTS)}")

@@ -118,13 +118,20 @@ def arc(points: np.ndarray, delta: np.ndarray, radius: float, rho: float = 0.0,
         rest: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Fingertip at distance R from the edge's rounding centre: |q - c| - R [m], points shape=(n, 2).
     c = delta + (0, rho) at rest and rolls by rho theta (see tilt; rest: the fingertip at rest,
-    needed when rho > 0). rho = 0: a circle about the fixed pivot delta."""
+    needed when rho > 0, and for d / d rho at rho = 0). rho = 0: a circle about the fixed pivot
+    delta."""
+    if not rho:  # the circle about a fixed pivot: the arc factors' hot path needs no tilt
+        u = points - np.asarray(delta, float)
+        d = np.linalg.norm(u, axis=1)
+        e = u / d[:, None]
+        J = {"delta": -e, "radius": -np.ones((len(d), 1))}
+        if rest is not None:  # d / d rho at 0 needs the tilt about the pivot
+            theta = plane_angle(u) - plane_angle(np.asarray(rest, float) - delta)
+            J["rho"] = (-(e[:, 0] * theta + e[:, 1]))[:, None]
+        return d - radius, J
     if rest is None:
-        if rho:
-            raise ValueError("arc: a rolling edge (rho > 0) needs the fingertip's rest position")
-        rest = points[0]
-    blk = _points_block(points, rest)
-    theta, dth = tilt(blk, delta, rho)
+        raise ValueError("arc: a rolling edge (rho > 0) needs the fingertip's rest position")
+    theta, dth = tilt(_points_block(points, rest), delta, rho)
     u = points - np.asarray(delta, float) - np.column_stack([rho * theta, np.full_like(theta, rho)])
     d = np.linalg.norm(u, axis=1)
     e = u / d[:, None]  # d |u| / d u

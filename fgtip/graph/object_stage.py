@@ -24,7 +24,7 @@ from fgtip.graph.discrepancy import discrepancy
 from fgtip.graph.factors import block_factor, read
 from fgtip.graph.gauss_newton import gauss_newton
 from fgtip.graph.posterior import Posterior
-from fgtip.graph.problem import ObjectProblem, Priors
+from fgtip.graph.problem import ObjectProblem, Priors, edge_geometry
 from fgtip.graph.random_effects import Pooled, TrialSummary, pool
 from fgtip.preprocess.skid import without_skid
 from fgtip.preprocess.tip import PreparedTrial
@@ -84,14 +84,14 @@ def object_posterior(prob: ObjectProblem, summaries: list[TrialSummary],
     G = gtsam.NonlinearFactorGraph()
     prob.add_object_factors(G, ov)
     values = _initial(prob, pooled, ov)
-    shift, cov_phi, uniform_phi = _arm_shifts(prob, pooled, read(values, ov["m"]))
-    for pl, sh, C in zip(pooled, shift, cov_phi):
+    cov_phi, uniform_phi = _edge_range_rows(prob, pooled, read(values, ov["m"]))
+    for pl, C in zip(pooled, cov_phi):
         L = np.linalg.cholesky(np.linalg.inv(C))  # whitening: L' r has unit covariance
         names = ["m", "x_c", "z_c"] + (["width"] if pl.far_edge else [])
 
-        def fn(v, pl=pl, L=L, names=names, sh=sh):
+        def fn(v, pl=pl, L=L, names=names):
             r, J = res.amplitudes(pl.phi, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), pl.far_edge, g,
-                                  sh, prob.rho)
+                                  prob.arm_shift, prob.rho)
             return L.T @ r, {n: L.T @ J[n] for n in names}
         G.add(block_factor([ov[n] for n in names], fn, 1.0, 2))
     out = gauss_newton(G, values, prob.settings.max_iterations)
@@ -99,8 +99,7 @@ def object_posterior(prob: ObjectProblem, summaries: list[TrialSummary],
     names = tuple(ov)
     cov = joint_covariance(out.linearized, list(ov.values()))["__all__"]
     mean = np.array([read(values, v) for v in ov.values()])
-    uniform = _uniform_in_params(pooled, shift, cov_phi, uniform_phi, dict(zip(names, mean)), cov, names, g,
-                                 prob.rho)
+    uniform = _uniform_in_params(prob, pooled, cov_phi, uniform_phi, dict(zip(names, mean)), cov, names)
     nuisance, noise = {}, {}
     for gp in gauge_posts.values():
         nuisance.update(gp.nuisance)
@@ -111,19 +110,16 @@ def object_posterior(prob: ObjectProblem, summaries: list[TrialSummary],
     return post, pooled
 
 
-def _arm_shifts(prob: ObjectProblem, pooled: list[Pooled], m: float):
-    """Per edge: the arm's shift [m] (x_c and the width are the side faces', the arms run from
-    the contacts inset under the object), phi's covariance [N m]^2 and uniform rows [N m]. Over
-    the edge radius's range the inset and the rounding's centre move with the radius: the same
+def _edge_range_rows(prob: ObjectProblem, pooled: list[Pooled], m: float):
+    """Per edge, phi's covariance [N m]^2 and uniform rows [N m]. Over the edge radius's range
+    the contact's inset (the arm's shift) and the rounding's centre move with the radius: the same
     u, so their effect on (A, B) at the initial mass m joins the edge's uniform row (the last
     one; stage 1 measured the data's part)."""
     rng = prob.settings.edge_radius_range_m
-    shifts = [prob.arm_shift] * len(pooled)
     if rng is None or rng[1] <= rng[0]:
-        return shifts, [pl.cov for pl in pooled], [pl.uniform for pl in pooled]
-    margin = prob.settings.contact_margin_m
-    d_inset = max(rng[1] - margin, 0.0) - prob.inset  # at the range's top less at its middle
-    d_rho = rng[1] - prob.rho
+        return [pl.cov for pl in pooled], [pl.uniform for pl in pooled]
+    rho_top, shift_top = edge_geometry(dataclasses.replace(prob.settings, edge_radius_range_m=(rng[1], rng[1])))
+    d_inset, d_rho = prob.arm_shift - shift_top, rho_top - prob.rho  # at the range's top less at its middle
     covs, uniforms = [], []
     for pl in pooled:
         u = np.array(pl.uniform, float)
@@ -133,20 +129,20 @@ def _arm_shifts(prob: ObjectProblem, pooled: list[Pooled], m: float):
         u[-1] += prob.gravity * m * np.array([d_inset, d_rho])  # read as larger A and B
         covs.append(pl.cov + (np.outer(u[-1], u[-1]) - np.outer(old, old)) / 3.0)
         uniforms.append(u)
-    return shifts, covs, uniforms
+    return covs, uniforms
 
 
-def _uniform_in_params(pooled: list[Pooled], shift: list[float], cov_phi: list[np.ndarray],
-                       uniform_phi: list[np.ndarray], v: dict, cov: np.ndarray, names: tuple,
-                       g: float, rho: float) -> np.ndarray:
+def _uniform_in_params(prob: ObjectProblem, pooled: list[Pooled], cov_phi: list[np.ndarray],
+                       uniform_phi: list[np.ndarray], v: dict, cov: np.ndarray, names: tuple) -> np.ndarray:
     """The pooled amplitudes' uniform rows d carried to the object's variables: the solve's
     estimate moves by cov J' W d when phi moves by d (J the amplitude factor's Jacobian, W its
     information), since cov is the inverse of the whole information."""
     rows = []
-    for pl, sh, C, U in zip(pooled, shift, cov_phi, uniform_phi):
+    for pl, C, U in zip(pooled, cov_phi, uniform_phi):
         if not len(U):
             continue
-        _, J = res.amplitudes(pl.phi, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), pl.far_edge, g, sh, rho)
+        _, J = res.amplitudes(pl.phi, v["m"], v["x_c"], v["z_c"], v.get("width", 0.0), pl.far_edge, prob.gravity,
+                              prob.arm_shift, prob.rho)
         Jf = np.column_stack([J[n][:, 0] if n in J else np.zeros(2) for n in names])
         K = cov @ Jf.T @ np.linalg.inv(C)
         rows += [K @ d for d in U]

@@ -52,7 +52,7 @@ class ObjectProblem:
         self.huber = True  # off for the Cramer-Rao bound (Gaussian likelihood)
         self.extra_factors: list = []  # e.g. linearised (frozen) sample blocks while streaming
         self.moment_fit: dict[int, tuple[float, float]] = {}  # (m g x_arm, m g z_c) by linear LS
-        self.arm_shift = -self.inset  # x_c and the width are the faces'; 0: the contacts' own (stage 1)
+        self.arm_shift = edge_geometry(settings)[1]  # x_c and the width are the faces'; 0: the contacts' own (stage 1)
 
     # ---- structure -----------------------------------------------------------------------
     def add_trial(self, p: PreparedTrial) -> None:
@@ -106,10 +106,6 @@ class ObjectProblem:
     @property
     def rho(self) -> float:
         return edge_geometry(self.settings)[0]
-
-    @property
-    def inset(self) -> float:
-        return -edge_geometry(self.settings)[1]
 
     def trial_vars(self, p: PreparedTrial) -> dict[str, Var]:
         return {n: trial_var(n, p.index) for n in ("delta", "drift", "offset", "radius", "b")}

@@ -9,8 +9,8 @@ as it finishes, and a rerun with the same DIR skips the cases already there. `re
 DIR/report/ (report.html, report.json, a PNG per pair of swept parameters) with the admissible
 region read off the results (fgtip.sweep.report) and, for a sweep of both policies, their table;
 `relabel` gives each case its outcome again from its report.json by this version's rules;
-`reestimate SRC --out DIR [--edge-radius LO[,HI]] [--contact-margin M]` estimates a sweep's
-recorded sessions again with other estimator settings (fgtip.sweep.reestimate)."""
+`reestimate` estimates a sweep's recorded sessions again with other estimator settings
+(fgtip.sweep.reestimate)."""
 from __future__ import annotations
 
 import os
@@ -87,16 +87,14 @@ def relabel_main(argv: list[str]) -> int:
 def reestimate_main(argv: list[str]) -> int:
     import dataclasses
 
-    from core.cli import edge_options
+    from core.cli import add_edge_arguments, edge_options
     from fgtip.settings import EstimatorSettings
     from fgtip.sweep.reestimate import reestimate
     ap = OneLineParser(prog=f"python -m {PROG} reestimate",
                        description="a sweep's recorded sessions estimated again offline with other settings")
     ap.add_argument("dir", metavar="SRC")
     ap.add_argument("--out", required=True, metavar="DIR")
-    ap.add_argument("--edge-radius", metavar="LO[,HI]", help="the base edges' rounding [m]: the object rolls on it")
-    ap.add_argument("--contact-margin", type=float, default=0.0, metavar="M",
-                    help="the part [m] of that rounding the cameras do not see (pybullet's margin)")
+    add_edge_arguments(ap)
     ap.add_argument("--edge-radius-param", metavar="NAME",
                     help="each case's rounding from its parameter NAME [mm], plus the margin: the object's own, "
                          "as a user who measured it would give it (instead of --edge-radius)")
