@@ -9,24 +9,40 @@ from fgtip.sweep.objects import Params, write_urdf
 pytestmark = pytest.mark.sim
 
 
-def test_the_finger_friction_of_a_case_is_the_sim_cell_s_finger_object_friction(tmp_path):
-    from dataclasses import replace
+MU_T, MU_F = 0.4, 0.35
 
-    import pybullet as pb
+
+@pytest.fixture(scope="module")
+def rig(tmp_path_factory):
+    from dataclasses import replace
 
     from drivers.sim.world import WorldSettings
     from fgtip.session.sim_rig import SimRig
+    p = Params(mu_t=MU_T, mu_f=MU_F)
+    r = SimRig(write_urdf(p, str(tmp_path_factory.mktemp("obj"))), p.pose(),
+               world=replace(WorldSettings(), finger_friction=p.mu_f))
+    yield r
+    r.close()
+
+
+def test_the_finger_friction_of_a_case_is_the_sim_cell_s_finger_object_friction(rig):
+    import pybullet as pb
+
+    from drivers.sim.world import WorldSettings
     from fgtip.sweep.objects import MU_F_CELL
     assert WorldSettings().finger_friction == MU_F_CELL  # a case at the default is the cell as it is
-    p = Params(mu_t=0.4, mu_f=0.35)
-    rig = SimRig(write_urdf(p, str(tmp_path)), p.pose(), world=replace(WorldSettings(), finger_friction=p.mu_f))
-    try:
-        w = rig.world
-        tip = pb.getDynamicsInfo(w.robot, w.tip_link, physicsClientId=w.client)[1]
-        assert tip * 0.4 == pytest.approx(0.35)  # pybullet multiplies the pair's frictions
-    finally:
-        rig.close()
+    w = rig.world
+    tip = pb.getDynamicsInfo(w.robot, w.tip_link, physicsClientId=w.client)[1]
+    assert tip * MU_T == pytest.approx(MU_F)  # pybullet multiplies the pair's frictions
 
+
+def test_the_truth_s_z_c_is_the_com_s_height_above_the_table_the_mesh_stands_on(rig):
+    import pybullet as pb
+    w = rig.world
+    com_z = pb.getBasePositionAndOrientation(rig.placed.body, physicsClientId=w.client)[0][2]  # inertial frame
+    gt = rig.ground_truth()
+    assert gt["z_c"] == pytest.approx(com_z - w.settings.table_height, abs=2e-5)
+    assert gt["z_c"] - rig.spec.z_c == pytest.approx(0.99e-3, abs=5e-5)  # the margin lifts it above the URDF's
 
 
 @pytest.mark.slow

@@ -48,7 +48,11 @@ class SimRig(Rig):
             w.close()
             raise
         self.spec = spec
-        self._yaw0 = yaw_of(object_pose(w, self.placed))
+        T0 = object_pose(w, self.placed)
+        self._yaw0 = yaw_of(T0)
+        # pybullet pads a mesh's collision shape by its contact margin: a mesh object stands that
+        # far (0.99 mm) above the table, a box primitive on it (scenes.cell.CONTACT_MARGIN_M)
+        self.rest_height_m = float(T0[2, 3] - w.settings.table_height)
 
     def hold_while(self, work: Future, hold: Callable[[], None]) -> None:
         """The sim's clock is the session's: the world waits, stopped, until the work is done, so
@@ -66,7 +70,14 @@ class SimRig(Rig):
         return {"yaw_drift_deg": self.yaw_drift_deg(), "sim_time_s": self.world.time}
 
     def ground_truth(self) -> dict:
-        return dict(self.spec.truth())
+        """The object's parameters, heights taken above the table it stands on (what the method
+        measures: the CoM over the tipping edge): the URDF's z_c and top plus the rest height."""
+        gt = dict(self.spec.truth())
+        gt["rest_height_m"] = self.rest_height_m
+        for k in ("z_c", "top_height"):
+            if k in gt:
+                gt[k] += self.rest_height_m
+        return gt
 
     def object_yaw(self) -> float:
         return yaw_of(object_pose(self.world, self.placed))

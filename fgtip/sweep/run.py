@@ -62,6 +62,8 @@ def run_case(case: Case, out: str) -> dict:
         row["outcome"] = outcome(rep)
         row["why"] = rep.get("session", {}).get("why", [])
         row.update(estimate_fields(rep))
+        if (rep.get("ground_truth") or {}).get("z_c") is not None:  # above the table, as judged
+            row["truth"] = {**row["truth"], "z_c": rep["ground_truth"]["z_c"]}
         att = [a for t in rep.get("trials", []) for a in t.get("press_attempts", [])]
         row["attempts"] = len(att)
         row["edges"] = len(rep.get("trials", []))
