@@ -83,15 +83,20 @@ def length_range(option: str, text: str | None) -> tuple[float, float] | None:
 
 
 def add_edge_arguments(ap) -> None:
-    """--edge-radius LO[,HI] and --contact-margin M on an argparse parser (read by edge_options)."""
+    """--edge-radius LO[,HI], --contact-margin M and --edge-inset LO[,HI] on an argparse parser
+    (read by edge_options)."""
     ap.add_argument("--edge-radius", metavar="LO[,HI]",
                     help="rounding [m] of the base edges the object tips on: it rolls on them (default: sharp)")
     ap.add_argument("--contact-margin", metavar="M", type=float, default=0.0,
                     help="part [m] of that rounding the cameras do not see (pybullet's contact margin; 0 on a real cell)")
+    ap.add_argument("--edge-inset", metavar="LO[,HI]",
+                    help="how far [m] the edge the object tips about is set in from the side face the cameras see, "
+                         "without rolling: a fillet or chamfer it stands on the flat of, a foot (default: the face's)")
 
 
-def edge_options(edge_radius: str | None, contact_margin: float) -> dict:
-    """--edge-radius LO[,HI] and --contact-margin M as EstimatorSettings fields."""
+def edge_options(edge_radius: str | None, contact_margin: float, edge_inset: str | None = None) -> dict:
+    """--edge-radius LO[,HI], --contact-margin M and --edge-inset LO[,HI] as EstimatorSettings fields."""
     if not (0.0 <= contact_margin < math.inf):
         raise FgtipError(f"--contact-margin: expected a length >= 0 in metres, got {contact_margin:g}")
-    return {"edge_radius_range_m": length_range("--edge-radius", edge_radius), "contact_margin_m": contact_margin}
+    return {"edge_radius_range_m": length_range("--edge-radius", edge_radius), "contact_margin_m": contact_margin,
+            "edge_inset_range_m": length_range("--edge-inset", edge_inset)}

@@ -71,7 +71,7 @@ def run_one(args, d: str, settings: EstimatorSettings) -> dict:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
-        edge = edge_options(args.edge_radius, args.contact_margin)
+        edge = edge_options(args.edge_radius, args.contact_margin, args.edge_inset)
     except FgtipError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -472,15 +472,19 @@ class EgmArm(Robot):
         self._wait_cycles(int(0.2 * self.servo_rate_hz))  # settle, like the sim's
         # A controller's joints trail its targets (EGM's filter: tens of ms); a move ends where
         # they have arrived, so that the pose it reports is the one the next command starts from.
+        # Judged on the message the caller will see (joint_state(): the view _wait_cycles took), not
+        # the loop's newest: under load the loop runs ahead of the view between two checks.
+        def off() -> float:
+            return float(np.max(np.abs(self.joint_state().q - self._q_cmd)))
         for _ in range(int(SETTLE_MAX_S * self.servo_rate_hz) + 1):
-            if float(np.max(np.abs(self._fb.q - self._q_cmd))) <= SETTLED_RAD:
+            if off() <= SETTLED_RAD:
                 return
             self._wait_cycles(1)
-        if float(np.max(np.abs(self._fb.q - self._q_cmd))) <= SETTLED_RAD:
+        if off() <= SETTLED_RAD:
             return
         raise DriverError(f"the arm did not reach the move's end within {0.2 + SETTLE_MAX_S:g} s: joints "
-                          f"{np.degrees(np.max(np.abs(self._fb.q - self._q_cmd))):.3f} deg off (the controller's "
-                          "EGM filter or gain far slower than its profile?)")
+                          f"{np.degrees(off()):.3f} deg off (the controller's EGM filter or gain far slower than its "
+                          "profile?)")
 
     def _timed(self, qs: list[np.ndarray], q0: np.ndarray, joint_speed: float | None,
                tool_speed: float | None) -> list[np.ndarray]:

@@ -115,20 +115,26 @@ def _edge_range_rows(prob: ObjectProblem, pooled: list[Pooled], m: float):
     the contact's inset (the arm's shift) and the rounding's centre move with the radius: the same
     u, so their effect on (A, B) at the initial mass m joins the edge's uniform row (the last
     one; stage 1 measured the data's part)."""
+    covs, uniforms = [pl.cov for pl in pooled], [pl.uniform for pl in pooled]
     rng = prob.settings.edge_radius_range_m
-    if rng is None or rng[1] <= rng[0]:
-        return [pl.cov for pl in pooled], [pl.uniform for pl in pooled]
-    rho_top, shift_top = edge_geometry(dataclasses.replace(prob.settings, edge_radius_range_m=(rng[1], rng[1])))
-    d_inset, d_rho = prob.arm_shift - shift_top, rho_top - prob.rho  # at the range's top less at its middle
-    covs, uniforms = [], []
-    for pl in pooled:
-        u = np.array(pl.uniform, float)
-        if not len(u):  # trials declaring different ranges: no common row to join
-            u = np.zeros((1, 2))
-        old = u[-1].copy()
-        u[-1] += prob.gravity * m * np.array([d_inset, d_rho])  # read as larger A and B
-        covs.append(pl.cov + (np.outer(u[-1], u[-1]) - np.outer(old, old)) / 3.0)
-        uniforms.append(u)
+    if rng is not None and rng[1] > rng[0]:
+        rho_top, shift_top = edge_geometry(dataclasses.replace(prob.settings, edge_radius_range_m=(rng[1], rng[1])))
+        d_inset, d_rho = prob.arm_shift - shift_top, rho_top - prob.rho  # at the range's top less at its middle
+        for k, pl in enumerate(pooled):
+            u = np.array(pl.uniform, float)
+            if not len(u):  # trials declaring different ranges: no common row to join
+                u = np.zeros((1, 2))
+            old = u[-1].copy()
+            u[-1] += prob.gravity * m * np.array([d_inset, d_rho])  # read as larger A and B
+            covs[k] = covs[k] + (np.outer(u[-1], u[-1]) - np.outer(old, old)) / 3.0
+            uniforms[k] = u
+    ins = prob.settings.edge_inset_range_m
+    if ins is not None and ins[1] > ins[0]:  # a fixed edge's inset: its own u, A alone
+        row = prob.gravity * m * np.array([0.5 * (ins[1] - ins[0]), 0.0])
+        for k in range(len(pooled)):
+            u = np.array(uniforms[k], float).reshape(-1, 2)
+            uniforms[k] = np.vstack([u, row])
+            covs[k] = covs[k] + np.outer(row, row) / 3.0
     return covs, uniforms
 
 
@@ -137,7 +143,9 @@ def _uniform_in_params(prob: ObjectProblem, pooled: list[Pooled], cov_phi: list[
     """The pooled amplitudes' uniform rows d carried to the object's variables: the solve's
     estimate moves by cov J' W d when phi moves by d (J the amplitude factor's Jacobian, W its
     information), since cov is the inverse of the whole information."""
-    rows = []
+    ins = prob.settings.edge_inset_range_m
+    shared = ins is not None and ins[1] > ins[0]  # the inset's row (every edge's last): one u for all
+    rows, inset = [], np.zeros(len(names))
     for pl, C, U in zip(pooled, cov_phi, uniform_phi):
         if not len(U):
             continue
@@ -145,7 +153,11 @@ def _uniform_in_params(prob: ObjectProblem, pooled: list[Pooled], cov_phi: list[
                               prob.arm_shift, prob.rho)
         Jf = np.column_stack([J[n][:, 0] if n in J else np.zeros(2) for n in names])
         K = cov @ Jf.T @ np.linalg.inv(C)
-        rows += [K @ d for d in U]
+        rows += [K @ d for d in (U[:-1] if shared else U)]
+        if shared:
+            inset += K @ U[-1]
+    if shared:
+        rows.append(inset)
     return np.array(rows).reshape(-1, len(names))
 
 

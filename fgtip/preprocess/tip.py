@@ -65,7 +65,7 @@ class PreparedTrial:
     frame_axis: np.ndarray  # y_O used (vision axis, or refined from the arc)
     vision_point: np.ndarray  # the vision pivot point in {B}, origin of {O}
     warnings: tuple[str, ...] = field(default_factory=tuple)
-    pivot_sd_z: float | None = None  # [m] vertical; None: pivot_sd
+    pivot_sd_z: float | None = None  # [m] vertical, from the table plane (meta.json pivot.sd_z_m); None: pivot_sd
 
 
 # Floors keep noise-free (debug) data well conditioned: far below any real sensor's noise.
@@ -224,7 +224,7 @@ def prepare_trial(trial: Trial, settings: EstimatorSettings) -> PreparedTrial:
     prepared = PreparedTrial(
         index=trial.index, block=block, arc_points=arc_points, bias_windows=tuple(windows),
         segments=segs, far_edge=far_edge, has_return=has_return,
-        pivot_sd=trial.meta.pivot.sd_m, pivot_sd_z=trial.meta.pivot.sd_xz[1],
+        pivot_sd=trial.meta.pivot.sd_m, pivot_sd_z=trial.meta.pivot.sd_z_m,
         delta0=delta0, radius0=radius0, sigma_tau0=sigma_tau0,
         sigma_arc0=float(max(np.std(resid), SIGMA_ARC_FLOOR)), theta_on=theta_on, max_tilt=float(theta[lifted].max()),
         press_N=press_N, duration_s=float(fr.t[-1] - fr.t[0]), frame=fr, frame_axis=axis,

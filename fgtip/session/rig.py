@@ -30,6 +30,9 @@ class Rig:
     """driver: "sim" | "hardware". close() releases the drivers."""
 
     driver: str = "hardware"
+    # [m] how well the cameras place the table's plane, the vision pivot's height (the edge stands
+    # on it): a cell's calibration figure, written to meta.json as pivot.sd_z_m; None: not declared
+    table_plane_sd_m: float | None = None
 
     def __init__(self, robot: Robot, ft: ForceTorqueSensor, cameras: list[DepthCamera], tool: ToolCalibration,
                  park_q: np.ndarray, gravity: float = 9.81):

@@ -104,14 +104,17 @@ def footprint_area(hull: np.ndarray) -> float:
 
 
 def object_meta(tool: ToolCalibration, gravity: float, rest: Perception, pivot_sd_m: float,
-                x_c: tuple[float, float] | None, name: str, ground_truth: dict | None) -> ObjectMeta:
+                x_c: tuple[float, float] | None, name: str, ground_truth: dict | None,
+                pivot_sd_z_m: float | None = None) -> ObjectMeta:
     """The session's meta.json record from what it measured: the tool's calibration, perception's
     pivot, width and x_c prior (x_c: the (mean, sd) prior to write, None for none), checked as the
-    reader checks it. ground_truth: the sim's, for comparison only."""
+    reader checks it. ground_truth: the sim's, for comparison only. pivot_sd_z_m: the pivot
+    height's SD from the table plane (the rig's), None: pivot_sd_m."""
     gt = ground_truth
     return checked(ObjectMeta(
         gravity=gravity, fingertip_radius=tool.fingertip_radius, tip_t_sensor=np.asarray(tool.tip_t_sensor, float),
-        tip_q_sensor=np.asarray(tool.tip_q_sensor, float), pivot=Pivot(rest.pivot_point, rest.pivot_axis, pivot_sd_m),
+        tip_q_sensor=np.asarray(tool.tip_q_sensor, float),
+        pivot=Pivot(rest.pivot_point, rest.pivot_axis, pivot_sd_m, pivot_sd_z_m),
         x_c=None if x_c is None else Gaussian1(*x_c),
         width=None if rest.width is None else Gaussian1(rest.width, rest.width_sd),
         tool_mass=tool.mass, tool_com=np.asarray(tool.com, float),
@@ -321,11 +324,12 @@ class Session:
         self.meta_rest = rest  # the perception meta.json (and perception_clouds.npz) is of
         x_c = self.x_c_prior(rest) if self.s.x_c is not None or self.rec.pivots == 1 else None
         return object_meta(rig.tool, rig.gravity, rest, self.s.pivot_sd_m, x_c, rig.object_name() or "object",
-                           rig.ground_truth())
+                           rig.ground_truth(), rig.table_plane_sd_m)
 
     def trial_meta(self, rest: Perception, edge: str) -> ObjectMeta:
         point, axis, _ = edge_geometry(rest, edge, self.width)
-        return checked(replace(self.rec.meta, pivot=Pivot(point, axis, self.s.pivot_sd_m), edge=edge), f"{edge} edge")
+        return checked(replace(self.rec.meta, pivot=Pivot(point, axis, self.s.pivot_sd_m, self.rig.table_plane_sd_m),
+                               edge=edge), f"{edge} edge")
 
     def servable(self, rest: Perception) -> bool:
         """The push and a near arc planned before anything moves at the object (fgtip.session.reach);
@@ -476,7 +480,8 @@ class Session:
         if res.outcome == Outcome.TIPPED:
             run.status = EdgeStatus.TIPPED
             self.out.trial(index, res.ft, res.pose, {
-                "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": s.pivot_sd_m},
+                "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": s.pivot_sd_m,
+                          **({"sd_z_m": self.rig.table_plane_sd_m} if self.rig.table_plane_sd_m is not None else {})},
                 "edge": edge, "group": run.group, "press_attempts": run.attempts})
             self.out.discard(journal, stem)
             self.out.log("trial", index=index, edge=edge, attempts=run.attempts)

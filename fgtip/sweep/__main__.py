@@ -1,7 +1,9 @@
 """python -m fgtip.sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR] [--retry-faults]
+    [--edge-inset LO[,HI]]
 python -m fgtip.sweep report DIR [--bound FRAC] [--level FRAC]
 python -m fgtip.sweep relabel DIR
 python -m fgtip.sweep reestimate SRC --out DIR [--edge-radius LO[,HI] | --edge-radius-param NAME] [--contact-margin M]
+    [--edge-inset LO[,HI]]
 
 Run a sweep: every case of SPEC.toml (fgtip.sweep.spec) a whole sim session on its procedural
 object, on this machine's processes or as Ray tasks; DIR/results.jsonl gets one JSON line per case
@@ -16,6 +18,7 @@ from __future__ import annotations
 import os
 import sys
 from collections import Counter
+from dataclasses import replace
 
 from core.cli import OneLineParser
 from core.errors import FgtipError
@@ -32,6 +35,9 @@ def parser() -> OneLineParser:
     ap.add_argument("--address", metavar="ADDR", help="ray: a running cluster's address (default: start one here)")
     ap.add_argument("--retry-faults", action="store_true", help="run again the cases whose last row is a fault "
                     "(their new rows stand over the old)")
+    ap.add_argument("--edge-inset", metavar="LO[,HI]",
+                    help="every session's estimator told its objects' tipping edges are set in this far [m] from the "
+                         "side faces (a fixed edge: fgtip.estimate --edge-inset); recorded in each row")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     return ap
 
@@ -108,7 +114,7 @@ def reestimate_main(argv: list[str]) -> int:
             raise FgtipError(f"--out {a.out}: must not be the source sweep")
         if a.workers is not None and a.workers < 1:
             raise FgtipError(f"--workers {a.workers}: must be >= 1")
-        settings = dataclasses.replace(EstimatorSettings(), **edge_options(a.edge_radius, a.contact_margin))
+        settings = dataclasses.replace(EstimatorSettings(), **edge_options(a.edge_radius, a.contact_margin, a.edge_inset))
         if a.edge_radius_param is not None:
             if a.edge_radius is not None:
                 raise FgtipError("--edge-radius-param: give it or --edge-radius, not both")
@@ -149,6 +155,10 @@ def main(argv: list[str] | None = None) -> int:
             raise FgtipError(f"--workers {a.workers}: must be >= 1")
         spec = load_spec(a.spec)
         cases = spec.cases()
+        if a.edge_inset is not None:
+            from core.cli import length_range
+            inset = length_range("--edge-inset", a.edge_inset)
+            cases = [replace(c, estimator={"edge_inset_range_m": inset}) for c in cases]
         ids = {c.id for c in cases}
         before = len(done_ids(a.out, a.retry_faults) & ids)
         rows = sweep(cases, a.out, a.backend, a.workers, a.address, progress=not a.quiet, retry_faults=a.retry_faults)

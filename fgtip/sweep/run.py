@@ -99,12 +99,14 @@ def _session(urdf: str, case: Case, out: str) -> dict:
     from fgtip.session.runner import SessionSettings
     from fgtip.session.sim_rig import SimRig
     from fgtip.session.trial_dir import SessionDirectory
+    from fgtip.settings import EstimatorSettings
     with quiet_native_stderr():
         rig = SimRig(urdf, case.params.pose(), seed=case.seed,
                      world=replace(WorldSettings(), finger_friction=case.params.mu_f))
+        settings = SessionSettings(trials=case.trials, seed=case.seed, policy=case.policy,
+                                   estimator=replace(EstimatorSettings(), **case.estimator))
         try:
-            rep, _ = execute(rig, SessionDirectory(out), SessionSettings(trials=case.trials, seed=case.seed,
-                                                                  policy=case.policy), record=False)
+            rep, _ = execute(rig, SessionDirectory(out), settings, record=False)
         finally:
             rig.close()
     return rep
@@ -244,5 +246,8 @@ def _fault(case: Case, e: BaseException) -> dict:
 
 def _head(case: Case) -> dict:
     """What every row of a case starts with, whatever became of it."""
-    return {"id": case.id, "object": case.object or case.id, "policy": case.policy, "params": case.params.as_dict(),
-            "seed": case.seed, "trials": case.trials, "truth": case.params.truth()}
+    row = {"id": case.id, "object": case.object or case.id, "policy": case.policy, "params": case.params.as_dict(),
+           "seed": case.seed, "trials": case.trials, "truth": case.params.truth()}
+    if case.estimator:
+        row["estimator"] = dict(case.estimator)
+    return row

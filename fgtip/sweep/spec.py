@@ -21,7 +21,7 @@ import hashlib
 import itertools
 import json
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -43,6 +43,7 @@ class Case:
     trials: int
     policy: str = "planner"
     object: str = ""  # the object's id (params, seed, trials): the same for each policy, so are the seed and the sim's noise
+    estimator: dict = field(default_factory=dict)  # EstimatorSettings fields the session's estimator is given
 
 
 @dataclass(frozen=True)
