@@ -45,16 +45,14 @@ class EstimatorSettings:
     # scale, or by balancing it on an edge, to a few millimetres
     x_c_given_sd: float = 2e-3
     width_given_sd: float = 5e-4
-    # The edge the object tips about is rounded (a real base; in pybullet the contact margin as
-    # well): it rolls, the contact moving rho theta (core.models.residuals.tip_torque). A range
-    # (lo, hi) [m]: fitted at its middle, its spread a systematic uniform error
-    # (fgtip.graph.discrepancy). None: a sharp, fixed pivot.
+    # The edge the object tips about is rounded (a real base): it rolls, the contact moving
+    # rho theta (core.models.residuals.tip_torque). A range (lo, hi) [m]: fitted at its middle, its
+    # spread a systematic uniform error (fgtip.graph.discrepancy). None: a sharp, fixed pivot. (A
+    # pybullet mesh on its contact margin does not roll: edge_inset_range_m below.)
     edge_radius_range_m: tuple[float, float] | None = None
-    # The part of that rounding vision does not see [m]: 0 on a real cell; pybullet grows every
-    # collision shape by its contact margin, so the body touches the table with edges rounded by
-    # it beyond what the camera renders. The contact sits under the rounding's centre, inset from
-    # the side face seen by (edge radius - this): x_c and the width are the faces', the arms the
-    # contacts'.
+    # The part of that rounding vision does not see [m]: 0 on a real cell. The contact sits under
+    # the rounding's centre, inset from the side face seen by (edge radius - this): x_c and the
+    # width are the faces', the arms the contacts'.
     contact_margin_m: float = 0.0
     # The fingertip's arc may be a spiral: its distance from the pivot drifts with the tilt as the
     # contact's load changes along the arc (in the sim 0.01-0.03 mm over 0.4 rad under a 5-19 N
