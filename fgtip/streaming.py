@@ -178,6 +178,7 @@ class StreamingEstimator:
         return PreparedTrial(
             index=self.index, block=block, arc_points=arc, bias_windows=self._windows, segments=segments,
             far_edge=self.meta.edge == "far", has_return=self._has_return(), pivot_sd=self.meta.pivot.sd_m,
+            pivot_sd_z=self.meta.pivot.sd_z_m,
             delta0=self._delta(), radius0=float(np.linalg.norm(q_rest - self._delta())), sigma_tau0=sigma_tau,
             sigma_arc0=ARC_SIGMA_M, theta_on=theta_on, max_tilt=0.0, press_N=0.0, duration_s=0.0, frame=None,
             frame_axis=self.meta.pivot.axis, vision_point=self.meta.pivot.point)

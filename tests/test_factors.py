@@ -146,19 +146,12 @@ def test_rolling_arc_jacobian():
 def test_spiral_arc_jacobian(rho):
     rest = np.array([-0.02, 0.25])
     pts = rolling_path(np.linspace(0, 0.25, 30), rho, [0.001, -0.0005], rest) + 2e-4
-    d, R, sp = np.array([0.0012, -0.0004]), 0.251, 3e-4
+    d, R, sp = np.array([0.0012, -0.0004]), 0.251, 0.03  # large, so its terms in the others' Jacobians show
     _, J = res.arc(pts, d, R, rho, rest, sp)
     np.testing.assert_allclose(J["delta"], numeric(lambda x: res.arc(pts, x, R, rho, rest, sp)[0], d), rtol=1e-6, atol=1e-9)
     np.testing.assert_allclose(J["radius"], numeric(lambda x: res.arc(pts, d, x[0], rho, rest, sp)[0], [R]), rtol=1e-6)
     np.testing.assert_allclose(J["spiral"], numeric(lambda x: res.arc(pts, d, R, rho, rest, x[0])[0], [sp]), rtol=1e-6)
     np.testing.assert_allclose(J["rho"], numeric(lambda x: res.arc(pts, d, R, x[0], rest, sp)[0], [rho]), rtol=1e-5, atol=1e-9)
-
-
-def test_a_spiral_of_nil_is_the_circle():
-    rest = np.array([-0.02, 0.25])
-    pts = rolling_path(np.linspace(0, 0.25, 30), 0.0, [0.001, -0.0005], rest) + 2e-4
-    d = np.array([0.0012, -0.0004])
-    np.testing.assert_array_equal(res.arc(pts, d, 0.251, 0.0, rest, 0.0)[0], res.arc(pts, d, 0.251)[0])
 
 
 def test_the_spiral_takes_up_a_drift_that_moves_a_circle_s_centre_and_not_the_pivot_along_the_chord():

@@ -126,7 +126,7 @@ def fake_case(case, out):
     if case.params.shape == "cylinder" and case.params.fillet_mm > 0:
         raise RuntimeError("boom")
     return {"id": case.id, "params": case.params.as_dict(), "outcome": "complete" if case.params.z_c_frac < 0.5 else "no_tip",
-            "errors": {}, "wall_s": 0.0}
+            "errors": {}, "wall_s": 0.0, **({"estimator": case.estimator} if case.estimator else {})}
 
 
 def test_a_rerun_skips_what_is_done_and_a_crash_is_a_fault_not_a_stop(tmp_path):
@@ -139,6 +139,18 @@ def test_a_rerun_skips_what_is_done_and_a_crash_is_a_fault_not_a_stop(tmp_path):
     assert len(lines) == 8 and len({r["id"] for r in lines}) == 8
     faults = [r for r in lines if r["outcome"] == "fault"]
     assert len(faults) == 2 and all("boom" in r["error"] for r in faults)
+
+
+def test_a_rerun_with_other_estimator_settings_is_refused_not_mixed_into_the_table(tmp_path):
+    from dataclasses import replace
+
+    from core.errors import FgtipError
+    cases = [c for c in load_spec("scenes/sweeps/smoke.toml").cases() if c.params.shape == "box"][:2]
+    inset = [replace(c, estimator={"edge_inset_range_m": (0.0, 1e-3)}) for c in cases]
+    assert len(sweep(inset, str(tmp_path), "local", 1, case_fn=fake_case, progress=False)) == 2
+    assert sweep(inset, str(tmp_path), "local", 1, case_fn=fake_case, progress=False) == []  # resumed: nothing left
+    with pytest.raises(FgtipError, match="another --out"):
+        sweep(cases, str(tmp_path), "local", 1, case_fn=fake_case, progress=False)
 
 
 def test_a_line_cut_short_by_a_kill_is_run_again(tmp_path):

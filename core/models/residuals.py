@@ -138,7 +138,10 @@ def arc(points: np.ndarray, delta: np.ndarray, radius: float, rho: float = 0.0,
         J["rho"] = (-(e[:, 0] * theta + e[:, 1]))[:, None]
         if spiral is None:
             return d - radius, J
-        J["delta"] = J["delta"] - (2.0 * spiral * theta)[:, None] * (_dpsi_ddelta(u) - _dpsi_ddelta(u0))
+        D, D0 = _dpsi_ddelta(u), _dpsi_ddelta(u0)
+        k = 2.0 * spiral * theta  # the residual's dependence on theta
+        J["delta"] = J["delta"] - k[:, None] * (D - D0)
+        J["rho"] = J["rho"] - (k * (theta * D[:, 0] + D[:, 1] - D0[1]))[:, None]  # tilt's d / d rho at 0
         J["spiral"] = -(theta * theta)[:, None]
         return d - radius - spiral * theta * theta, J
     if rest is None:

@@ -18,7 +18,7 @@ TRIAL_VARIABLES = {
     "drift": (K, 3, "N/s, N/s, N m/s", "sensor bias rate in {O}: f_x, f_z, tau_y"),
     "offset": (O, 3, "N, N, N m", "sensor bias at the tare in {O}: f_x, f_z, tau_y (stale tare)"),
     "radius": (R, 1, "m", "fingertip arc radius about the edge's rounding centre (the pivot when sharp)"),
-    "spiral": (S, 1, "m/rad", "the arc radius's drift with the tilt (EstimatorSettings.arc_spiral_sd_m_per_rad)"),
+    "spiral": (S, 1, "m/rad^2", "the arc radius's drift with the tilt squared (EstimatorSettings.arc_spiral_sd_m_per_rad2)"),
 }
 
 

@@ -114,7 +114,7 @@ class ObjectProblem:
     def spiral(self, p: PreparedTrial) -> bool:
         """Whether p's arc may be a spiral: asked for, and the pivot's height known from the table
         plane (meta.json pivot.sd_z_m) - the spiral takes the arc's say on it away."""
-        return self.settings.arc_spiral_sd_m_per_rad is not None and p.pivot_sd_z is not None
+        return self.settings.arc_spiral_sd_m_per_rad2 is not None and p.pivot_sd_z is not None
 
     # ---- initial values ------------------------------------------------------------------
     def initial_values(self) -> gtsam.Values:
@@ -256,7 +256,7 @@ class ObjectProblem:
                                w.sd_of_mean, 3))
         G.add(prior_factor(tv["b"], 0.0, self.hysteresis_sd(p)))
         if "spiral" in tv:
-            G.add(prior_factor(tv["spiral"], 0.0, s.arc_spiral_sd_m_per_rad))
+            G.add(prior_factor(tv["spiral"], 0.0, s.arc_spiral_sd_m_per_rad2))
 
     def hysteresis_sd(self, p: PreparedTrial) -> float:
         """Prior SD of b [N m]: a fraction of the trial's balancing moment at rest."""

@@ -29,6 +29,7 @@ def reestimate_row(row: dict, src: str, settings: EstimatorSettings, edge_param:
         rho = settings.contact_margin_m + 1e-3 * float(row["params"][edge_param])
         settings = dataclasses.replace(settings, edge_radius_range_m=(rho, rho))
     out = dict(row, reestimated={"from": src, "settings": _changed(settings)})
+    out.pop("estimator", None)  # the session's; this row's estimate is reestimated's
     d = os.path.join(src, "cases", row["id"], "session")
     if not os.path.isfile(os.path.join(d, "meta.json")) or row.get("errors") is None:
         out["reestimated"]["skipped"] = "no recorded estimate"

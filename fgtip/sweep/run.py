@@ -13,6 +13,7 @@ import sys
 import time
 import traceback
 
+from core.errors import FgtipError
 from fgtip.sweep.spec import Case
 
 RESULTS = "results.jsonl"
@@ -192,6 +193,11 @@ def sweep(cases: list[Case], out: str, backend: str = "local", workers: int | No
     run_case, or a stand-in in tests."""
     os.makedirs(out, exist_ok=True)
     have = done_ids(out, retry_faults)
+    rows_there = latest(out)
+    for c in cases:  # a rerun resumes one sweep: the same estimator settings, or another --out
+        if c.id in rows_there and rows_there[c.id].get("estimator", {}) != json.loads(json.dumps(c.estimator)):
+            raise FgtipError(f"--out {out}: case {c.id} was run with estimator {rows_there[c.id].get('estimator', {})}, "
+                             f"this run asks for {c.estimator}: give another --out")
     todo = [c for c in cases if c.id not in have]
     rows, t0 = [], time.perf_counter()
 

@@ -43,7 +43,7 @@ class Case:
     trials: int
     policy: str = "planner"
     object: str = ""  # the object's id (params, seed, trials): the same for each policy, so are the seed and the sim's noise
-    estimator: dict = field(default_factory=dict)  # EstimatorSettings fields the session's estimator is given
+    estimator: dict = field(default_factory=dict, hash=False)  # EstimatorSettings fields the session's estimator is given
 
 
 @dataclass(frozen=True)
