@@ -54,16 +54,9 @@ class EstimatorSettings:
     # the rounding's centre, inset from the side face seen by (edge radius - this): x_c and the
     # width are the faces', the arms the contacts'.
     contact_margin_m: float = 0.0
-    # The fingertip's arc may be a spiral: its distance from the pivot drifts as the object tips
-    # (in the sim the ball rises 0.01-0.03 mm off the face over 0.4 rad under a 5-19 N press), and
-    # a short arc's circle fit turns that into a pivot height off by up to 0.4 mm
-    # (docs/decisions/arc-spiral.md). The prior SD [m/rad^2] of each trial's s in R + s theta^2;
-    # the pivot's height then rests on vision's table plane (meta.json pivot.sd_z_m; trials without
-    # it keep a circle). None: a circle.
-    arc_spiral_sd_m_per_rad2: float | None = None
     # The edge the object tips about is set in from the side face vision sees, without rolling: a
     # fillet or chamfer the body stands on the flat of (a pybullet mesh on its contact margin
-    # pivots at its bottom face's edge, in by the fillet: docs/decisions/arc-spiral.md), a foot
+    # pivots at its bottom face's edge, in by the fillet: docs/decisions/inset-edge.md), a foot
     # ring. A range (lo, hi) [m]: fitted at its middle, its spread a systematic uniform error.
     # None: the edge is the side face's.
     edge_inset_range_m: tuple[float, float] | None = None

@@ -142,32 +142,6 @@ def test_rolling_arc_jacobian():
     np.testing.assert_allclose(J["rho"], numeric(lambda x: res.arc(pts, d, R, x[0], rest)[0], [rho]), rtol=1e-5, atol=1e-9)
 
 
-@pytest.mark.parametrize("rho", [0.0, 0.0021])
-def test_spiral_arc_jacobian(rho):
-    rest = np.array([-0.02, 0.25])
-    pts = rolling_path(np.linspace(0, 0.25, 30), rho, [0.001, -0.0005], rest) + 2e-4
-    d, R, sp = np.array([0.0012, -0.0004]), 0.251, 0.03  # large, so its terms in the others' Jacobians show
-    _, J = res.arc(pts, d, R, rho, rest, sp)
-    np.testing.assert_allclose(J["delta"], numeric(lambda x: res.arc(pts, x, R, rho, rest, sp)[0], d), rtol=1e-6, atol=1e-9)
-    np.testing.assert_allclose(J["radius"], numeric(lambda x: res.arc(pts, d, x[0], rho, rest, sp)[0], [R]), rtol=1e-6)
-    np.testing.assert_allclose(J["spiral"], numeric(lambda x: res.arc(pts, d, R, rho, rest, x[0])[0], [sp]), rtol=1e-6)
-    np.testing.assert_allclose(J["rho"], numeric(lambda x: res.arc(pts, d, R, x[0], rest, sp)[0], [rho]), rtol=1e-5, atol=1e-9)
-
-
-def test_the_spiral_takes_up_a_drift_that_moves_a_circle_s_centre_and_not_the_pivot_along_the_chord():
-    """A fingertip that drifts out from the pivot by s theta^2 (the contact's load turning with the
-    face): the circle fit puts the centre low; with the spiral, the true pivot and drift fit exactly."""
-    from core.models.tilt import fit_circle
-    theta = np.linspace(0.0, 0.38, 60)
-    pivot, rest, s = np.array([0.0, 0.0]), np.array([-0.018, 0.21]), 2e-4
-    R0 = np.linalg.norm(rest)
-    psi = np.arctan2(rest[0], rest[1]) + theta
-    pts = (R0 + s * theta ** 2)[:, None] * np.column_stack([np.sin(psi), np.cos(psi)])
-    centre, _ = fit_circle(pts)
-    assert centre[1] < -3e-4  # 0.03 mm of drift at the top, the centre 0.4 mm low (as in the sim)
-    np.testing.assert_allclose(res.arc(pts, pivot, R0, 0.0, rest, s)[0], 0.0, atol=1e-12)
-
-
 def test_rolling_tilt_and_arc_recover_the_forward_kinematics():
     theta = np.linspace(0.0, 0.4, 25)
     rho, delta, rest = 0.004, np.array([0.0008, -0.0003]), np.array([-0.03, 0.2])

@@ -115,49 +115,30 @@ def tip_torque(block: TipBlock, m: float, x_c: float, z_c: float, width: float, 
 
 
 def arc(points: np.ndarray, delta: np.ndarray, radius: float, rho: float = 0.0,
-        rest: np.ndarray | None = None, spiral: float | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Fingertip at distance R + spiral * theta^2 from the edge's rounding centre:
-    |q - c| - R - spiral * theta^2 [m], points shape=(n, 2).
+        rest: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Fingertip at distance R from the edge's rounding centre: |q - c| - R [m], points shape=(n, 2).
     c = delta + (0, rho) at rest and rolls by rho theta (see tilt; rest: the fingertip at rest,
-    needed when rho > 0 or a spiral is given, and for d / d rho at rho = 0). rho = 0: about the
-    fixed pivot delta. spiral [m/rad^2]: the fingertip's drift towards or away from the centre as
-    the object tips (the contact's load turns with the face); None: a circle. The drift is taken
-    quadratic: a short arc's curvature is what places the pivot's height, so this term frees the
-    height (for the table plane to set) and leaves the arc its place along the chord."""
-    if spiral is not None and rest is None:
-        raise ValueError("arc: a spiral needs the fingertip's rest position (theta = 0)")
+    needed when rho > 0, and for d / d rho at rho = 0). rho = 0: a circle about the fixed pivot
+    delta."""
     if not rho:  # the circle about a fixed pivot: the arc factors' hot path needs no tilt
         u = points - np.asarray(delta, float)
         d = np.linalg.norm(u, axis=1)
         e = u / d[:, None]
         J = {"delta": -e, "radius": -np.ones((len(d), 1))}
-        if rest is None:
-            return d - radius, J
-        u0 = np.asarray(rest, float) - delta
-        theta = plane_angle(u) - plane_angle(u0)  # d / d rho at 0 needs the tilt about the pivot
-        J["rho"] = (-(e[:, 0] * theta + e[:, 1]))[:, None]
-        if spiral is None:
-            return d - radius, J
-        D, D0 = _dpsi_ddelta(u), _dpsi_ddelta(u0)
-        k = 2.0 * spiral * theta  # the residual's dependence on theta
-        J["delta"] = J["delta"] - k[:, None] * (D - D0)
-        J["rho"] = J["rho"] - (k * (theta * D[:, 0] + D[:, 1] - D0[1]))[:, None]  # tilt's d / d rho at 0
-        J["spiral"] = -(theta * theta)[:, None]
-        return d - radius - spiral * theta * theta, J
+        if rest is not None:  # d / d rho at 0 needs the tilt about the pivot
+            theta = plane_angle(u) - plane_angle(np.asarray(rest, float) - delta)
+            J["rho"] = (-(e[:, 0] * theta + e[:, 1]))[:, None]
+        return d - radius, J
     if rest is None:
         raise ValueError("arc: a rolling edge (rho > 0) needs the fingertip's rest position")
     theta, dth = tilt(_points_block(points, rest), delta, rho)
     u = points - np.asarray(delta, float) - np.column_stack([rho * theta, np.full_like(theta, rho)])
     d = np.linalg.norm(u, axis=1)
     e = u / d[:, None]  # d |u| / d u
-    k = rho * e[:, 0] + 2.0 * (spiral or 0.0) * theta  # the residual's dependence on theta
-    J = {"delta": -e - k[:, None] * dth["delta"],
+    J = {"delta": -e - (rho * e[:, 0])[:, None] * dth["delta"],
          "radius": -np.ones((len(d), 1)),
-         "rho": (-(e[:, 0] * theta + e[:, 1]))[:, None] - k[:, None] * dth["rho"]}
-    if spiral is None:
-        return d - radius, J
-    J["spiral"] = -(theta * theta)[:, None]
-    return d - radius - spiral * theta * theta, J
+         "rho": (-(e[:, 0] * theta + e[:, 1]))[:, None] - (rho * e[:, 0])[:, None] * dth["rho"]}
+    return d - radius, J
 
 
 def _points_block(points: np.ndarray, rest: np.ndarray) -> TipBlock:

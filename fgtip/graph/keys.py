@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from gtsam.symbol_shorthand import B, D, K, M, O, R, S, U, W, X, Z
+from gtsam.symbol_shorthand import B, D, K, M, O, R, U, W, X, Z
 
 OBJECT_VARIABLES = {  # name -> (symbol, dim, unit, meaning)
     "m": (M, 1, "kg", "mass"),
@@ -18,7 +18,6 @@ TRIAL_VARIABLES = {
     "drift": (K, 3, "N/s, N/s, N m/s", "sensor bias rate in {O}: f_x, f_z, tau_y"),
     "offset": (O, 3, "N, N, N m", "sensor bias at the tare in {O}: f_x, f_z, tau_y (stale tare)"),
     "radius": (R, 1, "m", "fingertip arc radius about the edge's rounding centre (the pivot when sharp)"),
-    "spiral": (S, 1, "m/rad^2", "the arc radius's drift with the tilt squared (EstimatorSettings.arc_spiral_sd_m_per_rad2)"),
 }
 
 

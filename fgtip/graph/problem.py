@@ -108,13 +108,7 @@ class ObjectProblem:
         return edge_geometry(self.settings)[0]
 
     def trial_vars(self, p: PreparedTrial) -> dict[str, Var]:
-        names = ("delta", "drift", "offset", "radius", "b") + (("spiral",) if self.spiral(p) else ())
-        return {n: trial_var(n, p.index) for n in names}
-
-    def spiral(self, p: PreparedTrial) -> bool:
-        """Whether p's arc may be a spiral: asked for, and the pivot's height known from the table
-        plane (meta.json pivot.sd_z_m) - the spiral takes the arc's say on it away."""
-        return self.settings.arc_spiral_sd_m_per_rad2 is not None and p.pivot_sd_z is not None
+        return {n: trial_var(n, p.index) for n in ("delta", "drift", "offset", "radius", "b")}
 
     # ---- initial values ------------------------------------------------------------------
     def initial_values(self) -> gtsam.Values:
@@ -151,8 +145,6 @@ class ObjectProblem:
             tv = self.trial_vars(p)
             v.insert(tv["delta"].key, np.asarray(p.delta0, float))
             v.insert(tv["radius"].key, float(p.radius0))
-            if "spiral" in tv:
-                v.insert(tv["spiral"].key, 0.0)
             v.insert(tv["b"].key, 0.0)
             start = [w_ for w_ in p.bias_windows if w_.dt_tare < 1.0]
             late = [w_ for w_ in p.bias_windows if w_.dt_tare > 1.0]
@@ -220,15 +212,13 @@ class ObjectProblem:
                 return r, {k: J[k] for k in names}
             G.add(block_factor(torque_vars, fn, _part(self.sigma_tau[p.index], a, len(blk)), len(blk), huber))
         pts = p.arc_points
-        arc_vars = [tv[n] for n in ("delta", "radius", "spiral") if n in tv]
-        arc_names = [v.name for v in arc_vars]
         for a in range(0, len(pts), s.block_samples):
             chunk = pts[a:a + s.block_samples]
 
             def fn_arc(v, c=chunk):
                 r, J = self.arc(p, c, v)
-                return r, {k: J[k] for k in arc_names}
-            G.add(block_factor(arc_vars, fn_arc,
+                return r, {k: J[k] for k in ("delta", "radius")}
+            G.add(block_factor([tv["delta"], tv["radius"]], fn_arc,
                                _part(self.sigma_arc[p.index], a, len(chunk)), len(chunk), huber))
 
     def torque(self, blk, v: dict):
@@ -237,7 +227,7 @@ class ObjectProblem:
                               v["drift"], v["offset"], rho=self.rho, arm_shift=self.arm_shift)
 
     def arc(self, p: PreparedTrial, points: np.ndarray, v: dict):
-        return res.arc(points, v["delta"], v["radius"], self.rho, p.block.tip_q_rest, v.get("spiral"))
+        return res.arc(points, v["delta"], v["radius"], self.rho, p.block.tip_q_rest)
 
     def add_trial_priors(self, G, p: PreparedTrial) -> None:
         """Vision pivot, bias priors and out-of-contact windows, hysteresis prior."""
@@ -255,8 +245,6 @@ class ObjectProblem:
                                lambda v, w=w: res.drift_window(w.dt_tare, w.mean, v["drift"], v["offset"]),
                                w.sd_of_mean, 3))
         G.add(prior_factor(tv["b"], 0.0, self.hysteresis_sd(p)))
-        if "spiral" in tv:
-            G.add(prior_factor(tv["spiral"], 0.0, s.arc_spiral_sd_m_per_rad2))
 
     def hysteresis_sd(self, p: PreparedTrial) -> float:
         """Prior SD of b [N m]: a fraction of the trial's balancing moment at rest."""

@@ -23,7 +23,7 @@ from scenes.objects import load_spec
 class SimRig(Rig):
     driver = "sim"
     # vision's pivot stood 0.061 mm above the table top (SD 0.026, at most 0.14 mm) over 370
-    # tipping trials of the policy sweep (docs/decisions/arc-spiral.md)
+    # tipping trials of the policy sweep (docs/decisions/inset-edge.md)
     table_plane_sd_m = 1e-4
 
     def __init__(self, obj: str, pose: tuple[float, float, float], seed: int = 0, noise: bool = True,
