@@ -114,7 +114,8 @@ def _edge_range_rows(prob: ObjectProblem, pooled: list[Pooled], m: float):
     """Per edge, phi's covariance [N m]^2 and uniform rows [N m]. Over the edge radius's range
     the contact's inset (the arm's shift) and the rounding's centre move with the radius: the same
     u, so their effect on (A, B) at the initial mass m joins the edge's uniform row (the last
-    one; stage 1 measured the data's part)."""
+    one; stage 1 measured the data's part). A fixed edge's inset range adds a row of its own to
+    every edge, last (one u for all: _uniform_in_params sums them)."""
     covs, uniforms = [pl.cov for pl in pooled], [pl.uniform for pl in pooled]
     rng = prob.settings.edge_radius_range_m
     if rng is not None and rng[1] > rng[0]:
