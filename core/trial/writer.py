@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 
-from core.trial.records import FT_COLUMNS, POSE_COLUMNS, SCHEMA, FtStream, ObjectMeta, PoseStream
+from core.trial.records import FT_COLUMNS, POSE_COLUMNS, SCHEMA, FtStream, ObjectMeta, Pivot, PoseStream
 
 
 def write_csv(path: str, columns: tuple[str, ...], rows: np.ndarray, fmt: list[str]) -> None:
@@ -61,6 +61,14 @@ def write_push(directory: str, ft: FtStream, pose: PoseStream | None, gz: bool =
         write_pose(os.path.join(directory, f"push_pose{ext}"), pose)
 
 
+def pivot_json(p: Pivot) -> dict:
+    """meta.json's pivot record (also a trial's own, in trial_XX_meta.json)."""
+    d = {"point": [float(x) for x in p.point], "axis": [float(x) for x in p.axis], "sd_m": float(p.sd_m)}
+    if p.sd_z_m is not None:
+        d["sd_z_m"] = float(p.sd_z_m)
+    return d
+
+
 def meta_json(m: ObjectMeta) -> dict:
     """meta.json of a typed record: the inverse of core.trial.reader.parse_meta (per-trial keys
     - edge, group - go to trial_XX_meta.json instead)."""
@@ -81,10 +89,7 @@ def meta_json(m: ObjectMeta) -> dict:
     d["tool"] = tool
     if m.object is not None:
         d["object"] = m.object
-    p = m.pivot
-    d["pivot"] = {"point": vec(p.point), "axis": vec(p.axis), "sd_m": float(p.sd_m)}
-    if p.sd_z_m is not None:
-        d["pivot"]["sd_z_m"] = float(p.sd_z_m)
+    d["pivot"] = pivot_json(m.pivot)
     for name, key in (("x_c", "x_c"), ("width", "width"), ("x_c_fallback", "vision_x_c_prior")):
         g = getattr(m, name)
         if g is not None:

@@ -15,7 +15,7 @@ from core.interfaces import matrix_to_pose, pose_to_matrix
 from core.outcomes import EdgeStatus, Outcome
 from core.trial.reader import parse_meta
 from core.trial.records import Gaussian1, ObjectMeta, Pivot, TrialSet
-from core.trial.writer import meta_json
+from core.trial.writer import meta_json, pivot_json
 from fgtip.estimator import resolve_priors
 from fgtip.perception.errors import PerceptionError
 from fgtip.perception.near_face import near_face_point
@@ -480,8 +480,7 @@ class Session:
         if res.outcome == Outcome.TIPPED:
             run.status = EdgeStatus.TIPPED
             self.out.trial(index, res.ft, res.pose, {
-                "pivot": {"point": point.tolist(), "axis": axis.tolist(), "sd_m": s.pivot_sd_m,
-                          **({"sd_z_m": self.rig.table_plane_sd_m} if self.rig.table_plane_sd_m is not None else {})},
+                "pivot": pivot_json(Pivot(point, axis, s.pivot_sd_m, self.rig.table_plane_sd_m)),
                 "edge": edge, "group": run.group, "press_attempts": run.attempts})
             self.out.discard(journal, stem)
             self.out.log("trial", index=index, edge=edge, attempts=run.attempts)
